@@ -1,0 +1,1 @@
+//! Brute-force reference backend (placeholder until written).

@@ -1,0 +1,2 @@
+//! The `obscurance` command line.
+fn main() {}

@@ -1,0 +1,5 @@
+//! Scenes: the triangle mesh, its OBJ loader and the optional TOML sidecar.
+
+mod mesh;
+
+pub use mesh::TriangleMesh;
