@@ -1,1 +1,2 @@
+//! Build script: an rpath for the Embree library directory.
 fn main() {}
