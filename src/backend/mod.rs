@@ -16,7 +16,6 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
-use crate::error::Result;
 use crate::geom::Ray;
 use crate::scene::TriangleMesh;
 
