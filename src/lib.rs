@@ -7,7 +7,12 @@
 
 pub mod backend;
 pub mod error;
+pub mod estimator;
 pub mod geom;
+pub mod output;
+pub mod points;
+pub mod render;
+pub mod sampling;
 pub mod scene;
 
 pub use error::{Error, Result};

@@ -1,0 +1,92 @@
+//! EXR output (channels `Y` and `A`, 32-bit float) and the 8-bit PNG preview.
+
+use std::path::Path;
+
+use ::exr::meta::attribute::{AttributeValue, Text};
+use ::exr::prelude::{
+    Encoding, Image, Layer, LayerAttributes, SpecificChannels, Vec2, WritableImage,
+};
+
+use super::{PendingFile, write_error};
+use crate::error::{Error, Result};
+use crate::render::Film;
+
+/// What produced an output, recorded in it: (key, value) pairs such as the seed, sampler,
+/// backend and samples per point.
+pub type Provenance = Vec<(String, String)>;
+
+/// Writes `film` to `path` as an EXR with float channels `Y` (obscurance) and `A` (coverage),
+/// and `provenance` as string attributes named `obscurance:<key>`. Returns the pending file for
+/// the caller to commit (with its preview) once everything has been written.
+pub fn write_exr(path: &Path, film: &Film, provenance: &Provenance) -> Result<PendingFile> {
+    let exr_error = |message: String| Error::Exr {
+        path: path.to_owned(),
+        message,
+    };
+    let width = film.width as usize;
+    let channels = SpecificChannels::build()
+        .with_channel("A")
+        .with_channel("Y")
+        .with_pixel_fn(|p: Vec2<usize>| {
+            let i = p.y() * width + p.x();
+            (film.a[i], film.y[i])
+        });
+    let mut attributes = LayerAttributes::named("obscurance");
+    attributes.software_name = Some(Text::from(concat!("obscurance ", env!("CARGO_PKG_VERSION"))));
+    for (key, value) in provenance {
+        let value = Text::new_or_none(value.as_str())
+            .ok_or_else(|| exr_error(format!("attribute {key}: not representable as EXR text")))?;
+        attributes.other.insert(
+            Text::from(format!("obscurance:{key}").as_str()),
+            AttributeValue::Text(value),
+        );
+    }
+    let layer = Layer::new(
+        (width, film.height as usize),
+        attributes,
+        Encoding::FAST_LOSSLESS,
+        channels,
+    );
+    let image = Image::from_layer(layer);
+    PendingFile::write(path, |w| {
+        let mut cursor = std::io::Cursor::new(Vec::new());
+        image
+            .write()
+            .to_buffered(&mut cursor)
+            .map_err(|e| exr_error(e.to_string()))?;
+        std::io::Write::write_all(w, cursor.get_ref()).map_err(write_error(path))
+    })
+}
+
+/// Writes an 8-bit grey + alpha PNG preview of `film` (obscurance mapped linearly to 0..255,
+/// as ambient-occlusion maps are stored; background transparent), with `provenance` as text
+/// chunks.
+pub fn write_png_preview(path: &Path, film: &Film, provenance: &Provenance) -> Result<PendingFile> {
+    let mut data = Vec::with_capacity(film.y.len() * 2);
+    for (&y, &a) in film.y.iter().zip(&film.a) {
+        data.push(to_u8(y));
+        data.push(if a > 0.0 { 255 } else { 0 });
+    }
+    PendingFile::write(path, |w| {
+        let png_error = |e: png::EncodingError| Error::Exr {
+            path: path.to_owned(),
+            message: e.to_string(),
+        };
+        let mut encoder = png::Encoder::new(w, film.width, film.height);
+        encoder.set_color(png::ColorType::GrayscaleAlpha);
+        encoder.set_depth(png::BitDepth::Eight);
+        for (key, value) in provenance {
+            encoder
+                .add_text_chunk(format!("obscurance:{key}"), value.clone())
+                .map_err(png_error)?;
+        }
+        let mut writer = encoder.write_header().map_err(png_error)?;
+        writer.write_image_data(&data).map_err(png_error)?;
+        writer.finish().map_err(png_error)
+    })
+}
+
+/// A value in [0, 1] to 8 bits, rounded.
+fn to_u8(v: f32) -> u8 {
+    (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+}

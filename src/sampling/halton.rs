@@ -1,0 +1,104 @@
+//! Halton points with a Cranley–Patterson rotation.
+
+use glam::Vec2;
+
+use super::{CpMode, HemisphereSampler, PointId, hash_to_unit, hash4};
+
+/// The first primes: the bases of Halton's dimensions.
+const PRIMES: [u32; 16] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53];
+
+/// The point id whose hash gives the single offset of [`CpMode::Global`].
+const GLOBAL_POINT: PointId = u64::MAX;
+
+/// Sample `k`, dimension `d` is the radical inverse of `k` in base `PRIMES[d]` plus a
+/// Cranley–Patterson offset modulo 1. The offset is hashed from (seed, point, dimension) —
+/// one per point by default, one for the whole image with [`CpMode::Global`]. Without the
+/// offset every point would get the same directions and images would show patterns.
+/// Dimensions past the sixteenth are independent uniform values.
+#[derive(Clone, Debug)]
+pub struct HaltonSampler {
+    samples: u32,
+    seed: u64,
+    cp: CpMode,
+    point: PointId,
+    index: u32,
+    dim: u32,
+}
+
+impl HaltonSampler {
+    /// `samples` per point from `seed` with the given offset mode.
+    pub fn new(samples: u32, seed: u64, cp: CpMode) -> Self {
+        HaltonSampler {
+            samples,
+            seed,
+            cp,
+            point: 0,
+            index: 0,
+            dim: 0,
+        }
+    }
+
+    /// The Cranley–Patterson offset of `point` in dimension `dim`.
+    pub fn offset(&self, point: PointId, dim: u32) -> f32 {
+        let key = match self.cp {
+            CpMode::Point => point,
+            CpMode::Global => GLOBAL_POINT,
+        };
+        hash_to_unit(hash4(self.seed, key, u32::MAX, dim))
+    }
+
+    fn value(&self, dim: u32) -> f32 {
+        match PRIMES.get(dim as usize) {
+            Some(&base) => {
+                let v = radical_inverse(base, self.index) + self.offset(self.point, dim);
+                let v = if v >= 1.0 { v - 1.0 } else { v };
+                v.clamp(0.0, super::ONE_MINUS_EPSILON)
+            }
+            None => hash_to_unit(hash4(self.seed, self.point, self.index, dim)),
+        }
+    }
+}
+
+/// The radical inverse of `index` in `base`: its digits mirrored about the radix point, as f32
+/// rounded down so that the result stays below 1.
+pub fn radical_inverse(base: u32, mut index: u32) -> f32 {
+    let inv_base = 1.0 / f64::from(base);
+    let mut reversed: u64 = 0;
+    let mut inv_base_n = 1.0f64;
+    while index > 0 {
+        let next = index / base;
+        let digit = index - next * base;
+        reversed = reversed * u64::from(base) + u64::from(digit);
+        inv_base_n *= inv_base;
+        index = next;
+    }
+    ((reversed as f64 * inv_base_n) as f32).min(super::ONE_MINUS_EPSILON)
+}
+
+impl HemisphereSampler for HaltonSampler {
+    fn samples_per_point(&self) -> u32 {
+        self.samples
+    }
+
+    fn start_point(&mut self, point: PointId, sample_index: u32) {
+        self.point = point;
+        self.index = sample_index;
+        self.dim = 0;
+    }
+
+    fn next_1d(&mut self) -> f32 {
+        let u = self.value(self.dim);
+        self.dim += 1;
+        u
+    }
+
+    fn next_2d(&mut self) -> Vec2 {
+        let u = Vec2::new(self.value(self.dim), self.value(self.dim + 1));
+        self.dim += 2;
+        u
+    }
+
+    fn name(&self) -> &'static str {
+        "halton"
+    }
+}

@@ -1,0 +1,185 @@
+//! Loading triangle meshes from Wavefront OBJ with tobj.
+
+use std::path::Path;
+
+use glam::Vec3;
+
+use super::TriangleMesh;
+use crate::error::{Error, Result};
+
+/// Loads every object of an OBJ file into one mesh: polygons are triangulated, the file's
+/// vertex normals are kept where every vertex of an object has one (else the mesh uses flat
+/// normals), materials are ignored. A missing or malformed file, a non-finite coordinate or a
+/// file without any usable triangle is an error naming the file (and the line, where known);
+/// degenerate triangles are skipped and counted.
+pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let mut reader = std::io::Cursor::new(&bytes);
+    let (models, _) = tobj::load_obj_buf(&mut reader, &options, |_| {
+        Ok((Vec::new(), Default::default()))
+    })
+    .map_err(|e| located_error(path, &bytes, e))?;
+
+    let mut positions = Vec::new();
+    let mut normals = Vec::new();
+    let mut all_have_normals = true;
+    let mut triangles = Vec::new();
+    for model in &models {
+        let m = &model.mesh;
+        let base = positions.len() as u32;
+        let count = m.positions.len() / 3;
+        positions.extend(m.positions.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+        if m.normals.len() == m.positions.len() {
+            normals.extend(m.normals.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+        } else {
+            all_have_normals = false;
+            normals.extend(std::iter::repeat_n(Vec3::ZERO, count));
+        }
+        triangles.extend(
+            m.indices
+                .chunks_exact(3)
+                .map(|t| [base + t[0], base + t[1], base + t[2]]),
+        );
+    }
+    if positions.iter().any(|p| !p.is_finite()) {
+        let line = first_line(&bytes, "v", |fields| {
+            fields
+                .iter()
+                .take(3)
+                .any(|f| f.parse::<f32>().map_or(true, |v| !v.is_finite()))
+        });
+        return Err(Error::Parse {
+            path: path.to_owned(),
+            line: line.unwrap_or(0),
+            message: "vertex coordinate is not a finite number".into(),
+        });
+    }
+    let mesh = TriangleMesh::new(positions, triangles, all_have_normals.then_some(normals));
+    if mesh.num_triangles() == 0 {
+        return Err(Error::EmptyScene {
+            path: path.to_owned(),
+            skipped: mesh.skipped_degenerate(),
+        });
+    }
+    Ok(mesh)
+}
+
+/// tobj reports no line numbers; find the first line its error is about.
+fn located_error(path: &Path, bytes: &[u8], error: tobj::LoadError) -> Error {
+    use tobj::LoadError as E;
+    let bad_numbers = |n: usize| {
+        move |fields: &[&str]| {
+            fields.len() < n || fields.iter().take(n).any(|f| f.parse::<f32>().is_err())
+        }
+    };
+    let vertex_counts = count_elements(bytes);
+    let line = match error {
+        E::PositionParseError => first_line(bytes, "v", bad_numbers(3)),
+        E::NormalParseError => first_line(bytes, "vn", bad_numbers(3)),
+        E::TexcoordParseError => first_line(bytes, "vt", bad_numbers(1)),
+        E::FaceParseError | E::InvalidPolygon => first_line(bytes, "f", |fields| {
+            fields.len() < 3 || fields.iter().any(|f| face_indices(f).is_none())
+        }),
+        E::FaceVertexOutOfBounds | E::FaceTexCoordOutOfBounds | E::FaceNormalOutOfBounds => {
+            first_out_of_bounds_face(bytes, vertex_counts)
+        }
+        _ => None,
+    };
+    Error::Parse {
+        path: path.to_owned(),
+        line: line.unwrap_or(0),
+        message: format!("malformed OBJ: {error}"),
+    }
+}
+
+/// The 1-based number of the first line starting with `keyword` whose fields `bad` rejects.
+fn first_line(bytes: &[u8], keyword: &str, bad: impl Fn(&[&str]) -> bool) -> Option<usize> {
+    let text = String::from_utf8_lossy(bytes);
+    text.lines().enumerate().find_map(|(i, line)| {
+        let mut words = line.split_whitespace();
+        (words.next() == Some(keyword) && bad(&words.collect::<Vec<_>>())).then_some(i + 1)
+    })
+}
+
+/// The `v/vt/vn` indices of one face corner, if they parse.
+fn face_indices(corner: &str) -> Option<[Option<i64>; 3]> {
+    let mut out = [None; 3];
+    for (k, part) in corner.split('/').enumerate() {
+        if k >= 3 {
+            return None;
+        }
+        if !part.is_empty() {
+            out[k] = Some(part.parse::<i64>().ok().filter(|&i| i != 0)?);
+        }
+    }
+    out[0].is_some().then_some(out)
+}
+
+/// Counts of `v`, `vt` and `vn` lines.
+fn count_elements(bytes: &[u8]) -> [i64; 3] {
+    let mut counts = [0; 3];
+    for line in String::from_utf8_lossy(bytes).lines() {
+        match line.split_whitespace().next() {
+            Some("v") => counts[0] += 1,
+            Some("vt") => counts[1] += 1,
+            Some("vn") => counts[2] += 1,
+            _ => {}
+        }
+    }
+    counts
+}
+
+/// The first face line with an index past the end (counting every element of the file, which
+/// finds the line for files whose faces come after their vertices, the usual layout).
+fn first_out_of_bounds_face(bytes: &[u8], counts: [i64; 3]) -> Option<usize> {
+    first_line(bytes, "f", |fields| {
+        fields.iter().any(|f| {
+            face_indices(f).is_some_and(|idx| {
+                idx.iter()
+                    .zip(counts)
+                    .any(|(i, n)| i.is_some_and(|i| i > n || -i > n))
+            })
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load_text(text: &str) -> Result<TriangleMesh> {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let path = dir.path().join("t.obj");
+        std::fs::write(&path, text).expect("write");
+        load_obj(&path)
+    }
+
+    #[test]
+    fn quads_are_triangulated_and_normals_kept() {
+        let mesh = load_text(
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1 4//1\n",
+        )
+        .expect("loads");
+        assert_eq!(mesh.num_triangles(), 2);
+        assert!(mesh.has_vertex_normals());
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let err = load_text("v 0 0 0\nv 1 0 0\nv 1 x 0\nf 1 2 3\n").unwrap_err();
+        assert!(err.to_string().ends_with(":3: malformed OBJ: parse position error")
+            || err.to_string().contains(":3:"), "{err}");
+        let err = load_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 7\n").unwrap_err();
+        assert!(err.to_string().contains(":4:"), "{err}");
+        let err = load_text("v 0 0 0\nv 1 nan 0\nv 1 1 0\nf 1 2 3\n").unwrap_err();
+        assert!(err.to_string().contains(":2: vertex coordinate"), "{err}");
+        let err = load_text("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n").unwrap_err();
+        assert!(err.to_string().contains("no usable triangles (1 degenerate skipped)"), "{err}");
+    }
+}
