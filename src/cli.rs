@@ -123,7 +123,7 @@ pub struct SamplingArgs {
     pub rho: Rho,
     /// Distance beyond which hits count as misses [default: the sidecar's, else 1/4 of the
     /// bounding-box diagonal].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dmax: Option<f32>,
     /// Seed of every random number.
     #[arg(long, default_value_t = 0)]

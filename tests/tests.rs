@@ -1,4 +1,5 @@
 //! The integration tests, built as one binary.
 
 mod analytic;
+mod cli;
 mod shapes;

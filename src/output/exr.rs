@@ -16,7 +16,7 @@ use crate::render::Film;
 pub type Provenance = Vec<(String, String)>;
 
 /// Writes `film` to `path` as an EXR with float channels `Y` (obscurance) and `A` (coverage),
-/// and `provenance` as string attributes named `obscurance:<key>`. Returns the pending file for
+/// and `provenance` as one string attribute `obscurance` of `key=value` lines. Returns the pending file for
 /// the caller to commit (with its preview) once everything has been written.
 pub fn write_exr(path: &Path, film: &Film, provenance: &Provenance) -> Result<PendingFile> {
     let exr_error = |message: String| Error::Exr {
@@ -33,14 +33,14 @@ pub fn write_exr(path: &Path, film: &Film, provenance: &Provenance) -> Result<Pe
         });
     let mut attributes = LayerAttributes::named("obscurance");
     attributes.software_name = Some(Text::from(concat!("obscurance ", env!("CARGO_PKG_VERSION"))));
-    for (key, value) in provenance {
-        let value = Text::new_or_none(value.as_str())
-            .ok_or_else(|| exr_error(format!("attribute {key}: not representable as EXR text")))?;
-        attributes.other.insert(
-            Text::from(format!("obscurance:{key}").as_str()),
-            AttributeValue::Text(value),
-        );
-    }
+    // One attribute, not one per key: exr keeps custom attributes in a HashMap, whose order
+    // (and so the file's bytes) would change from run to run.
+    let text: Vec<String> = provenance.iter().map(|(k, v)| format!("{k}={v}")).collect();
+    let text = Text::new_or_none(text.join("\n").as_str())
+        .ok_or_else(|| exr_error("provenance is not representable as EXR text".into()))?;
+    attributes
+        .other
+        .insert(Text::from("obscurance"), AttributeValue::Text(text));
     let layer = Layer::new(
         (width, film.height as usize),
         attributes,
