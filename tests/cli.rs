@@ -28,7 +28,7 @@ fn read_exr(path: &Path) -> (usize, usize, Vec<f32>, Vec<f32>) {
             .channel_data
             .list
             .iter()
-            .find(|c| c.name == Text::from(name))
+            .find(|c| c.name == *name)
             .unwrap_or_else(|| panic!("channel {name}"))
             .sample_data
             .values_as_f32()
