@@ -1,4 +1,385 @@
-//! Embree 4 backend (being written).
+//! The Intel Embree 4 backend.
+//!
+//! [`EmbreeBackend::new`] creates a device (configured from [`BackendConfig`]), checks that the
+//! loaded library is Embree 4 no older than the headers, shares the mesh's vertex and index
+//! buffers with one triangle geometry and commits the scene, timing the build. Scalar queries
+//! use `rtcOccluded1`/`rtcIntersect1`; batches are traced in the widest packets the device
+//! supports natively (16 on AVX-512, else 8 or 4), with default (incoherent) query flags.
+//!
+//! Build choices (medium quality, no `RTC_SCENE_FLAG_ROBUST`) come from the ignored test
+//! `measure::build_quality_and_robust_flag`; the numbers are in `BuildOptions`' docs.
+//!
+//! Unsafe code is confined to this folder (and `embree-sys`); every block says why it is sound.
 
-/// Sets FTZ/DAZ on the calling thread (being written).
-pub fn set_flush_denormals() {}
+mod device;
+#[cfg(test)]
+mod measure;
+mod packet;
+mod scene;
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use embree_sys as sys;
+
+use self::device::Device;
+use self::packet::PacketWidth;
+use self::scene::{BuildOptions, CommittedScene, Scene};
+use crate::backend::{BackendConfig, BackendInfo, Hit, RayBackend};
+use crate::error::Result;
+use crate::geom::Ray;
+use crate::scene::TriangleMesh;
+
+/// Sets flush-to-zero and denormals-are-zero in the calling thread's MXCSR, as Embree asks of
+/// every thread that traces rays (a no-op off x86).
+pub fn set_flush_denormals() {
+    // SAFETY: the shim only sets two bits of the calling thread's MXCSR.
+    unsafe { sys::embree_sys_set_flush_denormals() }
+}
+
+/// Ray casting with Intel Embree 4 over one triangle mesh.
+///
+/// ```
+/// use std::sync::Arc;
+///
+/// use glam::Vec3;
+/// use obscurance::backend::embree::EmbreeBackend;
+/// use obscurance::backend::{BackendConfig, RayBackend};
+/// use obscurance::geom::Ray;
+/// use obscurance::scene::TriangleMesh;
+///
+/// let corners = vec![Vec3::new(0.0, 0.0, 1.0), Vec3::new(1.0, 0.0, 1.0), Vec3::new(0.0, 1.0, 1.0)];
+/// let mesh = Arc::new(TriangleMesh::new(corners, vec![[0, 1, 2]], None));
+/// let backend = EmbreeBackend::new(mesh, &BackendConfig::default())?;
+/// let ray = Ray::new(Vec3::new(0.25, 0.25, 0.0), Vec3::Z, f32::INFINITY);
+/// assert_eq!(backend.nearest_hit(&ray).map(|hit| hit.t), Some(1.0));
+/// assert!(!backend.occluded(&Ray { t_max: 0.5, ..ray }));
+/// # Ok::<(), obscurance::Error>(())
+/// ```
+pub struct EmbreeBackend {
+    scene: CommittedScene,
+    width: PacketWidth,
+    info: BackendInfo,
+}
+
+impl EmbreeBackend {
+    /// Builds the Embree scene over `mesh` with the default build options.
+    pub fn new(mesh: Arc<TriangleMesh>, config: &BackendConfig) -> Result<Self> {
+        Self::with_options(mesh, config, BuildOptions::default())
+    }
+
+    /// Builds the Embree scene over `mesh` with explicit build options.
+    pub(crate) fn with_options(
+        mesh: Arc<TriangleMesh>,
+        config: &BackendConfig,
+        options: BuildOptions,
+    ) -> Result<Self> {
+        let device = Device::new(config)?;
+        let width = PacketWidth::native(&device);
+        let version = device.version();
+        let bytes_before = device.bytes_held();
+        let start = Instant::now();
+        let scene = Scene::new(device, mesh, options)?.commit()?;
+        let build_secs = start.elapsed().as_secs_f64();
+        let bytes = scene.device().bytes_held() - bytes_before;
+        let info = BackendInfo {
+            name: "embree",
+            version: Some(version),
+            isa: Some(isa_description(width)),
+            build_secs,
+            memory_bytes: usize::try_from(bytes).ok(),
+        };
+        Ok(EmbreeBackend { scene, width, info })
+    }
+}
+
+impl RayBackend for EmbreeBackend {
+    const PACKET_WIDTH: usize = 16;
+
+    fn name(&self) -> &'static str {
+        "embree"
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        self.scene.occluded1(ray)
+    }
+
+    fn nearest_hit(&self, ray: &Ray) -> Option<Hit> {
+        self.scene.intersect1(ray)
+    }
+
+    fn occluded_batch(&self, rays: &[Ray], out: &mut [bool]) {
+        packet::occluded_batch(&self.scene, self.width, rays, out);
+    }
+
+    fn nearest_distance_batch(&self, rays: &[Ray], out: &mut [f32]) {
+        packet::nearest_distance_batch(&self.scene, self.width, rays, out);
+    }
+
+    fn info(&self) -> BackendInfo {
+        self.info.clone()
+    }
+}
+
+/// What `info` says about the instruction set. Embree reports no ISA string, only which packet
+/// widths it traces natively; the CPU's features tell AVX from AVX2 and SSE2 from SSE4.2.
+fn isa_description(width: PacketWidth) -> String {
+    #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+    let (avx2, sse42) = (
+        std::is_x86_feature_detected!("avx2"),
+        std::is_x86_feature_detected!("sse4.2"),
+    );
+    #[cfg(not(any(target_arch = "x86", target_arch = "x86_64")))]
+    let (avx2, sse42) = (false, false);
+    match width {
+        PacketWidth::W16 => "AVX-512 (native 16-wide packets)",
+        PacketWidth::W8 if avx2 => "AVX2 (native 8-wide packets)",
+        PacketWidth::W8 => "AVX (native 8-wide packets)",
+        PacketWidth::W4 if sse42 => "SSE4.2 (native 4-wide packets)",
+        PacketWidth::W4 => "SSE (native 4-wide packets)",
+        PacketWidth::Scalar => "scalar (no native packets)",
+    }
+    .to_owned()
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+
+    /// A tiny deterministic generator for test rays.
+    pub(super) struct Lcg(u64);
+
+    impl Lcg {
+        pub(super) fn new(seed: u64) -> Self {
+            Lcg(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+        }
+
+        /// A float in [0, 1).
+        pub(super) fn next(&mut self) -> f32 {
+            self.0 = self
+                .0
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (self.0 >> 40) as f32 / (1u64 << 24) as f32
+        }
+
+        /// A float in [lo, hi).
+        pub(super) fn range(&mut self, lo: f32, hi: f32) -> f32 {
+            lo + (hi - lo) * self.next()
+        }
+
+        /// A unit vector, roughly uniform on the sphere.
+        pub(super) fn direction(&mut self) -> Vec3 {
+            let z = self.range(-1.0, 1.0);
+            let phi = self.range(0.0, std::f32::consts::TAU);
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            Vec3::new(r * phi.cos(), r * phi.sin(), z)
+        }
+    }
+
+    /// Triangle 0: (0,0,1), (1,0,1), (0,1,1). Triangle 1: the square [-2,2]² at z = 2, halved.
+    fn two_layers() -> Arc<TriangleMesh> {
+        let p = vec![
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(1.0, 0.0, 1.0),
+            Vec3::new(0.0, 1.0, 1.0),
+            Vec3::new(-2.0, -2.0, 2.0),
+            Vec3::new(2.0, -2.0, 2.0),
+            Vec3::new(2.0, 2.0, 2.0),
+            Vec3::new(-2.0, 2.0, 2.0),
+        ];
+        Arc::new(TriangleMesh::new(
+            p,
+            vec![[0, 1, 2], [3, 4, 5], [3, 5, 6]],
+            None,
+        ))
+    }
+
+    /// `n` random triangles in the unit cube around the origin.
+    pub(super) fn random_soup(n: usize, seed: u64) -> Arc<TriangleMesh> {
+        let mut rng = Lcg::new(seed);
+        let mut p = Vec::with_capacity(3 * n);
+        for _ in 0..n {
+            let c = Vec3::new(
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+            );
+            for _ in 0..3 {
+                p.push(c + 0.3 * Vec3::new(rng.next(), rng.next(), rng.next()));
+            }
+        }
+        let tris = (0..n as u32)
+            .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
+            .collect();
+        Arc::new(TriangleMesh::new(p, tris, None))
+    }
+
+    fn backend(mesh: Arc<TriangleMesh>) -> EmbreeBackend {
+        EmbreeBackend::new(mesh, &BackendConfig { threads: Some(2) }).expect("embree backend")
+    }
+
+    fn up(x: f32, y: f32, t_min: f32, t_max: f32) -> Ray {
+        Ray {
+            origin: Vec3::new(x, y, 0.0),
+            dir: Vec3::Z,
+            t_min,
+            t_max,
+        }
+    }
+
+    #[test]
+    fn backend_is_send_and_sync() {
+        fn check<T: Send + Sync>() {}
+        check::<EmbreeBackend>();
+    }
+
+    #[test]
+    fn ray_up_hits_the_triangle_with_embree_barycentrics() {
+        let b = backend(two_layers());
+        let hit = b
+            .nearest_hit(&up(0.2, 0.3, 0.0, f32::INFINITY))
+            .expect("hit");
+        assert_eq!(hit.t, 1.0);
+        assert_eq!(hit.prim_id, 0);
+        // Embree's u weights corner 1 and v corner 2, as Hit's b1 and b2 do.
+        assert!((hit.b1 - 0.2).abs() < 1e-6, "b1 = {}", hit.b1);
+        assert!((hit.b2 - 0.3).abs() < 1e-6, "b2 = {}", hit.b2);
+        assert!(b.occluded(&up(0.2, 0.3, 0.0, f32::INFINITY)));
+        let far = b
+            .nearest_hit(&up(1.5, -1.5, 0.0, f32::INFINITY))
+            .expect("upper layer");
+        assert_eq!(far.t, 2.0);
+        assert_eq!(far.prim_id, 1);
+    }
+
+    #[test]
+    fn misses_are_none_and_infinite() {
+        let b = backend(two_layers());
+        let down = Ray {
+            dir: -Vec3::Z,
+            ..up(0.2, 0.3, 0.0, f32::INFINITY)
+        };
+        assert_eq!(b.nearest_hit(&down), None);
+        assert!(!b.occluded(&down));
+        let mut d = [0.0; 1];
+        b.nearest_distance_batch(&[down], &mut d);
+        assert_eq!(d[0], f32::INFINITY);
+    }
+
+    #[test]
+    fn t_max_short_of_the_hit_misses() {
+        let b = backend(two_layers());
+        let short = up(0.2, 0.3, 0.0, 0.5);
+        assert_eq!(b.nearest_hit(&short), None);
+        assert!(!b.occluded(&short));
+        let (mut d, mut o) = ([0.0; 1], [true; 1]);
+        b.nearest_distance_batch(&[short], &mut d);
+        b.occluded_batch(&[short], &mut o);
+        assert_eq!((d[0], o[0]), (f32::INFINITY, false));
+    }
+
+    #[test]
+    fn t_min_skips_nearer_hits() {
+        let b = backend(two_layers());
+        let past_first = up(0.2, 0.3, 1.5, f32::INFINITY);
+        assert_eq!(
+            b.nearest_hit(&past_first).map(|h| (h.t, h.prim_id)),
+            Some((2.0, 2))
+        );
+        let between = up(0.2, 0.3, 1.5, 1.9);
+        assert!(!b.occluded(&between));
+        assert_eq!(b.nearest_hit(&between), None);
+    }
+
+    fn random_rays(n: usize, seed: u64) -> Vec<Ray> {
+        let mut rng = Lcg::new(seed);
+        (0..n)
+            .map(|i| {
+                let origin = Vec3::new(
+                    rng.range(-1.5, 1.5),
+                    rng.range(-1.5, 1.5),
+                    rng.range(-1.5, 1.5),
+                );
+                let t_max = if i % 3 == 0 {
+                    f32::INFINITY
+                } else {
+                    rng.range(0.0, 2.0)
+                };
+                Ray {
+                    origin,
+                    dir: rng.direction(),
+                    t_min: if i % 5 == 0 { rng.range(0.0, 0.5) } else { 0.0 },
+                    t_max,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn batches_equal_scalar_results_exactly_at_every_width() {
+        let b = backend(random_soup(200, 7));
+        let rays = random_rays(37, 11);
+        let scalar_occ: Vec<bool> = rays.iter().map(|r| b.occluded(r)).collect();
+        let scalar_d: Vec<f32> = rays
+            .iter()
+            .map(|r| b.nearest_hit(r).map_or(f32::INFINITY, |h| h.t))
+            .collect();
+        assert!(scalar_occ.iter().any(|&o| o) && scalar_occ.iter().any(|&o| !o));
+        let (mut occ, mut d) = (vec![false; rays.len()], vec![0.0; rays.len()]);
+        b.occluded_batch(&rays, &mut occ);
+        b.nearest_distance_batch(&rays, &mut d);
+        assert_eq!(occ, scalar_occ);
+        assert_eq!(d, scalar_d);
+        for width in [
+            PacketWidth::W16,
+            PacketWidth::W8,
+            PacketWidth::W4,
+            PacketWidth::Scalar,
+        ] {
+            packet::occluded_batch(&b.scene, width, &rays, &mut occ);
+            packet::nearest_distance_batch(&b.scene, width, &rays, &mut d);
+            assert_eq!(occ, scalar_occ, "occlusion at {width:?}");
+            assert_eq!(d, scalar_d, "distances at {width:?}");
+        }
+        for (dist, occluded) in d.iter().zip(&occ) {
+            assert_eq!(dist.is_finite(), *occluded);
+        }
+    }
+
+    #[test]
+    fn concurrent_tracing_matches_serial() {
+        let b = backend(random_soup(500, 5));
+        let rays = random_rays(4096, 13);
+        let mut want = vec![0.0; rays.len()];
+        b.nearest_distance_batch(&rays, &mut want);
+        let mut got = vec![0.0; rays.len()];
+        std::thread::scope(|s| {
+            for (rays, got) in rays.chunks(1000).zip(got.chunks_mut(1000)) {
+                let b = &b;
+                s.spawn(move || {
+                    set_flush_denormals();
+                    b.nearest_distance_batch(rays, got);
+                });
+            }
+        });
+        assert_eq!(got, want);
+    }
+
+    #[test]
+    fn info_reports_version_isa_and_memory() {
+        let b = backend(random_soup(100, 3));
+        let info = b.info();
+        assert_eq!(info.name, "embree");
+        assert_eq!(b.name(), "embree");
+        assert!(
+            info.version.as_deref().is_some_and(|v| v.starts_with("4.")),
+            "{info:?}"
+        );
+        assert!(info.isa.is_some());
+        assert!(info.build_secs >= 0.0);
+        assert!(info.memory_bytes.is_some_and(|m| m > 0), "{info:?}");
+    }
+}
