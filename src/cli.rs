@@ -213,7 +213,10 @@ impl BackendArgs {
 
 impl SamplingArgs {
     fn sampler(&self) -> Result<SamplerConfig> {
-        let count = self.samples.for_sampler(self.sampler).map_err(anyhow::Error::msg)?;
+        let count = self
+            .samples
+            .for_sampler(self.sampler)
+            .map_err(anyhow::Error::msg)?;
         Ok(SamplerConfig {
             kind: self.sampler,
             count,
@@ -267,13 +270,19 @@ fn check_size(flag: &str, v: u32) -> Result<u32> {
 
 fn run_render(args: &RenderArgs) -> Result<()> {
     if args.out.extension().and_then(|e| e.to_str()) != Some("exr") {
-        bail!("--out {}: the output must be a .exr file", args.out.display());
+        bail!(
+            "--out {}: the output must be a .exr file",
+            args.out.display()
+        );
     }
     let sampler = args.sampling.sampler()?;
     let pool = args.backend.pool()?;
     let scene = Scene::load(&args.scene)?;
     let estimator = args.sampling.estimator(&scene)?;
-    let size = scene.defaults.image.map_or(DEFAULT_SIZE, |s| (s.width, s.height));
+    let size = scene
+        .defaults
+        .image
+        .map_or(DEFAULT_SIZE, |s| (s.width, s.height));
     let width = check_size("width", args.width.unwrap_or(size.0))?;
     let height = check_size("height", args.height.unwrap_or(size.1))?;
     let default = scene.default_camera();
@@ -286,13 +295,18 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     let camera = Camera::new(&spec, width, height)?;
     let mesh = scene.mesh.clone();
     let (film, info, trace_secs) = pool.install(|| -> Result<_> {
-        with_backend!(args.backend.kind(), mesh.clone(), &args.backend.config(), |b| {
-            let start = Instant::now();
-            let film = with_sampler!(sampler, |s| render(
-                &b, &mesh, &s, estimator, &camera, width, height
-            ));
-            Ok((film, b.info(), start.elapsed().as_secs_f64()))
-        })
+        with_backend!(
+            args.backend.kind(),
+            mesh.clone(),
+            &args.backend.config(),
+            |b| {
+                let start = Instant::now();
+                let film = with_sampler!(sampler, |s| render(
+                    &b, &mesh, &s, estimator, &camera, width, height
+                ));
+                Ok((film, b.info(), start.elapsed().as_secs_f64()))
+            }
+        )
     })?;
     let mut prov = provenance(&args.scene, &sampler, &estimator, &info);
     prov.push(("width".to_owned(), width.to_string()));
@@ -313,7 +327,11 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     eprintln!(
         "wrote {}{}: {width}x{height}, {} {} (seed {}), rho {}, dmax {}, {}; build {:.3} s, trace {:.3} s, {:.1} Mrays/s",
         args.out.display(),
-        if args.no_preview { String::new() } else { format!(" and {}", png_path.display()) },
+        if args.no_preview {
+            String::new()
+        } else {
+            format!(" and {}", png_path.display())
+        },
         sampler.kind,
         sampler.count,
         sampler.seed,
@@ -345,13 +363,18 @@ fn run_points(args: &PointsArgs) -> Result<()> {
         .collect();
     let mesh = scene.mesh.clone();
     let (values, info, trace_secs) = pool.install(|| -> Result<_> {
-        with_backend!(args.backend.kind(), mesh.clone(), &args.backend.config(), |b| {
-            let start = Instant::now();
-            let values = with_sampler!(sampler, |s| obscurance::points::estimate_points(
-                &b, &mesh, &s, estimator, &points
-            ));
-            Ok((values, b.info(), start.elapsed().as_secs_f64()))
-        })
+        with_backend!(
+            args.backend.kind(),
+            mesh.clone(),
+            &args.backend.config(),
+            |b| {
+                let start = Instant::now();
+                let values = with_sampler!(sampler, |s| obscurance::points::estimate_points(
+                    &b, &mesh, &s, estimator, &points
+                ));
+                Ok((values, b.info(), start.elapsed().as_secs_f64()))
+            }
+        )
     })?;
     output::write_points(&args.output, &rows, &values)?;
     let prov = provenance(&args.scene, &sampler, &estimator, &info);
@@ -387,9 +410,12 @@ fn run_info(args: &InfoArgs) -> Result<()> {
     let scene = Scene::load(&args.scene)?;
     let mesh = scene.mesh.clone();
     let backend = pool.install(|| -> Result<_> {
-        with_backend!(args.backend.kind(), mesh.clone(), &args.backend.config(), |b| Ok(
-            b.info()
-        ))
+        with_backend!(
+            args.backend.kind(),
+            mesh.clone(),
+            &args.backend.config(),
+            |b| Ok(b.info())
+        )
     })?;
     let b = mesh.bounds();
     let info = SceneInfo {
@@ -419,10 +445,24 @@ fn run_info(args: &InfoArgs) -> Result<()> {
     println!("triangles           {}", info.triangles);
     println!("skipped degenerate  {}", info.skipped_degenerate);
     println!("vertices            {}", info.vertices);
-    println!("vertex normals      {}", if info.vertex_normals { "from the OBJ" } else { "flat" });
-    println!("bounds              {} .. {}", v(info.bounds_min), v(info.bounds_max));
+    println!(
+        "vertex normals      {}",
+        if info.vertex_normals {
+            "from the OBJ"
+        } else {
+            "flat"
+        }
+    );
+    println!(
+        "bounds              {} .. {}",
+        v(info.bounds_min),
+        v(info.bounds_max)
+    );
     println!("diagonal            {}", info.diagonal);
-    println!("default dmax        {} ({})", info.default_dmax, info.dmax_source);
+    println!(
+        "default dmax        {} ({})",
+        info.default_dmax, info.dmax_source
+    );
     println!("backend             {}", info.backend.name);
     if let Some(version) = &info.backend.version {
         println!("version             {version}");
@@ -432,8 +472,14 @@ fn run_info(args: &InfoArgs) -> Result<()> {
     }
     println!("bvh build           {:.4} s", info.backend.build_secs);
     if let Some(bytes) = info.backend.memory_bytes {
-        println!("bvh memory          {:.1} MiB", bytes as f64 / (1 << 20) as f64);
+        println!(
+            "bvh memory          {:.1} MiB",
+            bytes as f64 / (1 << 20) as f64
+        );
     }
-    println!("mesh memory         {:.1} MiB", info.mesh_bytes as f64 / (1 << 20) as f64);
+    println!(
+        "mesh memory         {:.1} MiB",
+        info.mesh_bytes as f64 / (1 << 20) as f64
+    );
     Ok(())
 }

@@ -132,8 +132,12 @@ mod tests {
     fn frame_is_orthonormal_for_many_normals() {
         for k in 0..1000 {
             let t = k as f32 * 0.7;
-            let n = Vec3::new(t.sin() * (t * 0.3).cos(), (t * 1.3).cos(), (t * 0.37).sin() - 0.5)
-                .normalize();
+            let n = Vec3::new(
+                t.sin() * (t * 0.3).cos(),
+                (t * 1.3).cos(),
+                (t * 0.37).sin() - 0.5,
+            )
+            .normalize();
             let f = Frame::from_normal(n);
             for (a, b) in [(f.x, f.y), (f.x, f.z), (f.y, f.z)] {
                 assert!(a.dot(b).abs() < 1e-5, "not orthogonal for {n}");

@@ -99,7 +99,12 @@ fn plane_quadrature(rho: Rho, h: f64, dmax: f64) -> f64 {
         s * step / 3.0
     };
     let a = (h / dmax).min(1.0);
-    simpson(0.0, a) + if a < 1.0 { simpson(a * (1.0 + 1e-6), 1.0) } else { 0.0 }
+    simpson(0.0, a)
+        + if a < 1.0 {
+            simpson(a * (1.0 + 1e-6), 1.0)
+        } else {
+            0.0
+        }
 }
 
 /// Mean and standard error of the estimate at `point` over `runs` seeds.
@@ -142,7 +147,10 @@ fn closed_forms_match_quadrature() {
         for (h, dmax) in [(0.3, 1.0), (0.05, 1.0), (0.9, 1.0), (1.0, 0.7)] {
             let exact = plane_exact(rho, h, dmax);
             let quad = plane_quadrature(rho, h, dmax);
-            assert!((exact - quad).abs() < 2e-6, "{rho} h={h}: {exact} vs {quad}");
+            assert!(
+                (exact - quad).abs() < 2e-6,
+                "{rho} h={h}: {exact} vs {quad}"
+            );
         }
     }
 }
@@ -171,8 +179,16 @@ fn point_facing_a_plane_every_rho_sampler_and_backend() {
             let config = EstimatorConfig::new(rho, dmax).expect("config");
             for kind in SamplerKind::ALL {
                 let count = SampleCount::grid(4, 4);
-                let (mean, se) =
-                    estimate_over_seeds(&b, &mesh_copy, kind, count, CpMode::Point, config, point, 400);
+                let (mean, se) = estimate_over_seeds(
+                    &b,
+                    &mesh_copy,
+                    kind,
+                    count,
+                    CpMode::Point,
+                    config,
+                    point,
+                    400,
+                );
                 assert!(
                     (mean - exact).abs() <= 4.0 * se + 1e-5,
                     "{} {rho} {kind}: {mean} ± {se}, exact {exact}",

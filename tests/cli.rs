@@ -6,7 +6,9 @@ use std::process::{Command, Output};
 const BIN: &str = env!("CARGO_BIN_EXE_obscurance");
 
 fn scene(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
 }
 
 fn run(args: &[&str]) -> Output {
@@ -64,7 +66,10 @@ fn render_writes_an_exr_and_a_preview_for_every_sampler() {
         assert!(y.iter().all(|&y| (0.0..=1.0).contains(&y)), "{sampler}");
         let mean = y.iter().sum::<f32>() / y.len() as f32;
         let min = y.iter().copied().fold(1.0, f32::min);
-        assert!(mean > 0.5 && mean < 0.99 && min < 0.8, "{sampler}: mean {mean}, min {min}");
+        assert!(
+            mean > 0.5 && mean < 0.99 && min < 0.8,
+            "{sampler}: mean {mean}, min {min}"
+        );
         let png = std::fs::read(out.with_extension("png")).expect("preview");
         assert_eq!(&png[1..4], b"PNG");
     }
@@ -269,18 +274,47 @@ fn bad_input_fails_with_one_clear_line_and_no_output() {
     };
     let cases: Vec<(Vec<String>, i32, &str)> = vec![
         (
-            vec!["render".into(), d.join("missing.obj").display().to_string(), "--out".into(), out.into()],
+            vec![
+                "render".into(),
+                d.join("missing.obj").display().to_string(),
+                "--out".into(),
+                out.into(),
+            ],
             1,
             "missing.obj: No such file",
         ),
-        (vec!["info".into(), malformed.clone()], 1, "malformed.obj:3: malformed OBJ"),
-        (vec!["info".into(), empty.clone()], 1, "empty.obj: no usable triangles"),
-        (vec!["info".into(), nan.clone()], 1, "nan.obj:3: vertex coordinate is not a finite number"),
-        (vec!["info".into(), flat.clone()], 1, "no usable triangles (1 degenerate skipped)"),
+        (
+            vec!["info".into(), malformed.clone()],
+            1,
+            "malformed.obj:3: malformed OBJ",
+        ),
+        (
+            vec!["info".into(), empty.clone()],
+            1,
+            "empty.obj: no usable triangles",
+        ),
+        (
+            vec!["info".into(), nan.clone()],
+            1,
+            "nan.obj:3: vertex coordinate is not a finite number",
+        ),
+        (
+            vec!["info".into(), flat.clone()],
+            1,
+            "no usable triangles (1 degenerate skipped)",
+        ),
         (render(&["--samples", "0"]), 2, "must be at least 1"),
         (render(&["--samples", "5000x5000"]), 2, "the most allowed"),
-        (render(&["--sampler", "systematic", "--samples", "12"]), 1, "not a perfect square"),
-        (render(&["--dmax", "0"]), 1, "--dmax 0: must be finite and greater than 0"),
+        (
+            render(&["--sampler", "systematic", "--samples", "12"]),
+            1,
+            "not a perfect square",
+        ),
+        (
+            render(&["--dmax", "0"]),
+            1,
+            "--dmax 0: must be finite and greater than 0",
+        ),
         (render(&["--dmax", "-1"]), 1, "--dmax -1"),
         (render(&["--dmax", "nan"]), 1, "--dmax NaN"),
         (render(&["--dmax", "inf"]), 1, "--dmax inf"),
@@ -289,19 +323,46 @@ fn bad_input_fails_with_one_clear_line_and_no_output() {
         (render(&["--threads", "0"]), 1, "--threads 0"),
         (render(&["--height", "0"]), 1, "--height 0"),
         (render(&["--width", "40000"]), 1, "--width 40000"),
-        (render(&["--eye", "0.5,0.3,0.2", "--look-at", "0.5,0.3,0.2"]), 1, "must differ"),
         (
-            vec!["render".into(), box_obj.into(), "--out".into(), d.join("no/dir/x.exr").display().to_string(), "--width".into(), "8".into(), "--height".into(), "8".into()],
+            render(&["--eye", "0.5,0.3,0.2", "--look-at", "0.5,0.3,0.2"]),
+            1,
+            "must differ",
+        ),
+        (
+            vec![
+                "render".into(),
+                box_obj.into(),
+                "--out".into(),
+                d.join("no/dir/x.exr").display().to_string(),
+                "--width".into(),
+                "8".into(),
+                "--height".into(),
+                "8".into(),
+            ],
             1,
             "x.exr: No such file",
         ),
         (
-            vec!["points".into(), box_obj.into(), "--input".into(), points.clone(), "--output".into(), d.join("o.csv").display().to_string()],
+            vec![
+                "points".into(),
+                box_obj.into(),
+                "--input".into(),
+                points.clone(),
+                "--output".into(),
+                d.join("o.csv").display().to_string(),
+            ],
             1,
             "points.csv:2: expected 6 fields",
         ),
         (
-            vec!["points".into(), box_obj.into(), "--input".into(), zero.clone(), "--output".into(), d.join("o.csv").display().to_string()],
+            vec![
+                "points".into(),
+                box_obj.into(),
+                "--input".into(),
+                zero.clone(),
+                "--output".into(),
+                d.join("o.csv").display().to_string(),
+            ],
             1,
             "zero.csv:3: the normal is zero",
         ),

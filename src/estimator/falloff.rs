@@ -88,7 +88,13 @@ mod tests {
 
     #[test]
     fn every_rho_is_one_at_and_beyond_dmax_and_monotone() {
-        for rho in [Rho::Step, Rho::Linear, Rho::Sqrt, Rho::Exp { k: 3.0 }, Rho::Exp { k: 0.01 }] {
+        for rho in [
+            Rho::Step,
+            Rho::Linear,
+            Rho::Sqrt,
+            Rho::Exp { k: 3.0 },
+            Rho::Exp { k: 0.01 },
+        ] {
             assert_eq!(rho.eval(2.0, 2.0), 1.0);
             assert_eq!(rho.eval(f32::INFINITY, 2.0), 1.0);
             assert_eq!(rho.eval(0.0, 2.0), 0.0);
@@ -98,7 +104,10 @@ mod tests {
                 assert!((0.0..=1.0).contains(&v) && v >= last, "{rho} at {k}");
                 last = v;
             }
-            assert!(rho.eval(1.999_999, 2.0) > 0.999 || rho == Rho::Step, "{rho}");
+            assert!(
+                rho.eval(1.999_999, 2.0) > 0.999 || rho == Rho::Step,
+                "{rho}"
+            );
         }
     }
 

@@ -51,7 +51,12 @@ pub fn read_points(path: &Path) -> Result<Vec<PointRow>> {
         for (k, (value, field)) in values.iter().zip(&fields).enumerate() {
             match value {
                 Some(x) if x.is_finite() => v[k] = *x,
-                _ => return Err(err(format!("field {} `{field}` is not a finite number", k + 1))),
+                _ => {
+                    return Err(err(format!(
+                        "field {} `{field}` is not a finite number",
+                        k + 1
+                    )));
+                }
             }
         }
         let n = Vec3::new(v[3], v[4], v[5]);

@@ -32,7 +32,10 @@ pub fn write_exr(path: &Path, film: &Film, provenance: &Provenance) -> Result<Pe
             (film.a[i], film.y[i])
         });
     let mut attributes = LayerAttributes::named("obscurance");
-    attributes.software_name = Some(Text::from(concat!("obscurance ", env!("CARGO_PKG_VERSION"))));
+    attributes.software_name = Some(Text::from(concat!(
+        "obscurance ",
+        env!("CARGO_PKG_VERSION")
+    )));
     // One attribute, not one per key: exr keeps custom attributes in a HashMap, whose order
     // (and so the file's bytes) would change from run to run.
     let text: Vec<String> = provenance.iter().map(|(k, v)| format!("{k}={v}")).collect();

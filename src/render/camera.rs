@@ -78,7 +78,10 @@ mod tests {
         // Top-left pixel centre at half the half-extent: tan 45° · 0.5.
         assert!((r.dir.y / -r.dir.z - 0.5).abs() < 1e-6);
         assert!((r.dir.x / -r.dir.z + 0.5).abs() < 1e-6);
-        let bad = CameraSpec { up: Vec3::Z, ..spec };
+        let bad = CameraSpec {
+            up: Vec3::Z,
+            ..spec
+        };
         assert!(Camera::new(&bad, 2, 2).is_err());
     }
 }

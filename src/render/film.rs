@@ -37,7 +37,9 @@ impl Film {
             .iter()
             .zip(&self.a)
             .filter(|(_, a)| **a > 0.0)
-            .fold((0.0f64, 0usize), |(s, n), (y, _)| (s + f64::from(*y), n + 1));
+            .fold((0.0f64, 0usize), |(s, n), (y, _)| {
+                (s + f64::from(*y), n + 1)
+            });
         (n > 0).then(|| sum / n as f64)
     }
 }

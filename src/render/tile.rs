@@ -61,7 +61,9 @@ pub fn render<B: RayBackend, S: HemisphereSampler + Sync>(
                 )
             },
             |(estimator, points, values), tile| {
-                render_tile(backend, mesh, camera, width, *tile, estimator, points, values)
+                render_tile(
+                    backend, mesh, camera, width, *tile, estimator, points, values,
+                )
             },
         )
         .collect();

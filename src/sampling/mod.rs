@@ -181,9 +181,9 @@ impl FromStr for SampleCount {
 
     fn from_str(s: &str) -> Result<Self, String> {
         let parse = |t: &str| -> Result<u32, String> {
-            t.trim()
-                .parse::<u32>()
-                .map_err(|_| format!("invalid sample count `{s}` (expected N or N1xN2, e.g. 16 or 4x4)"))
+            t.trim().parse::<u32>().map_err(|_| {
+                format!("invalid sample count `{s}` (expected N or N1xN2, e.g. 16 or 4x4)")
+            })
         };
         let count = match s.split_once(['x', 'X']) {
             Some((a, b)) => SampleCount::grid(parse(a)?, parse(b)?),
@@ -268,7 +268,10 @@ pub fn hash_to_unit(h: u64) -> f32 {
 #[inline]
 pub fn hash_to_unit2(h: u64) -> Vec2 {
     let scale = 1.0 / (1u64 << 24) as f32;
-    Vec2::new((h >> 40) as f32 * scale, ((h >> 8) & 0xff_ffff) as f32 * scale)
+    Vec2::new(
+        (h >> 40) as f32 * scale,
+        ((h >> 8) & 0xff_ffff) as f32 * scale,
+    )
 }
 
 /// Murmur3's 64-bit finaliser: every input bit affects every output bit.

@@ -8,7 +8,10 @@ use super::*;
 
 const SEED: u64 = 7;
 
-fn each_sampler(count: SampleCount, mut f: impl FnMut(SamplerKind, &mut dyn FnMut(PointId, u32) -> Vec2)) {
+fn each_sampler(
+    count: SampleCount,
+    mut f: impl FnMut(SamplerKind, &mut dyn FnMut(PointId, u32) -> Vec2),
+) {
     for kind in SamplerKind::ALL {
         let config = SamplerConfig {
             kind,
@@ -32,7 +35,10 @@ fn values_lie_in_the_unit_square() {
         for point in 0..200 {
             for k in 0..35 {
                 let u = sample(point, k);
-                assert!(u.x >= 0.0 && u.x < 1.0 && u.y >= 0.0 && u.y < 1.0, "{kind}: {u}");
+                assert!(
+                    u.x >= 0.0 && u.x < 1.0 && u.y >= 0.0 && u.y < 1.0,
+                    "{kind}: {u}"
+                );
             }
         }
     });
@@ -47,7 +53,11 @@ fn revisits_in_reverse_order_reproduce_values() {
             .collect();
         for p in (0..50u64).rev() {
             for k in (0..16).rev() {
-                assert_eq!(sample(p, k), forward[p as usize * 16 + k as usize], "{kind}");
+                assert_eq!(
+                    sample(p, k),
+                    forward[p as usize * 16 + k as usize],
+                    "{kind}"
+                );
             }
         }
     });
@@ -199,7 +209,10 @@ fn halton_points_are_rotated_radical_inverses() {
 
 #[test]
 fn sample_counts_parse_and_check_grids() {
-    assert_eq!("4x4".parse::<SampleCount>().unwrap(), SampleCount::grid(4, 4));
+    assert_eq!(
+        "4x4".parse::<SampleCount>().unwrap(),
+        SampleCount::grid(4, 4)
+    );
     let sixteen: SampleCount = "16".parse().unwrap();
     assert_eq!(sixteen.total(), 16);
     assert_eq!(

@@ -69,9 +69,15 @@ mod tests {
     fn inverses_round_trip() {
         for u in grid(64) {
             let back = invert_cosine_hemisphere(sample_cosine_hemisphere(u));
-            assert!((back - u).abs().max_element() < 2e-4, "cosine {u} -> {back}");
+            assert!(
+                (back - u).abs().max_element() < 2e-4,
+                "cosine {u} -> {back}"
+            );
             let back = invert_uniform_hemisphere(sample_uniform_hemisphere(u));
-            assert!((back - u).abs().max_element() < 2e-4, "uniform {u} -> {back}");
+            assert!(
+                (back - u).abs().max_element() < 2e-4,
+                "uniform {u} -> {back}"
+            );
         }
     }
 

@@ -94,7 +94,11 @@ impl TriangleMesh {
     /// Vertex `i`.
     pub fn vertex(&self, i: u32) -> Vec3 {
         let k = 3 * i as usize;
-        Vec3::new(self.positions[k], self.positions[k + 1], self.positions[k + 2])
+        Vec3::new(
+            self.positions[k],
+            self.positions[k + 1],
+            self.positions[k + 2],
+        )
     }
 
     /// The triangles' vertex indices.

@@ -34,9 +34,17 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
         let m = &model.mesh;
         let base = positions.len() as u32;
         let count = m.positions.len() / 3;
-        positions.extend(m.positions.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+        positions.extend(
+            m.positions
+                .chunks_exact(3)
+                .map(|c| Vec3::new(c[0], c[1], c[2])),
+        );
         if m.normals.len() == m.positions.len() {
-            normals.extend(m.normals.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+            normals.extend(
+                m.normals
+                    .chunks_exact(3)
+                    .map(|c| Vec3::new(c[0], c[1], c[2])),
+            );
         } else {
             all_have_normals = false;
             normals.extend(std::iter::repeat_n(Vec3::ZERO, count));
@@ -162,10 +170,9 @@ mod tests {
 
     #[test]
     fn quads_are_triangulated_and_normals_kept() {
-        let mesh = load_text(
-            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1 4//1\n",
-        )
-        .expect("loads");
+        let mesh =
+            load_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1 4//1\n")
+                .expect("loads");
         assert_eq!(mesh.num_triangles(), 2);
         assert!(mesh.has_vertex_normals());
     }
@@ -173,13 +180,21 @@ mod tests {
     #[test]
     fn errors_name_the_line() {
         let err = load_text("v 0 0 0\nv 1 0 0\nv 1 x 0\nf 1 2 3\n").unwrap_err();
-        assert!(err.to_string().ends_with(":3: malformed OBJ: parse position error")
-            || err.to_string().contains(":3:"), "{err}");
+        assert!(
+            err.to_string()
+                .ends_with(":3: malformed OBJ: parse position error")
+                || err.to_string().contains(":3:"),
+            "{err}"
+        );
         let err = load_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nf 1 2 7\n").unwrap_err();
         assert!(err.to_string().contains(":4:"), "{err}");
         let err = load_text("v 0 0 0\nv 1 nan 0\nv 1 1 0\nf 1 2 3\n").unwrap_err();
         assert!(err.to_string().contains(":2: vertex coordinate"), "{err}");
         let err = load_text("v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n").unwrap_err();
-        assert!(err.to_string().contains("no usable triangles (1 degenerate skipped)"), "{err}");
+        assert!(
+            err.to_string()
+                .contains("no usable triangles (1 degenerate skipped)"),
+            "{err}"
+        );
     }
 }

@@ -120,9 +120,9 @@ impl Scene {
 fn load_sidecar(path: &Path) -> Result<SceneDefaults> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let defaults: SceneDefaults = toml::from_str(&text).map_err(|e| {
-        let line = e
-            .span()
-            .map_or(0, |s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        let line = e.span().map_or(0, |s| {
+            text[..s.start.min(text.len())].matches('\n').count() + 1
+        });
         Error::Parse {
             path: path.to_owned(),
             line,
@@ -137,11 +137,16 @@ fn load_sidecar(path: &Path) -> Result<SceneDefaults> {
     if let Some(d) = defaults.dmax
         && !(d.is_finite() && d > 0.0)
     {
-        return Err(invalid(format!("dmax = {d}: must be finite and greater than 0")));
+        return Err(invalid(format!(
+            "dmax = {d}: must be finite and greater than 0"
+        )));
     }
     if let Some(c) = defaults.camera {
         if !(c.fov > 0.0 && c.fov < 180.0) {
-            return Err(invalid(format!("camera.fov = {}: must be in (0, 180)", c.fov)));
+            return Err(invalid(format!(
+                "camera.fov = {}: must be in (0, 180)",
+                c.fov
+            )));
         }
         if !(c.eye.is_finite() && c.look_at.is_finite() && c.up.is_finite()) {
             return Err(invalid("camera: coordinates must be finite".into()));

@@ -1,0 +1,332 @@
+//! The pure-Rust backend: an obvhs 0.4 binary BVH (PLOC build, in parallel on rayon) over the
+//! backend's own copy of the triangles, stored in the BVH's primitive order so that a leaf's
+//! triangles are read contiguously.
+//!
+//! Triangles are intersected with the shared [`intersect_triangle`] against the caller's ray,
+//! so hits agree exactly with [`super::brute::BruteForceBackend`]. obvhs only prunes: its node
+//! boxes are padded by a few ulps and the distances it prunes with are widened by as much, so
+//! rounding in its slab test never culls a triangle the exact test would hit. The binary BVH is used rather
+//! than obvhs's compressed wide BVH, whose traversal drops nodes nearer than an absolute
+//! t = 1e-4 and so fails on small-scale scenes.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use glam::{Vec3, Vec3A};
+use obvhs::BvhBuildParams;
+use obvhs::bvh2::Bvh2;
+use obvhs::bvh2::builder::build_bvh2_from_tris;
+use obvhs::bvh2::node::Bvh2Node;
+use obvhs::ray::RayHit;
+use obvhs::triangle::Triangle;
+
+use super::{BackendConfig, BackendInfo, Hit, RayBackend, intersect_triangle};
+use crate::Error;
+use crate::geom::Ray;
+use crate::scene::TriangleMesh;
+
+/// The build preset, from `preset_bench` (builds on two threads, AO rays traced on one). On a
+/// 480k-triangle city of boxes, `medium_build` builds in 0.27 s and traces 0.83 M nearest-hit
+/// and 2.75 M occlusion rays/s, `slow_build` 0.69 s, 0.94 M and 3.02 M, `very_slow_build`
+/// 2.0 s, 1.19 M and 3.50 M; on a 499k-triangle bumpy sphere all three trace alike
+/// (0.41 M nearest-hit rays/s). `slow_build`'s pre-splitting of long triangles pays for its
+/// build time on scenes like the city; `very_slow_build`'s extra reinsertion pays only on long
+/// renders.
+const BUILD_PARAMS: BvhBuildParams = BvhBuildParams::slow_build();
+
+/// Relative slack (2^-20, 8 f32 ulps) by which node boxes are grown and `tmax` widened.
+const SLACK_REL: f32 = 1.0 / 1_048_576.0;
+
+/// An obvhs binary BVH with the triangles it indexes.
+#[derive(Clone)]
+pub struct ObvhsBackend {
+    bvh: Bvh2,
+    /// Triangle corners in BVH primitive order: entry `i` is mesh triangle
+    /// `bvh.primitive_indices[i]`.
+    triangles: Vec<[Vec3; 3]>,
+    build_secs: f64,
+}
+
+impl std::fmt::Debug for ObvhsBackend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ObvhsBackend")
+            .field("nodes", &self.bvh.nodes.len())
+            .field("triangles", &self.triangles.len())
+            .field("build_secs", &self.build_secs)
+            .finish()
+    }
+}
+
+impl ObvhsBackend {
+    /// Builds the BVH over `mesh`, on a pool of `config.threads` threads where given, else on
+    /// the current rayon pool.
+    pub fn new(mesh: Arc<TriangleMesh>, config: &BackendConfig) -> crate::Result<Self> {
+        Self::with_params(&mesh, config, BUILD_PARAMS)
+    }
+
+    fn with_params(
+        mesh: &TriangleMesh,
+        config: &BackendConfig,
+        params: BvhBuildParams,
+    ) -> crate::Result<Self> {
+        let start = Instant::now();
+        let tris: Vec<Triangle> = (0..mesh.num_triangles() as u32)
+            .map(|t| {
+                let [v0, v1, v2] = mesh.triangle(t).map(Vec3A::from);
+                Triangle { v0, v1, v2 }
+            })
+            .collect();
+        let build = || {
+            if tris.is_empty() {
+                return Bvh2::default();
+            }
+            build_bvh2_from_tris(&tris, params, &mut Duration::default())
+        };
+        let mut bvh = match config.threads {
+            Some(threads) => rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .map_err(|e| Error::InvalidConfig(format!("obvhs build thread pool: {e}")))?
+                .install(build),
+            None => build(),
+        };
+        bvh.nodes.iter_mut().for_each(pad_node);
+        let triangles = bvh
+            .primitive_indices
+            .iter()
+            .map(|&i| mesh.triangle(i))
+            .collect();
+        Ok(ObvhsBackend {
+            bvh,
+            triangles,
+            build_secs: start.elapsed().as_secs_f64(),
+        })
+    }
+}
+
+/// Grows a node's box by [`SLACK_REL`] of its largest coordinate magnitude on every side.
+/// The growth is monotone in the box, so parents still contain their children.
+fn pad_node(node: &mut Bvh2Node) {
+    let mut aabb = *node.aabb();
+    let pad = aabb.min.abs().max(aabb.max.abs()).max_element() * SLACK_REL;
+    aabb.min -= pad;
+    aabb.max += pad;
+    node.set_aabb(aabb);
+}
+
+/// `t` plus a few ulps of itself and `slack`: the bound handed to obvhs for pruning.
+fn widen(t: f32, slack: f32) -> f32 {
+    t + t.abs() * SLACK_REL + slack
+}
+
+/// `1 / d`, with zero and tiny components mapped to `±f32::MAX` rather than infinity (so the
+/// slab test never computes `0 * ∞`) and without obvhs's clamp of `|d| < ε` to `1 / ε`, which
+/// would shrink the slabs of nearly axis-parallel rays.
+fn safe_recip(d: f32) -> f32 {
+    let r = 1.0 / d;
+    if r.is_finite() {
+        r
+    } else {
+        f32::MAX.copysign(d)
+    }
+}
+
+/// The obvhs ray for `ray`, accepting up to a widened `t_max`, and the absolute slack for
+/// [`widen`]: a few ulps of the origin's coordinates, the scale of the rounding error in a
+/// computed distance.
+fn to_obvhs(ray: &Ray) -> (obvhs::ray::Ray, f32) {
+    let slack = ray.origin.abs().max_element() * SLACK_REL + f32::MIN_POSITIVE;
+    let dir = Vec3A::from(ray.dir);
+    let obvhs_ray = obvhs::ray::Ray {
+        origin: Vec3A::from(ray.origin),
+        direction: dir,
+        inv_direction: Vec3A::new(safe_recip(dir.x), safe_recip(dir.y), safe_recip(dir.z)),
+        tmin: ray.t_min,
+        tmax: widen(ray.t_max, slack),
+    };
+    (obvhs_ray, slack)
+}
+
+impl RayBackend for ObvhsBackend {
+    const PACKET_WIDTH: usize = 1;
+
+    fn name(&self) -> &'static str {
+        "obvhs"
+    }
+
+    fn occluded(&self, ray: &Ray) -> bool {
+        let (obvhs_ray, _) = to_obvhs(ray);
+        let miss = self.bvh.ray_traverse_miss(obvhs_ray, |_, i| {
+            let [a, b, c] = self.triangles[i];
+            match intersect_triangle(ray, a, b, c) {
+                Some(_) => f32::NEG_INFINITY,
+                None => f32::INFINITY,
+            }
+        });
+        !miss
+    }
+
+    /// The hit with the smallest `t`; among equal `t`, the lowest triangle id.
+    fn nearest_hit(&self, ray: &Ray) -> Option<Hit> {
+        let (obvhs_ray, slack) = to_obvhs(ray);
+        let mut best: Option<Hit> = None;
+        let mut obvhs_hit = RayHit::none();
+        self.bvh.ray_traverse(obvhs_ray, &mut obvhs_hit, |_, i| {
+            let [a, b, c] = self.triangles[i];
+            let Some((t, b1, b2)) = intersect_triangle(ray, a, b, c) else {
+                return f32::INFINITY;
+            };
+            let prim_id = self.bvh.primitive_indices[i];
+            if best.is_none_or(|h| t < h.t || (t == h.t && prim_id < h.prim_id)) {
+                best = Some(Hit { t, prim_id, b1, b2 });
+                widen(t, slack)
+            } else {
+                f32::INFINITY
+            }
+        });
+        best
+    }
+
+    fn info(&self) -> BackendInfo {
+        let memory_bytes = self.bvh.nodes.len() * std::mem::size_of::<Bvh2Node>()
+            + self.bvh.primitive_indices.len() * std::mem::size_of::<u32>()
+            + self.triangles.len() * std::mem::size_of::<[Vec3; 3]>();
+        BackendInfo {
+            name: "obvhs",
+            version: Some("0.4".to_owned()),
+            isa: None,
+            build_secs: self.build_secs,
+            memory_bytes: Some(memory_bytes),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::backend::brute::BruteForceBackend;
+    use crate::backend::brute::tests::{
+        random_rays, random_soup, stacked_triangles, unit_triangle,
+    };
+
+    #[test]
+    fn single_triangle_hit_miss_and_interval() {
+        let b = ObvhsBackend::new(unit_triangle(), &BackendConfig::default()).unwrap();
+        let down = Ray::new(Vec3::new(0.25, 0.5, 2.0), -Vec3::Z, f32::INFINITY);
+        let hit = b.nearest_hit(&down).unwrap();
+        assert_eq!((hit.t, hit.prim_id, hit.b1, hit.b2), (2.0, 0, 0.25, 0.5));
+        assert!(b.occluded(&down));
+        let outside = Ray::new(Vec3::new(0.75, 0.5, 2.0), -Vec3::Z, f32::INFINITY);
+        assert!(b.nearest_hit(&outside).is_none() && !b.occluded(&outside));
+        let short = Ray { t_max: 1.9, ..down };
+        assert!(b.nearest_hit(&short).is_none() && !b.occluded(&short));
+        let exact = Ray { t_max: 2.0, ..down };
+        assert_eq!(b.nearest_hit(&exact).map(|h| h.t), Some(2.0));
+        assert!(b.occluded(&exact));
+        let late = Ray { t_min: 2.1, ..down };
+        assert!(b.nearest_hit(&late).is_none() && !b.occluded(&late));
+        let grazing = Ray::new(Vec3::new(-1.0, 0.5, 0.0), Vec3::X, f32::INFINITY);
+        assert!(b.nearest_hit(&grazing).is_none());
+    }
+
+    #[test]
+    fn nearest_of_stacked_triangles_and_ties_go_to_the_lowest_id() {
+        let b = ObvhsBackend::new(stacked_triangles(), &BackendConfig::default()).unwrap();
+        let down = Ray::new(Vec3::new(0.2, 0.2, 3.0), -Vec3::Z, f32::INFINITY);
+        assert_eq!(b.nearest_hit(&down).unwrap().prim_id, 1);
+        let up = Ray::new(Vec3::new(0.2, 0.2, -3.0), Vec3::Z, f32::INFINITY);
+        let hit = b.nearest_hit(&up).unwrap();
+        assert_eq!((hit.t, hit.prim_id), (3.0, 0));
+    }
+
+    #[test]
+    fn empty_mesh_misses() {
+        let mesh = Arc::new(TriangleMesh::new(Vec::new(), Vec::new(), None));
+        let b = ObvhsBackend::new(mesh, &BackendConfig::default()).unwrap();
+        let ray = Ray::new(Vec3::ZERO, Vec3::Z, f32::INFINITY);
+        assert!(b.nearest_hit(&ray).is_none() && !b.occluded(&ray));
+    }
+
+    #[test]
+    fn tiny_ray_directions_are_not_culled() {
+        let p = vec![
+            Vec3::new(0.0, -1.0, -1.0),
+            Vec3::new(0.0, 1.0, -1.0),
+            Vec3::new(0.0, 0.0, 1.0),
+        ];
+        let mesh = Arc::new(TriangleMesh::new(p, vec![[0, 1, 2]], None));
+        let config = BackendConfig { threads: Some(1) };
+        let brute = BruteForceBackend::new(mesh.clone(), &config).unwrap();
+        let b = ObvhsBackend::new(mesh, &config).unwrap();
+        let dir = Vec3::new(1.0, 1e-9, 0.0).normalize();
+        let ray = Ray::new(Vec3::new(-1e8, 0.0, 0.0), dir, f32::INFINITY);
+        assert!(brute.nearest_hit(&ray).is_some());
+        assert_eq!(b.nearest_hit(&ray), brute.nearest_hit(&ray));
+    }
+
+    fn assert_agrees_with_brute_force(scale: f32) {
+        let mesh = Arc::new(random_soup(300, 7, scale));
+        let config = BackendConfig::default();
+        let brute = BruteForceBackend::new(mesh.clone(), &config).unwrap();
+        let bvh = ObvhsBackend::new(mesh, &config).unwrap();
+        let mut hits = 0;
+        for (i, ray) in random_rays(2000, 8, scale).iter().enumerate() {
+            let (expected, got) = (brute.nearest_hit(ray), bvh.nearest_hit(ray));
+            assert_eq!(
+                brute.occluded(ray),
+                bvh.occluded(ray),
+                "ray {i} at scale {scale}"
+            );
+            match (expected, got) {
+                (Some(e), Some(g)) => {
+                    hits += 1;
+                    assert_eq!(e.prim_id, g.prim_id, "ray {i} at scale {scale}");
+                    assert!(
+                        (e.t - g.t).abs() <= 1e-5 * e.t.abs(),
+                        "ray {i}: {e:?} {g:?}"
+                    );
+                    assert_eq!((e.b1, e.b2), (g.b1, g.b2), "ray {i} at scale {scale}");
+                }
+                (None, None) => {}
+                _ => panic!("ray {i} at scale {scale}: brute {expected:?}, obvhs {got:?}"),
+            }
+        }
+        assert!(
+            (400..1600).contains(&hits),
+            "{hits} hits: the test scene is degenerate"
+        );
+    }
+
+    #[test]
+    fn agrees_with_brute_force_at_unit_scale() {
+        assert_agrees_with_brute_force(1.0);
+    }
+
+    #[test]
+    fn agrees_with_brute_force_at_small_scale() {
+        assert_agrees_with_brute_force(1e-3);
+    }
+
+    #[test]
+    fn agrees_with_brute_force_at_large_scale() {
+        assert_agrees_with_brute_force(1e3);
+    }
+
+    #[test]
+    fn info_reports_the_build() {
+        let b = ObvhsBackend::new(
+            Arc::new(random_soup(100, 3, 1.0)),
+            &BackendConfig::default(),
+        )
+        .unwrap();
+        let info = b.info();
+        assert_eq!(
+            (info.name, info.version.as_deref(), b.name()),
+            ("obvhs", Some("0.4"), "obvhs")
+        );
+        assert!(info.memory_bytes.unwrap() > 100 * 36 && info.build_secs >= 0.0);
+    }
+}
+
+#[cfg(test)]
+mod preset_bench;
