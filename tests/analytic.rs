@@ -189,6 +189,11 @@ fn point_facing_a_plane_every_rho_sampler_and_backend() {
                     point,
                     400,
                 );
+                eprintln!(
+                    "plane h={h} dmax={dmax} {:6} {rho:8} {kind:10} mean {mean:.6} se {se:.6} exact {exact:.6} z {:+.2}",
+                    b.name(),
+                    (mean - exact) / se.max(1e-12)
+                );
                 assert!(
                     (mean - exact).abs() <= 4.0 * se + 1e-5,
                     "{} {rho} {kind}: {mean} ± {se}, exact {exact}",
