@@ -8,7 +8,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::Vec3;
 
 use obscurance::backend::{BackendConfig, BackendInfo, BackendKind, RayBackend};
-use obscurance::estimator::{EstimatorConfig, Rho, SurfacePoint};
+use obscurance::estimator::{EstimatorConfig, QueryMode, Rho, SurfacePoint};
 use obscurance::output::{self, Provenance};
 use obscurance::render::{Camera, render};
 use obscurance::sampling::{CpMode, SampleCount, SamplerConfig, SamplerKind};
@@ -131,6 +131,10 @@ pub struct SamplingArgs {
     /// Halton's Cranley–Patterson offset: one per point, or one for all.
     #[arg(long, value_enum, default_value_t = CpArg::Point)]
     pub cp: CpArg,
+    /// How rays reach the backend: one at a time (single), one point's samples as packets
+    /// (packet), or whole tiles/chunks in the sampler's layout (stream).
+    #[arg(long, default_value = "stream")]
+    pub queries: QueryMode,
 }
 
 /// Backend selection.
@@ -230,7 +234,7 @@ impl SamplingArgs {
 
     fn estimator(&self, scene: &Scene) -> Result<EstimatorConfig> {
         let dmax = self.dmax.unwrap_or_else(|| scene.default_max_distance());
-        Ok(EstimatorConfig::new(self.rho, dmax)?)
+        Ok(EstimatorConfig::new(self.rho, dmax)?.with_queries(self.queries))
     }
 }
 
@@ -255,6 +259,7 @@ fn provenance(
         let cp = match sampler.cp {
             CpMode::Point => "point",
             CpMode::Global => "global",
+            CpMode::None => "none",
         };
         p.push(("cp".to_owned(), cp.to_owned()));
     }

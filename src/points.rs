@@ -1,18 +1,74 @@
-//! The `points` driver: obscurance at given positions and normals, in parallel chunks.
+//! The `points` driver: obscurance at given positions and normals, traced in spatial (Morton)
+//! order in parallel chunks and returned in input order.
 
 use rayon::prelude::*;
 
 use crate::backend::RayBackend;
 use crate::estimator::{Estimator, EstimatorConfig, SurfacePoint};
+use crate::geom::Bounds;
 use crate::sampling::HemisphereSampler;
 use crate::scene::TriangleMesh;
 
 /// Points per parallel work item.
 pub const CHUNK_POINTS: usize = 256;
 
-/// The obscurance at each point, in input order. Each point's random numbers are keyed by its
-/// `id`, so the result does not depend on threads or chunking.
+/// The order in which points are traced.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PointOrder {
+    /// Sorted by the Morton code of their position within the scene's bounds, so that a chunk's
+    /// rays start close together and touch the same part of the BVH.
+    #[default]
+    Morton,
+    /// As given.
+    Input,
+}
+
+/// The obscurance at each point, in input order, tracing the points in Morton order. Each
+/// point's random numbers are keyed by its `id`, so the result depends neither on threads,
+/// chunking nor the order of the input.
 pub fn estimate_points<B: RayBackend, S: HemisphereSampler + Sync>(
+    backend: &B,
+    mesh: &TriangleMesh,
+    sampler: &S,
+    config: EstimatorConfig,
+    points: &[SurfacePoint],
+) -> Vec<f32> {
+    estimate_points_in(
+        PointOrder::default(),
+        backend,
+        mesh,
+        sampler,
+        config,
+        points,
+    )
+}
+
+/// [`estimate_points`], tracing the points in `order`; the values are the same for every
+/// order, only the time differs.
+pub fn estimate_points_in<B: RayBackend, S: HemisphereSampler + Sync>(
+    order: PointOrder,
+    backend: &B,
+    mesh: &TriangleMesh,
+    sampler: &S,
+    config: EstimatorConfig,
+    points: &[SurfacePoint],
+) -> Vec<f32> {
+    match order {
+        PointOrder::Input => estimate_chunks(backend, mesh, sampler, config, points),
+        PointOrder::Morton => {
+            let order = morton_order(points, mesh.bounds());
+            let sorted: Vec<SurfacePoint> = order.iter().map(|&i| points[i as usize]).collect();
+            let values = estimate_chunks(backend, mesh, sampler, config, &sorted);
+            let mut out = vec![0.0; points.len()];
+            for (&i, v) in order.iter().zip(values) {
+                out[i as usize] = v;
+            }
+            out
+        }
+    }
+}
+
+fn estimate_chunks<B: RayBackend, S: HemisphereSampler + Sync>(
     backend: &B,
     mesh: &TriangleMesh,
     sampler: &S,
@@ -29,4 +85,149 @@ pub fn estimate_points<B: RayBackend, S: HemisphereSampler + Sync>(
             |estimator, (points, out)| estimator.estimate_batch(points, out),
         );
     out
+}
+
+/// The indices of `points` sorted by the Morton code of their positions, quantised to 2^21
+/// cells per axis of `bounds` (positions outside are clamped); ties keep input order.
+pub fn morton_order(points: &[SurfacePoint], bounds: Bounds) -> Vec<u32> {
+    let extent = (bounds.max - bounds.min).max(glam::Vec3::splat(f32::MIN_POSITIVE));
+    let scale = ((1u32 << 21) - 1) as f32;
+    let mut keyed: Vec<(u64, u32)> = points
+        .par_iter()
+        .enumerate()
+        .map(|(i, pt)| {
+            let q = ((pt.p - bounds.min) / extent * scale)
+                .clamp(glam::Vec3::ZERO, glam::Vec3::splat(scale));
+            // NaN clamps to NaN and casts to 0; the cast saturates, so every cell is in range.
+            let code = spread_bits(q.x as u32)
+                | spread_bits(q.y as u32) << 1
+                | spread_bits(q.z as u32) << 2;
+            (code, i as u32)
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
+}
+
+/// The low 21 bits of `v`, spread to every third bit of a 63-bit word.
+fn spread_bits(v: u32) -> u64 {
+    let mut x = u64::from(v) & 0x1f_ffff;
+    x = (x | x << 32) & 0x001f_0000_0000_ffff;
+    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x << 2) & 0x1249_2492_4924_9249;
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use glam::Vec3;
+
+    use super::*;
+    use crate::backend::BackendConfig;
+    use crate::backend::brute::BruteForceBackend;
+    use crate::backend::brute::tests::random_soup;
+    use crate::estimator::Rho;
+    use crate::sampling::SystematicSampler;
+    use crate::sampling::{HaltonSampler, SampleCount};
+
+    #[test]
+    fn spread_bits_interleaves() {
+        assert_eq!(spread_bits(0b1011), 0b001_000_001_001);
+        assert_eq!(spread_bits(0x1f_ffff), 0x1249_2492_4924_9249);
+        for v in [1u32, 77, 12_345, 0x1f_ffff] {
+            let s = spread_bits(v);
+            let back = (0..21).fold(0, |acc, b| acc | (((s >> (3 * b)) & 1) as u32) << b);
+            assert_eq!(back, v);
+        }
+    }
+
+    #[test]
+    fn morton_order_is_a_permutation_along_the_curve() {
+        let bounds = Bounds {
+            min: Vec3::ZERO,
+            max: Vec3::ONE,
+        };
+        let corner = |x: f32, y: f32, z: f32, id: u64| SurfacePoint {
+            id,
+            p: Vec3::new(x, y, z),
+            n: Vec3::Z,
+            ng: Vec3::Z,
+        };
+        let points = [
+            corner(1.0, 1.0, 1.0, 0),
+            corner(0.0, 0.0, 0.0, 1),
+            corner(1.0, 0.0, 0.0, 2),
+            corner(0.0, 1.0, 0.0, 3),
+            corner(0.0, 0.0, 1.0, 4),
+            corner(-5.0, f32::NAN, 0.0, 5),
+        ];
+        assert_eq!(morton_order(&points, bounds), [1, 5, 2, 3, 4, 0]);
+    }
+
+    /// Points on the soup's triangles, each with an id unrelated to its place in the list.
+    fn surface_points(mesh: &TriangleMesh, n: usize) -> Vec<SurfacePoint> {
+        (0..n)
+            .map(|i| {
+                let t = (i * 7919 % mesh.num_triangles()) as u32;
+                let [a, b, c] = mesh.triangle(t);
+                let (u, v) = ((i % 5) as f32 * 0.15 + 0.05, (i % 3) as f32 * 0.2 + 0.1);
+                let ng = mesh.face_normal(t);
+                SurfacePoint {
+                    id: 1000 + 3 * i as u64,
+                    p: a + u * (b - a) + v * (c - a),
+                    n: ng,
+                    ng,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn shuffled_input_gives_the_same_value_per_point() {
+        let mesh = Arc::new(random_soup(150, 3, 1.0));
+        let backend = BruteForceBackend::new(mesh.clone(), &BackendConfig::default()).unwrap();
+        let points = surface_points(&mesh, 700);
+        let config = EstimatorConfig::new(Rho::Sqrt, 0.6).unwrap();
+        let sampler = HaltonSampler::new(16, 9, Default::default());
+        let want = estimate_points_in(
+            PointOrder::Input,
+            &backend,
+            &mesh,
+            &sampler,
+            config,
+            &points,
+        );
+        assert!(
+            want.iter().any(|&w| w < 0.99),
+            "the soup occludes something"
+        );
+        let mut shuffled: Vec<(SurfacePoint, f32)> =
+            points.iter().copied().zip(want.iter().copied()).collect();
+        let mut state = 12345u64;
+        for i in (1..shuffled.len()).rev() {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            shuffled.swap(i, (state >> 33) as usize % (i + 1));
+        }
+        let input: Vec<SurfacePoint> = shuffled.iter().map(|s| s.0).collect();
+        let grid = SystematicSampler::new(SampleCount::grid(4, 4), 2);
+        for (sampler_values, got) in [
+            (
+                shuffled.iter().map(|s| s.1).collect::<Vec<f32>>(),
+                estimate_points(&backend, &mesh, &sampler, config, &input),
+            ),
+            (
+                estimate_points_in(PointOrder::Input, &backend, &mesh, &grid, config, &input),
+                estimate_points(&backend, &mesh, &grid, config, &input),
+            ),
+        ] {
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
+            assert_eq!(bits(&got), bits(&sampler_values));
+        }
+    }
 }

@@ -1,8 +1,10 @@
 //! The obscurance estimator: W(P) ≈ mean of ρ(d) over cosine-weighted directions around n.
 
 mod falloff;
+mod layout;
 
 pub use falloff::Rho;
+pub use layout::{QueryMode, RayLayout};
 
 use glam::{Vec2, Vec3};
 
@@ -10,7 +12,7 @@ use crate::backend::RayBackend;
 use crate::error::{Error, Result};
 use crate::geom::{Frame, Ray, spawn_origin};
 use crate::sampling::warp::sample_cosine_hemisphere;
-use crate::sampling::{HemisphereSampler, PointId};
+use crate::sampling::{HemisphereSampler, PointId, SamplerKind};
 
 /// Most rays one batch holds (2 MiB of rays): large enough to feed a backend whole tiles,
 /// small enough to stay in cache-friendly per-thread buffers whatever the sample count.
@@ -37,6 +39,10 @@ pub struct EstimatorConfig {
     pub rho: Rho,
     /// dmax: hits at or beyond it count as misses.
     pub max_distance: f32,
+    /// How rays are submitted to the backend ([`QueryMode::Stream`] by default).
+    pub queries: QueryMode,
+    /// The layout of a stream; `None` takes [`RayLayout::default_for`] the sampler.
+    pub layout: Option<RayLayout>,
 }
 
 impl EstimatorConfig {
@@ -47,7 +53,22 @@ impl EstimatorConfig {
                 "--dmax {max_distance}: must be finite and greater than 0"
             )));
         }
-        Ok(EstimatorConfig { rho, max_distance })
+        Ok(EstimatorConfig {
+            rho,
+            max_distance,
+            queries: QueryMode::default(),
+            layout: None,
+        })
+    }
+
+    /// The same configuration with rays submitted as `queries`.
+    pub fn with_queries(self, queries: QueryMode) -> Self {
+        EstimatorConfig { queries, ..self }
+    }
+
+    /// The same configuration with streams traced in `layout` (`None`: the sampler's default).
+    pub fn with_layout(self, layout: Option<RayLayout>) -> Self {
+        EstimatorConfig { layout, ..self }
     }
 }
 
@@ -57,29 +78,44 @@ pub struct Estimator<'b, B, S> {
     sampler: S,
     config: EstimatorConfig,
     spawn_floor: f32,
+    layout: RayLayout,
     us: Vec<Vec2>,
     rays: Vec<Ray>,
-    owners: Vec<u32>,
+    scratch: Scratch,
     distances: Vec<f32>,
     occluded: Vec<bool>,
-    sums: Vec<f64>,
+}
+
+/// Buffers for tracing a batch in another order than it was generated in.
+#[derive(Default)]
+struct Scratch {
+    order: Vec<u32>,
+    rays: Vec<Ray>,
+    distances: Vec<f32>,
+    occluded: Vec<bool>,
 }
 
 impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
     /// An estimator tracing with `backend`, drawing directions from `sampler`; `spawn_floor` is
     /// the scene's spawn-offset floor ([`crate::scene::TriangleMesh::spawn_floor`]).
     pub fn new(backend: &'b B, sampler: S, config: EstimatorConfig, spawn_floor: f32) -> Self {
+        let layout = config.layout.unwrap_or_else(|| {
+            sampler
+                .name()
+                .parse::<SamplerKind>()
+                .map_or(RayLayout::PointMajor, RayLayout::default_for)
+        });
         Estimator {
             backend,
             sampler,
             config,
             spawn_floor,
+            layout,
             us: Vec::new(),
             rays: Vec::new(),
-            owners: Vec::new(),
+            scratch: Scratch::default(),
             distances: Vec::new(),
             occluded: Vec::new(),
-            sums: Vec::new(),
         }
     }
 
@@ -90,65 +126,132 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
         out[0]
     }
 
-    /// The obscurance of each point, written to `out` (same length). All the points' rays are
-    /// traced as batches of up to [`MAX_BATCH_RAYS`].
+    /// The obscurance of each point, written to `out` (same length). The points' rays are
+    /// traced in batches of whole points, up to [`MAX_BATCH_RAYS`] rays (a point with more
+    /// samples than that is traced alone, in several batches), submitted as the configured
+    /// [`QueryMode`]. Each point's ρ values are summed in sample order whatever the mode.
     pub fn estimate_batch(&mut self, points: &[SurfacePoint], out: &mut [f32]) {
         debug_assert_eq!(points.len(), out.len());
         let spp = self.sampler.samples_per_point() as usize;
-        self.sums.clear();
-        self.sums.resize(points.len(), 0.0);
-        self.rays.clear();
-        self.owners.clear();
-        for (owner, point) in points.iter().enumerate() {
-            let frame = Frame::from_normal(point.n);
-            let origin = spawn_origin(point.p, point.ng, self.spawn_floor);
-            let mut first = 0;
-            while first < spp {
-                let take = (spp - first).min(MAX_BATCH_RAYS - self.rays.len());
-                self.us.resize(take, Vec2::ZERO);
-                self.sampler.fill_2d(point.id, first as u32, &mut self.us);
-                let t_max = self.config.max_distance;
-                self.rays.extend(self.us.iter().map(|&u| {
-                    Ray::new(origin, frame.to_world(sample_cosine_hemisphere(u)), t_max)
-                }));
-                self.owners.extend(std::iter::repeat_n(owner as u32, take));
-                first += take;
-                if self.rays.len() == MAX_BATCH_RAYS {
-                    self.flush();
-                }
-            }
-        }
-        self.flush();
         let inv = 1.0 / spp as f64;
-        for (o, sum) in out.iter_mut().zip(&self.sums) {
-            *o = (sum * inv) as f32;
-        }
-    }
-
-    /// Traces the pending rays and adds their ρ to their points' sums.
-    fn flush(&mut self) {
-        let n = self.rays.len();
-        if n == 0 {
-            return;
-        }
-        if self.config.rho.is_binary() {
-            self.occluded.resize(n, false);
-            self.backend.occluded_batch(&self.rays, &mut self.occluded);
-            for (&owner, &hit) in self.owners.iter().zip(&self.occluded) {
-                if !hit {
-                    self.sums[owner as usize] += 1.0;
+        if spp <= MAX_BATCH_RAYS {
+            let group = MAX_BATCH_RAYS / spp;
+            for (points, out) in points.chunks(group).zip(out.chunks_mut(group)) {
+                self.rays.clear();
+                for point in points {
+                    self.push_rays(point, 0, spp);
+                }
+                self.trace(points.len(), spp);
+                for (o, values) in out.iter_mut().zip(self.distances.chunks_exact(spp)) {
+                    *o = (values.iter().map(|&v| f64::from(v)).sum::<f64>() * inv) as f32;
                 }
             }
         } else {
-            self.distances.resize(n, 0.0);
-            self.backend
-                .nearest_distance_batch(&self.rays, &mut self.distances);
-            let (rho, dmax) = (self.config.rho, self.config.max_distance);
-            for (&owner, &d) in self.owners.iter().zip(&self.distances) {
-                self.sums[owner as usize] += f64::from(rho.eval(d, dmax));
+            for (point, o) in points.iter().zip(out) {
+                let mut sum = 0.0;
+                for first in (0..spp).step_by(MAX_BATCH_RAYS) {
+                    let take = (spp - first).min(MAX_BATCH_RAYS);
+                    self.rays.clear();
+                    self.push_rays(point, first, take);
+                    self.trace(1, take);
+                    sum += self.distances.iter().map(|&v| f64::from(v)).sum::<f64>();
+                }
+                *o = (sum * inv) as f32;
             }
         }
-        self.rays.clear();
-        self.owners.clear();
+    }
+
+    /// Appends rays `first .. first + take` of `point`.
+    fn push_rays(&mut self, point: &SurfacePoint, first: usize, take: usize) {
+        let frame = Frame::from_normal(point.n);
+        let origin = spawn_origin(point.p, point.ng, self.spawn_floor);
+        self.us.resize(take, Vec2::ZERO);
+        self.sampler.fill_2d(point.id, first as u32, &mut self.us);
+        let t_max = self.config.max_distance;
+        self.rays.extend(
+            self.us
+                .iter()
+                .map(|&u| Ray::new(origin, frame.to_world(sample_cosine_hemisphere(u)), t_max)),
+        );
+    }
+
+    /// Traces the pending rays (`points` points of `spp` rays each, point-major) and leaves
+    /// their ρ values in `self.distances`, in the same order.
+    fn trace(&mut self, points: usize, spp: usize) {
+        let (mode, layout, b) = (self.config.queries, self.layout, self.backend);
+        if self.config.rho.is_binary() {
+            run_queries(
+                (mode, layout, points, spp),
+                &self.rays,
+                &mut self.scratch.order,
+                &mut self.scratch.rays,
+                &mut self.scratch.occluded,
+                &mut self.occluded,
+                |r| b.occluded(r),
+                |r, o| b.occluded_batch(r, o),
+            );
+            self.distances.clear();
+            self.distances
+                .extend(self.occluded.iter().map(|&hit| if hit { 0.0 } else { 1.0 }));
+        } else {
+            run_queries(
+                (mode, layout, points, spp),
+                &self.rays,
+                &mut self.scratch.order,
+                &mut self.scratch.rays,
+                &mut self.scratch.distances,
+                &mut self.distances,
+                |r| b.nearest_hit(r).map_or(f32::INFINITY, |h| h.t),
+                |r, o| b.nearest_distance_batch(r, o),
+            );
+            let (rho, dmax) = (self.config.rho, self.config.max_distance);
+            for d in &mut self.distances {
+                *d = rho.eval(*d, dmax);
+            }
+        }
+    }
+}
+
+/// Answers one query per ray of the point-major `rays` into `out` (same order), submitting
+/// them as `mode` says: one by one with `single`, or in batches with `batch` (per point, or
+/// the whole batch permuted into `layout` through the scratch buffers).
+#[allow(clippy::too_many_arguments)]
+fn run_queries<T: Copy + Default>(
+    (mode, layout, points, spp): (QueryMode, RayLayout, usize, usize),
+    rays: &[Ray],
+    order: &mut Vec<u32>,
+    traced: &mut Vec<Ray>,
+    traced_out: &mut Vec<T>,
+    out: &mut Vec<T>,
+    single: impl Fn(&Ray) -> T,
+    batch: impl Fn(&[Ray], &mut [T]),
+) {
+    out.clear();
+    out.resize(rays.len(), T::default());
+    match mode {
+        QueryMode::Single => {
+            for (o, r) in out.iter_mut().zip(rays) {
+                *o = single(r);
+            }
+        }
+        QueryMode::Packet => {
+            for (o, r) in out.chunks_mut(spp).zip(rays.chunks(spp)) {
+                batch(r, o);
+            }
+        }
+        QueryMode::Stream => {
+            if layout::trace_order(layout, rays, points, spp, order) {
+                traced.clear();
+                traced.extend(order.iter().map(|&i| rays[i as usize]));
+                traced_out.clear();
+                traced_out.resize(rays.len(), T::default());
+                batch(traced, traced_out);
+                for (&i, &v) in order.iter().zip(traced_out.iter()) {
+                    out[i as usize] = v;
+                }
+            } else {
+                batch(rays, out);
+            }
+        }
     }
 }
