@@ -6,6 +6,7 @@
 //! cosine-weighted directions: W ≈ mean of ρ(d) over the samples.
 
 pub mod backend;
+pub mod bake;
 pub mod error;
 pub mod estimator;
 pub mod geom;
@@ -14,5 +15,6 @@ pub mod points;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+pub mod study;
 
 pub use error::{Error, Result};

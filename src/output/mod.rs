@@ -3,9 +3,11 @@
 
 mod csv;
 mod exr;
+mod ply;
 
 pub use self::csv::{PointRow, read_points, write_points};
 pub use self::exr::{Provenance, write_exr, write_png_preview};
+pub use self::ply::{write_ply, write_vertex_csv};
 
 use std::fs::File;
 use std::io::{BufWriter, Write};

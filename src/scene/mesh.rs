@@ -1,6 +1,6 @@
 //! The triangle mesh every backend and driver shares.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use crate::geom::Bounds;
 
@@ -17,6 +17,7 @@ pub struct TriangleMesh {
     indices: Vec<[u32; 3]>,
     face_normals: Vec<Vec3>,
     vertex_normals: Option<Vec<Vec3>>,
+    uvs: Option<Vec<Vec2>>,
     bounds: Bounds,
     skipped_degenerate: usize,
 }
@@ -66,9 +67,27 @@ impl TriangleMesh {
             indices,
             face_normals,
             vertex_normals,
+            uvs: None,
             bounds,
             skipped_degenerate: skipped,
         }
+    }
+
+    /// This mesh with per-vertex texture coordinates (one per position, OBJ convention: u to
+    /// the right, v up). A list of the wrong length is dropped, as vertex normals are.
+    pub fn with_uvs(mut self, uvs: Vec<Vec2>) -> Self {
+        self.uvs = (uvs.len() == self.num_vertices()).then_some(uvs);
+        self
+    }
+
+    /// The per-vertex texture coordinates, where the mesh has them.
+    pub fn uvs(&self) -> Option<&[Vec2]> {
+        self.uvs.as_deref()
+    }
+
+    /// The per-vertex shading normals, where the mesh has them (as given: not normalised).
+    pub fn vertex_normals(&self) -> Option<&[Vec3]> {
+        self.vertex_normals.as_deref()
     }
 
     /// Number of (non-degenerate) triangles.
@@ -157,6 +176,7 @@ impl TriangleMesh {
             + self.indices.len() * 12
             + self.face_normals.len() * 12
             + self.vertex_normals.as_ref().map_or(0, |n| n.len() * 12)
+            + self.uvs.as_ref().map_or(0, |t| t.len() * 8)
     }
 }
 

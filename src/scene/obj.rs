@@ -2,14 +2,15 @@
 
 use std::path::Path;
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::TriangleMesh;
 use crate::error::{Error, Result};
 
 /// Loads every object of an OBJ file into one mesh: polygons are triangulated, the file's
 /// vertex normals are kept where every vertex of an object has one (else the mesh uses flat
-/// normals), materials are ignored. A missing or malformed file, a non-finite coordinate or a
+/// normals), its texture coordinates (`vt`) where every vertex of every object has one,
+/// materials are ignored. A missing or malformed file, a non-finite coordinate or a
 /// file without any usable triangle is an error naming the file (and the line, where known);
 /// degenerate triangles are skipped and counted.
 pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
@@ -29,6 +30,8 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
     let mut positions = Vec::new();
     let mut normals = Vec::new();
     let mut all_have_normals = true;
+    let mut uvs = Vec::new();
+    let mut all_have_uvs = true;
     let mut triangles = Vec::new();
     for model in &models {
         let m = &model.mesh;
@@ -49,6 +52,11 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
             all_have_normals = false;
             normals.extend(std::iter::repeat_n(Vec3::ZERO, count));
         }
+        if m.texcoords.len() / 2 == count && !m.texcoords.is_empty() {
+            uvs.extend(m.texcoords.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])));
+        } else {
+            all_have_uvs = false;
+        }
         triangles.extend(
             m.indices
                 .chunks_exact(3)
@@ -68,7 +76,23 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
             message: "vertex coordinate is not a finite number".into(),
         });
     }
-    let mesh = TriangleMesh::new(positions, triangles, all_have_normals.then_some(normals));
+    if all_have_uvs && uvs.iter().any(|t| !t.is_finite()) {
+        let line = first_line(&bytes, "vt", |fields| {
+            fields
+                .iter()
+                .take(2)
+                .any(|f| f.parse::<f32>().map_or(true, |v| !v.is_finite()))
+        });
+        return Err(Error::Parse {
+            path: path.to_owned(),
+            line: line.unwrap_or(0),
+            message: "texture coordinate is not a finite number".into(),
+        });
+    }
+    let mut mesh = TriangleMesh::new(positions, triangles, all_have_normals.then_some(normals));
+    if all_have_uvs && !models.is_empty() {
+        mesh = mesh.with_uvs(uvs);
+    }
     if mesh.num_triangles() == 0 {
         return Err(Error::EmptyScene {
             path: path.to_owned(),
@@ -175,6 +199,24 @@ mod tests {
                 .expect("loads");
         assert_eq!(mesh.num_triangles(), 2);
         assert!(mesh.has_vertex_normals());
+        assert!(mesh.uvs().is_none());
+    }
+
+    #[test]
+    fn texture_coordinates_are_kept_per_vertex() {
+        let mesh =
+            load_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 1 0.5\nf 1/1 2/2 3/3\n")
+                .expect("loads");
+        let uvs = mesh.uvs().expect("uvs");
+        assert_eq!(uvs.len(), mesh.num_vertices());
+        let [a, b, c] = mesh.indices()[0];
+        assert_eq!(
+            [uvs[a as usize], uvs[b as usize], uvs[c as usize]],
+            [Vec2::ZERO, Vec2::X, Vec2::new(1.0, 0.5)]
+        );
+        let err = load_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nvt nan 0\nvt 1 1\nf 1/1 2/2 3/3\n")
+            .unwrap_err();
+        assert!(err.to_string().contains(":5: texture coordinate"), "{err}");
     }
 
     #[test]

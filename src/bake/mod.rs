@@ -1,0 +1,183 @@
+//! Production bakes: obscurance per vertex ([`vertex`]) and per lightmap texel ([`lightmap`]),
+//! traced in parallel chunks with progress and cancellation, split into deterministic shards
+//! ([`shard`]) that merge into exactly the bytes of a single run.
+//!
+//! Every bake is a list of work items (a vertex or a texel), each a surface point whose random
+//! numbers are keyed by its stable index (the vertex index, or the texel index `y·size + x`),
+//! so the values do not depend on the thread count, the chunking or the sharding.
+
+pub mod lightmap;
+pub mod shard;
+pub mod vertex;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use rayon::prelude::*;
+
+use crate::backend::RayBackend;
+use crate::estimator::{Estimator, EstimatorConfig, SurfacePoint};
+use crate::sampling::HemisphereSampler;
+use crate::scene::TriangleMesh;
+
+/// Work items per parallel chunk: the grain of progress reports and of cancellation.
+pub const CHUNK_ITEMS: usize = 256;
+
+/// A bake's work: items (a vertex or a texel) stored under their index, each the mean of
+/// `points_per_item` consecutive surface points (one, or N×N when a texel is supersampled).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct WorkList {
+    /// Each item's vertex or texel index, ascending.
+    pub indices: Vec<u32>,
+    /// The items' points, `points_per_item` per item, in item order.
+    pub points: Vec<SurfacePoint>,
+    /// Points per item (at least 1).
+    pub points_per_item: usize,
+}
+
+impl WorkList {
+    /// Number of items.
+    pub fn len(&self) -> usize {
+        self.indices.len()
+    }
+
+    /// Whether there is no item.
+    pub fn is_empty(&self) -> bool {
+        self.indices.is_empty()
+    }
+
+    /// The items of `range` as a list of their own.
+    pub fn slice(&self, range: std::ops::Range<usize>) -> WorkList {
+        let k = self.points_per_item;
+        WorkList {
+            indices: self.indices[range.clone()].to_vec(),
+            points: self.points[range.start * k..range.end * k].to_vec(),
+            points_per_item: k,
+        }
+    }
+}
+
+/// The bake was stopped by its cancellation flag (Ctrl-C) before it finished.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("interrupted: the bake was stopped before it finished; nothing was written")]
+pub struct Interrupted;
+
+/// The part `[start, end)` of `len` work items that shard `k` of `n` bakes: contiguous,
+/// balanced (sizes differ by at most one) and a pure function of `(k, n, len)`.
+pub fn shard_range(k: u32, n: u32, len: usize) -> std::ops::Range<usize> {
+    debug_assert!(k < n);
+    let at = |i: u32| (len as u128 * u128::from(i) / u128::from(n)) as usize;
+    at(k)..at(k + 1)
+}
+
+/// The value of each work item, in order: the mean obscurance of its points. `progress` is
+/// called with the number of items finished by each chunk, from worker threads; when `cancel`
+/// becomes true the remaining chunks are skipped and the bake returns [`Interrupted`].
+pub fn bake_items<B: RayBackend, S: HemisphereSampler + Sync>(
+    backend: &B,
+    mesh: &TriangleMesh,
+    sampler: &S,
+    config: EstimatorConfig,
+    work: &WorkList,
+    progress: &(dyn Fn(usize) + Sync),
+    cancel: &AtomicBool,
+) -> Result<Vec<f32>, Interrupted> {
+    let k = work.points_per_item.max(1);
+    debug_assert_eq!(work.points.len(), work.len() * k);
+    let mut out = vec![0.0; work.len()];
+    let spawn_floor = mesh.spawn_floor();
+    work.points
+        .par_chunks(CHUNK_ITEMS * k)
+        .zip(out.par_chunks_mut(CHUNK_ITEMS))
+        .for_each_init(
+            || {
+                (
+                    Estimator::new(backend, sampler.clone(), config, spawn_floor),
+                    Vec::new(),
+                )
+            },
+            |(estimator, values), (points, out)| {
+                if cancel.load(Ordering::Relaxed) {
+                    return;
+                }
+                values.resize(points.len(), 0.0);
+                estimator.estimate_batch(points, values);
+                for (o, v) in out.iter_mut().zip(values.chunks_exact(k)) {
+                    let sum: f64 = v.iter().map(|&v| f64::from(v)).sum();
+                    *o = (sum / k as f64) as f32;
+                }
+                progress(out.len());
+            },
+        );
+    if cancel.load(Ordering::Relaxed) {
+        return Err(Interrupted);
+    }
+    Ok(out)
+}
+
+/// A 64-bit FNV-1a hash of a byte stream: the mesh fingerprint that shards carry, so that
+/// merge refuses parts baked from another mesh.
+#[derive(Clone, Copy, Debug)]
+pub struct Fnv64(u64);
+
+impl Default for Fnv64 {
+    fn default() -> Self {
+        Fnv64(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv64 {
+    /// Adds `bytes` to the hash.
+    pub fn update(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    /// The hash so far.
+    pub fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+/// The FNV-1a hash of a file's bytes, read in 1 MiB blocks.
+pub fn hash_file(path: &std::path::Path) -> crate::Result<u64> {
+    use std::io::Read;
+    let mut file = std::fs::File::open(path).map_err(|e| crate::Error::io(path, e))?;
+    let mut hash = Fnv64::default();
+    let mut buf = vec![0u8; 1 << 20];
+    loop {
+        let n = file.read(&mut buf).map_err(|e| crate::Error::io(path, e))?;
+        if n == 0 {
+            return Ok(hash.finish());
+        }
+        hash.update(&buf[..n]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shard_ranges_tile_the_items_in_order() {
+        for len in [0, 1, 7, 100, 1001] {
+            for n in 1..9 {
+                let mut next = 0;
+                for k in 0..n {
+                    let r = shard_range(k, n, len);
+                    assert_eq!(r.start, next);
+                    assert!(r.len() <= len / n as usize + 1);
+                    next = r.end;
+                }
+                assert_eq!(next, len);
+            }
+        }
+    }
+
+    #[test]
+    fn fnv_matches_the_reference_values() {
+        let mut h = Fnv64::default();
+        h.update(b"a");
+        assert_eq!(h.finish(), 0xaf63_dc4c_8601_ec8c);
+    }
+}

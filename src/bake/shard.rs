@@ -1,0 +1,286 @@
+//! Shard files: one machine's part of a bake, and their merge.
+//!
+//! A shard holds the (index, value) pairs of a contiguous part of a bake's work items
+//! ([`super::shard_range`]) and a header with every parameter that shapes the result — the
+//! bake kind, the scene's path and a hash of its bytes, sampler, samples, seed, ρ, dmax,
+//! backend, lightmap size, padding and supersampling — so that a merge refuses parts from
+//! another mesh or other settings, a missing part, or a part given twice.
+//!
+//! Layout (all integers and floats little-endian):
+//!
+//! ```text
+//! OBSCURANCE-SHARD 1\n
+//! shard=K\n shards=N\n items=M\n count=C\n     (K of N; M items in all shards; C here)
+//! key=value\n ...                             (the parameters, in a fixed order)
+//! \n                                          (an empty line ends the header)
+//! C × (u32 index, f32 value)
+//! u64 FNV-1a hash of every byte before it     (detects truncation and corruption)
+//! ```
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use super::Fnv64;
+use crate::error::{Error, Result};
+use crate::output::{PendingFile, write_error};
+
+/// The first line of every shard file.
+const MAGIC: &str = "OBSCURANCE-SHARD 1\n";
+
+/// One shard: which part of how many, the parameters, and its pairs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shard {
+    /// This shard's number, 0-based.
+    pub shard: u32,
+    /// How many shards the bake was split into.
+    pub shards: u32,
+    /// Work items in the whole bake.
+    pub items: u64,
+    /// Every parameter that shapes the result, as (key, value), in a fixed order.
+    pub params: Vec<(String, String)>,
+    /// The items' indices (vertex or texel), ascending.
+    pub indices: Vec<u32>,
+    /// The items' values.
+    pub values: Vec<f32>,
+}
+
+impl Shard {
+    /// The file's bytes.
+    pub fn to_bytes(&self) -> Result<Vec<u8>> {
+        let mut out = String::from(MAGIC);
+        out.push_str(&format!(
+            "shard={}\nshards={}\nitems={}\ncount={}\n",
+            self.shard,
+            self.shards,
+            self.items,
+            self.indices.len()
+        ));
+        for (k, v) in &self.params {
+            if k.contains(['=', '\n']) || v.contains('\n') || k.is_empty() {
+                return Err(Error::InvalidConfig(format!(
+                    "shard parameter `{k}` = `{v}` cannot be stored (no newlines, no `=` in keys)"
+                )));
+            }
+            out.push_str(&format!("{k}={v}\n"));
+        }
+        out.push('\n');
+        let mut bytes = out.into_bytes();
+        bytes.reserve(self.indices.len() * 8 + 8);
+        for (&i, &v) in self.indices.iter().zip(&self.values) {
+            bytes.extend_from_slice(&i.to_le_bytes());
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        let mut hash = Fnv64::default();
+        hash.update(&bytes);
+        bytes.extend_from_slice(&hash.finish().to_le_bytes());
+        Ok(bytes)
+    }
+
+    /// Writes the shard to a temporary file beside `path`, for the caller to commit.
+    pub fn write(&self, path: &Path) -> Result<PendingFile> {
+        let bytes = self.to_bytes()?;
+        PendingFile::write(path, |w| w.write_all(&bytes).map_err(write_error(path)))
+    }
+
+    /// Reads and checks a shard file.
+    pub fn read(path: &Path) -> Result<Shard> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        Shard::from_bytes(&bytes)
+            .map_err(|m| Error::InvalidConfig(format!("{}: {m}", path.display())))
+    }
+
+    fn from_bytes(bytes: &[u8]) -> std::result::Result<Shard, String> {
+        let bad = || "not a complete obscurance shard file (truncated or corrupt)".to_owned();
+        if !bytes.starts_with(MAGIC.as_bytes()) {
+            return Err("not an obscurance shard file".into());
+        }
+        let (body, tail) = bytes.split_at(bytes.len().checked_sub(8).ok_or_else(bad)?);
+        let mut hash = Fnv64::default();
+        hash.update(body);
+        if tail != hash.finish().to_le_bytes() {
+            return Err(bad());
+        }
+        let end = body.windows(2).position(|w| w == b"\n\n").ok_or_else(bad)?;
+        let header = std::str::from_utf8(&body[MAGIC.len()..=end]).map_err(|_| bad())?;
+        let mut fields = Vec::new();
+        for line in header.lines() {
+            let (k, v) = line.split_once('=').ok_or_else(bad)?;
+            fields.push((k.to_owned(), v.to_owned()));
+        }
+        let number = |key: &str, at: usize| -> std::result::Result<u64, String> {
+            match fields.get(at) {
+                Some((k, v)) if k == key => v.parse().map_err(|_| bad()),
+                _ => Err(bad()),
+            }
+        };
+        let shard = number("shard", 0)? as u32;
+        let shards = number("shards", 1)? as u32;
+        let items = number("items", 2)?;
+        let count = number("count", 3)? as usize;
+        let pairs = &body[end + 2..];
+        if pairs.len() != count * 8 || shard >= shards {
+            return Err(bad());
+        }
+        let word = |c: &[u8]| [c[0], c[1], c[2], c[3]];
+        let (indices, values) = pairs
+            .chunks_exact(8)
+            .map(|c| {
+                (
+                    u32::from_le_bytes(word(&c[..4])),
+                    f32::from_le_bytes(word(&c[4..])),
+                )
+            })
+            .unzip();
+        Ok(Shard {
+            shard,
+            shards,
+            items,
+            params: fields.split_off(4),
+            indices,
+            values,
+        })
+    }
+
+    /// The value of parameter `key`.
+    pub fn param(&self, key: &str) -> Option<&str> {
+        self.params
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| v.as_str())
+    }
+}
+
+/// Merges shards read from the given files into one bake's parameters, indices and values,
+/// in item order. Every shard must carry the same parameters and split, and each part
+/// `0..N` must be given exactly once.
+pub fn merge(parts: Vec<(PathBuf, Shard)>) -> Result<Shard> {
+    let fail = |m: String| Err(Error::InvalidConfig(m));
+    let Some((first_path, first)) = parts.first() else {
+        return fail("merge: no shard files given".into());
+    };
+    let n = first.shards;
+    let mut slots: Vec<Option<&(PathBuf, Shard)>> = vec![None; n as usize];
+    for part @ (path, shard) in &parts {
+        if shard.shards != n || shard.items != first.items {
+            return fail(format!(
+                "{}: part of a split into {} shards of {} items, but {} is part of {} shards of {} items",
+                path.display(),
+                shard.shards,
+                shard.items,
+                first_path.display(),
+                n,
+                first.items
+            ));
+        }
+        if let Some((k, v)) = first
+            .params
+            .iter()
+            .zip(&shard.params)
+            .find(|(a, b)| a != b)
+            .map(|(a, _)| a)
+        {
+            return fail(format!(
+                "{}: {k} differs from {}'s ({} vs {v})",
+                path.display(),
+                first_path.display(),
+                shard.param(k).unwrap_or("missing"),
+            ));
+        }
+        if shard.params.len() != first.params.len() {
+            return fail(format!(
+                "{}: parameters differ from {}'s",
+                path.display(),
+                first_path.display()
+            ));
+        }
+        let slot = &mut slots[shard.shard as usize];
+        if let Some((other, _)) = slot {
+            return fail(format!(
+                "shard {} of {n} given twice: {} and {}",
+                shard.shard,
+                other.display(),
+                path.display()
+            ));
+        }
+        *slot = Some(part);
+    }
+    if let Some(k) = slots.iter().position(Option::is_none) {
+        return fail(format!("shard {k} of {n} is missing"));
+    }
+    let mut merged = Shard {
+        shard: 0,
+        shards: 1,
+        items: first.items,
+        params: first.params.clone(),
+        indices: Vec::with_capacity(first.items as usize),
+        values: Vec::with_capacity(first.items as usize),
+    };
+    for (path, shard) in slots.into_iter().flatten() {
+        let ascending = shard
+            .indices
+            .first()
+            .is_none_or(|&i| merged.indices.last().is_none_or(|&last| i > last))
+            && shard.indices.windows(2).all(|w| w[0] < w[1]);
+        if !ascending {
+            return fail(format!("{}: items out of order", path.display()));
+        }
+        merged.indices.extend_from_slice(&shard.indices);
+        merged.values.extend_from_slice(&shard.values);
+    }
+    if merged.indices.len() as u64 != first.items {
+        return fail(format!(
+            "the shards hold {} items, the bake has {}",
+            merged.indices.len(),
+            first.items
+        ));
+    }
+    Ok(merged)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shard(k: u32, indices: Vec<u32>) -> Shard {
+        let values = indices.iter().map(|&i| i as f32 * 0.5).collect();
+        Shard {
+            shard: k,
+            shards: 2,
+            items: 4,
+            params: vec![
+                ("kind".into(), "vertex".into()),
+                ("seed".into(), "7".into()),
+            ],
+            indices,
+            values,
+        }
+    }
+
+    #[test]
+    fn shards_round_trip_and_detect_damage() {
+        let s = shard(1, vec![3, 9]);
+        let bytes = s.to_bytes().expect("bytes");
+        assert_eq!(Shard::from_bytes(&bytes), Ok(s));
+        assert!(Shard::from_bytes(&bytes[..bytes.len() - 1]).is_err());
+        let mut flipped = bytes.clone();
+        flipped[bytes.len() - 12] ^= 1;
+        assert!(Shard::from_bytes(&flipped).is_err());
+    }
+
+    #[test]
+    fn merge_needs_every_part_once_with_the_same_parameters() {
+        let part = |k, i| (PathBuf::from(format!("p{k}")), shard(k, i));
+        let merged = merge(vec![part(1, vec![5, 6]), part(0, vec![0, 2])]).expect("merges");
+        assert_eq!(merged.indices, vec![0, 2, 5, 6]);
+        let err = merge(vec![part(0, vec![0, 2])]).unwrap_err().to_string();
+        assert_eq!(err, "shard 1 of 2 is missing");
+        let err = merge(vec![part(0, vec![0, 2]), part(0, vec![0, 2])]).unwrap_err();
+        assert!(err.to_string().contains("given twice"), "{err}");
+        let mut other = part(1, vec![5, 6]);
+        other.1.params[1].1 = "8".into();
+        let err = merge(vec![part(0, vec![0, 2]), other])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(err, "p1: seed differs from p0's (8 vs 7)");
+    }
+}

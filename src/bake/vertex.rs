@@ -1,0 +1,180 @@
+//! The per-vertex bake's points: every vertex of the mesh that a triangle uses, with its smooth
+//! normal.
+//!
+//! "Per vertex" means per vertex of the loaded mesh. The OBJ loader (tobj with `single_index`)
+//! splits an OBJ vertex wherever its corners carry different normals or texture coordinates,
+//! so one OBJ position can be several mesh vertices; their geometric normals are *welded by
+//! position* (identical coordinates), so every copy along a UV seam gets the same smooth
+//! normal and the same value, and the seam does not show.
+//!
+//! - The **geometric normal** of a vertex is the area-weighted average of the normals of all
+//!   triangles around its position (the sum of their unnormalised cross products). Where those
+//!   cancel (a two-sided sheet welded back to back) the vertex's own triangles are used.
+//! - The **hemisphere axis** is the OBJ's normal where the OBJ has them, else the geometric
+//!   normal.
+//! - **Rays leave** along the geometric normal (offset by [`crate::geom::spawn_origin`]): at a
+//!   concave corner it points into the corner, so the origin lies in front of every adjacent
+//!   face and no ray can pass through one of them; offsetting along one face's normal instead
+//!   would put the origin on the plane of the neighbouring faces. Where the OBJ's normal faces
+//!   away from the geometric one, rays leave along the OBJ's normal.
+//! - Vertices that no triangle uses are not baked: they get value 0 and are counted.
+
+use glam::Vec3;
+
+use super::WorkList;
+use crate::estimator::SurfacePoint;
+use crate::scene::TriangleMesh;
+
+/// The normals of a per-vertex bake.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VertexNormals {
+    /// The hemisphere axis of each vertex (zero for unused vertices).
+    pub n: Vec<Vec3>,
+    /// The direction rays leave each vertex along (zero for unused vertices).
+    pub ng: Vec<Vec3>,
+    /// Vertices that no triangle uses.
+    pub unused: usize,
+}
+
+/// Below this fraction of the summed face-normal lengths, a welded normal sum counts as
+/// cancelled.
+const CANCELLED_FRACTION: f32 = 1e-3;
+
+/// The smooth normals of every vertex of `mesh` (see the module docs).
+pub fn vertex_normals(mesh: &TriangleMesh) -> VertexNormals {
+    let nv = mesh.num_vertices();
+    let mut own = vec![Vec3::ZERO; nv];
+    let mut own_len = vec![0.0f32; nv];
+    for tri in mesh.indices() {
+        let [a, b, c] = tri.map(|i| mesh.vertex(i));
+        let cross = (b - a).cross(c - a);
+        let len = cross.length();
+        for &i in tri {
+            own[i as usize] += cross;
+            own_len[i as usize] += len;
+        }
+    }
+    let key = |i: u32| {
+        let p = mesh.vertex(i) + Vec3::ZERO;
+        (p.x.to_bits(), p.y.to_bits(), p.z.to_bits(), i)
+    };
+    let mut order: Vec<u32> = (0..nv as u32).collect();
+    order.sort_unstable_by_key(|&i| key(i));
+    let mut ng = vec![Vec3::ZERO; nv];
+    let mut start = 0;
+    while start < order.len() {
+        let p = mesh.vertex(order[start]) + Vec3::ZERO;
+        let mut end = start + 1;
+        while end < order.len() && mesh.vertex(order[end]) + Vec3::ZERO == p {
+            end += 1;
+        }
+        let group = &order[start..end];
+        let sum: Vec3 = group.iter().map(|&i| own[i as usize]).sum();
+        let total: f32 = group.iter().map(|&i| own_len[i as usize]).sum();
+        for &i in group {
+            let i = i as usize;
+            ng[i] = if total > 0.0 && sum.length() > CANCELLED_FRACTION * total {
+                sum.normalize()
+            } else if own_len[i] > 0.0 && own[i].length() > CANCELLED_FRACTION * own_len[i] {
+                own[i].normalize()
+            } else {
+                Vec3::ZERO
+            };
+        }
+        start = end;
+    }
+    let mut n = ng.clone();
+    if let Some(given) = mesh.vertex_normals() {
+        for ((n, ng), g) in n.iter_mut().zip(ng.iter_mut()).zip(given) {
+            let len = g.length();
+            if *ng != Vec3::ZERO && len > 0.0 && len.is_finite() {
+                *n = *g / len;
+                if n.dot(*ng) <= 0.0 {
+                    *ng = *n;
+                }
+            }
+        }
+    }
+    let unused = ng.iter().filter(|&&g| g == Vec3::ZERO).count();
+    VertexNormals { n, ng, unused }
+}
+
+/// The per-vertex bake's work: one item per used vertex, stored under the vertex index, its
+/// point keyed by the same index.
+pub fn vertex_work(mesh: &TriangleMesh, normals: &VertexNormals) -> WorkList {
+    let mut work = WorkList {
+        points_per_item: 1,
+        ..WorkList::default()
+    };
+    for (i, (&n, &ng)) in normals.n.iter().zip(&normals.ng).enumerate() {
+        if ng == Vec3::ZERO {
+            continue;
+        }
+        work.indices.push(i as u32);
+        work.points.push(SurfacePoint {
+            id: i as u64,
+            p: mesh.vertex(i as u32),
+            n,
+            ng,
+        });
+    }
+    work
+}
+
+/// The value of every vertex from the baked items' values (0 for vertices not baked).
+pub fn scatter(num_vertices: usize, indices: &[u32], values: &[f32]) -> Vec<f32> {
+    let mut out = vec![0.0; num_vertices];
+    for (&i, &v) in indices.iter().zip(values) {
+        out[i as usize] = v;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn welded_corner_normals_average_the_faces_by_area() {
+        // Two triangles meeting at the origin, in the planes z = 0 (area 2) and x = 0 (area
+        // 0.5), with the origin duplicated as a seam would duplicate it.
+        let p = vec![
+            Vec3::ZERO,
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.0, 2.0, 0.0),
+            Vec3::ZERO,
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(0.0, 0.0, 1.0),
+        ];
+        let mesh = TriangleMesh::new(p, vec![[0, 1, 2], [3, 4, 5]], None);
+        let normals = vertex_normals(&mesh);
+        let expected = Vec3::new(0.5, 0.0, 2.0).normalize();
+        assert!((normals.ng[0] - expected).length() < 1e-6);
+        assert_eq!(normals.ng[0], normals.ng[3]);
+        assert_eq!(normals.n[1], Vec3::Z);
+        assert_eq!(normals.unused, 0);
+    }
+
+    #[test]
+    fn obj_normals_are_the_axis_and_unused_vertices_are_skipped() {
+        let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::ONE];
+        let given = vec![
+            Vec3::new(0.0, 0.0, 2.0),
+            Vec3::new(0.0, 0.6, 0.8),
+            Vec3::Z,
+            Vec3::Z,
+        ];
+        let mesh = TriangleMesh::new(p, vec![[0, 1, 2]], Some(given));
+        let normals = vertex_normals(&mesh);
+        assert_eq!(normals.n[0], Vec3::Z);
+        assert_eq!(normals.n[1], Vec3::new(0.0, 0.6, 0.8));
+        assert_eq!(normals.ng[1], Vec3::Z);
+        assert_eq!(normals.unused, 1);
+        let work = vertex_work(&mesh, &normals);
+        assert_eq!(work.indices, vec![0, 1, 2]);
+        assert_eq!(
+            scatter(4, &work.indices, &[0.5, 0.25, 1.0]),
+            vec![0.5, 0.25, 1.0, 0.0]
+        );
+    }
+}
