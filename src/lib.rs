@@ -15,6 +15,5 @@ pub mod points;
 pub mod render;
 pub mod sampling;
 pub mod scene;
-pub mod study;
 
 pub use error::{Error, Result};
