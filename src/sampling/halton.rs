@@ -2,7 +2,7 @@
 
 use glam::Vec2;
 
-use super::{CpMode, HemisphereSampler, PointId, hash_to_unit, hash4};
+use super::{CpMode, Cursor, HemisphereSampler, PointId, hash_to_unit, hash4};
 
 /// The first primes: the bases of Halton's dimensions.
 const PRIMES: [u32; 16] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53];
@@ -18,11 +18,8 @@ const GLOBAL_POINT: PointId = u64::MAX;
 #[derive(Clone, Debug)]
 pub struct HaltonSampler {
     samples: u32,
-    seed: u64,
     cp: CpMode,
-    point: PointId,
-    index: u32,
-    dim: u32,
+    cursor: Cursor,
 }
 
 impl HaltonSampler {
@@ -30,11 +27,8 @@ impl HaltonSampler {
     pub fn new(samples: u32, seed: u64, cp: CpMode) -> Self {
         HaltonSampler {
             samples,
-            seed,
             cp,
-            point: 0,
-            index: 0,
-            dim: 0,
+            cursor: Cursor::new(seed),
         }
     }
 
@@ -43,19 +37,21 @@ impl HaltonSampler {
         let key = match self.cp {
             CpMode::Point => point,
             CpMode::Global => GLOBAL_POINT,
+            CpMode::None => return 0.0,
         };
-        hash_to_unit(hash4(self.seed, key, u32::MAX, dim))
+        hash_to_unit(hash4(self.cursor.seed, key, u32::MAX, dim))
     }
 
-    fn value(&self, dim: u32) -> f32 {
-        match PRIMES.get(dim as usize) {
-            Some(&base) => {
-                let v = radical_inverse(base, self.index) + self.offset(self.point, dim);
-                let v = if v >= 1.0 { v - 1.0 } else { v };
-                v.clamp(0.0, super::ONE_MINUS_EPSILON)
-            }
-            None => hash_to_unit(hash4(self.seed, self.point, self.index, dim)),
-        }
+    /// Dimension `dim` of the current sample; past the tabled primes, independent uniform.
+    fn value(&mut self) -> f32 {
+        let dim = self.cursor.dim;
+        let Some(&base) = PRIMES.get(dim as usize) else {
+            return self.cursor.random_1d();
+        };
+        self.cursor.take(1);
+        let v = radical_inverse(base, self.cursor.index) + self.offset(self.cursor.point, dim);
+        let v = if v >= 1.0 { v - 1.0 } else { v };
+        v.clamp(0.0, super::ONE_MINUS_EPSILON)
     }
 }
 
@@ -81,21 +77,16 @@ impl HemisphereSampler for HaltonSampler {
     }
 
     fn start_point(&mut self, point: PointId, sample_index: u32) {
-        self.point = point;
-        self.index = sample_index;
-        self.dim = 0;
+        self.cursor.start(point, sample_index);
     }
 
     fn next_1d(&mut self) -> f32 {
-        let u = self.value(self.dim);
-        self.dim += 1;
-        u
+        self.value()
     }
 
     fn next_2d(&mut self) -> Vec2 {
-        let u = Vec2::new(self.value(self.dim), self.value(self.dim + 1));
-        self.dim += 2;
-        u
+        let x = self.value();
+        Vec2::new(x, self.value())
     }
 
     fn name(&self) -> &'static str {

@@ -121,6 +121,9 @@ pub enum CpMode {
     Point,
     /// One offset for the whole image or point set.
     Global,
+    /// No offset: plain Halton, the same points for every point (pixel). Biased and patterned;
+    /// the study's and the stability tests' `halton-norot`, never offered by the CLI's `--cp`.
+    None,
 }
 
 /// Samples per point: `n1 × n2` (longitude × latitude strata for the grid samplers).
@@ -248,6 +251,50 @@ macro_rules! with_sampler {
             }
         }
     }};
+}
+
+/// Where a sampler is: (seed, point, sample index, dimension), and the independent uniform
+/// values every sampler falls back to past the dimensions it structures.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Cursor {
+    seed: u64,
+    point: PointId,
+    index: u32,
+    dim: u32,
+}
+
+impl Cursor {
+    fn new(seed: u64) -> Self {
+        Cursor {
+            seed,
+            ..Cursor::default()
+        }
+    }
+
+    fn start(&mut self, point: PointId, index: u32) {
+        self.point = point;
+        self.index = index;
+        self.dim = 0;
+    }
+
+    /// Takes `n` dimensions and returns the first of them.
+    fn take(&mut self, n: u32) -> u32 {
+        let dim = self.dim;
+        self.dim += n;
+        dim
+    }
+
+    /// An independent uniform value for the next dimension.
+    fn random_1d(&mut self) -> f32 {
+        let dim = self.take(1);
+        hash_to_unit(hash4(self.seed, self.point, self.index, dim))
+    }
+
+    /// Independent uniform values for the next two dimensions.
+    fn random_2d(&mut self) -> Vec2 {
+        let dim = self.take(2);
+        hash_to_unit2(hash4(self.seed, self.point, self.index, dim))
+    }
 }
 
 /// A 64-bit hash of (seed, point, sample index, dimension): the root of every random number.

@@ -2,9 +2,7 @@
 
 use glam::Vec2;
 
-use super::{
-    HemisphereSampler, ONE_MINUS_EPSILON, PointId, SampleCount, hash_to_unit, hash_to_unit2, hash4,
-};
+use super::{Cursor, HemisphereSampler, ONE_MINUS_EPSILON, PointId, SampleCount};
 
 /// Sample `k` of a point lies in cell `(i, j) = (k mod n1, k div n1)`, jittered by a fresh
 /// uniform (ξ_i, ξ_j) for that cell: `u = ((ξ_i + i)/n1, (ξ_j + j)/n2)` — the paper's
@@ -13,10 +11,7 @@ use super::{
 pub struct StratifiedSampler {
     n1: u32,
     n2: u32,
-    seed: u64,
-    point: PointId,
-    index: u32,
-    dim: u32,
+    cursor: Cursor,
 }
 
 impl StratifiedSampler {
@@ -25,10 +20,7 @@ impl StratifiedSampler {
         StratifiedSampler {
             n1: count.n1,
             n2: count.n2,
-            seed,
-            point: 0,
-            index: 0,
-            dim: 0,
+            cursor: Cursor::new(seed),
         }
     }
 }
@@ -39,25 +31,21 @@ impl HemisphereSampler for StratifiedSampler {
     }
 
     fn start_point(&mut self, point: PointId, sample_index: u32) {
-        self.point = point;
-        self.index = sample_index;
-        self.dim = 0;
+        self.cursor.start(point, sample_index);
     }
 
     fn next_1d(&mut self) -> f32 {
-        let u = hash_to_unit(hash4(self.seed, self.point, self.index, self.dim));
-        self.dim += 1;
-        u
+        self.cursor.random_1d()
     }
 
     fn next_2d(&mut self) -> Vec2 {
-        let jitter = hash_to_unit2(hash4(self.seed, self.point, self.index, self.dim));
-        if self.dim != 0 {
-            self.dim += 2;
+        let first = self.cursor.dim == 0;
+        let jitter = self.cursor.random_2d();
+        if !first {
             return jitter;
         }
-        self.dim = 2;
-        let (i, j) = (self.index % self.n1, self.index / self.n1);
+        let k = self.cursor.index;
+        let (i, j) = (k % self.n1, k / self.n1);
         Vec2::new(
             ((jitter.x + i as f32) / self.n1 as f32).min(ONE_MINUS_EPSILON),
             ((jitter.y + j as f32) / self.n2 as f32).min(ONE_MINUS_EPSILON),

@@ -3,7 +3,7 @@
 use glam::Vec2;
 
 use super::{
-    HemisphereSampler, ONE_MINUS_EPSILON, PointId, SampleCount, hash_to_unit, hash_to_unit2, hash4,
+    Cursor, HemisphereSampler, ONE_MINUS_EPSILON, PointId, SampleCount, hash_to_unit2, hash4,
 };
 
 /// Sample `k` of a point is cell `(i, j) = (k mod n1, k div n1)` of the n1×n2 grid, shifted by
@@ -15,10 +15,7 @@ use super::{
 pub struct SystematicSampler {
     n1: u32,
     n2: u32,
-    seed: u64,
-    point: PointId,
-    index: u32,
-    dim: u32,
+    cursor: Cursor,
 }
 
 impl SystematicSampler {
@@ -27,16 +24,13 @@ impl SystematicSampler {
         SystematicSampler {
             n1: count.n1,
             n2: count.n2,
-            seed,
-            point: 0,
-            index: 0,
-            dim: 0,
+            cursor: Cursor::new(seed),
         }
     }
 
     /// The point's grid offset (ξ1, ξ2).
     pub fn offset(&self, point: PointId) -> Vec2 {
-        hash_to_unit2(hash4(self.seed, point, u32::MAX, 0))
+        hash_to_unit2(hash4(self.cursor.seed, point, u32::MAX, 0))
     }
 
     /// Sample `k` of the grid shifted by `xi`.
@@ -56,25 +50,19 @@ impl HemisphereSampler for SystematicSampler {
     }
 
     fn start_point(&mut self, point: PointId, sample_index: u32) {
-        self.point = point;
-        self.index = sample_index;
-        self.dim = 0;
+        self.cursor.start(point, sample_index);
     }
 
     fn next_1d(&mut self) -> f32 {
-        let u = hash_to_unit(hash4(self.seed, self.point, self.index, self.dim));
-        self.dim += 1;
-        u
+        self.cursor.random_1d()
     }
 
     fn next_2d(&mut self) -> Vec2 {
-        if self.dim != 0 {
-            let u = hash_to_unit2(hash4(self.seed, self.point, self.index, self.dim));
-            self.dim += 2;
-            return u;
+        if self.cursor.dim != 0 {
+            return self.cursor.random_2d();
         }
-        self.dim = 2;
-        self.grid_point(self.offset(self.point), self.index)
+        self.cursor.take(2);
+        self.grid_point(self.offset(self.cursor.point), self.cursor.index)
     }
 
     fn fill_2d(&mut self, point: PointId, first_index: u32, out: &mut [Vec2]) {
@@ -82,9 +70,8 @@ impl HemisphereSampler for SystematicSampler {
         for (k, u) in (first_index..).zip(out.iter_mut()) {
             *u = self.grid_point(xi, k);
         }
-        self.point = point;
-        self.index = first_index + out.len() as u32;
-        self.dim = 2;
+        self.cursor.start(point, first_index + out.len() as u32);
+        self.cursor.take(2);
     }
 
     fn name(&self) -> &'static str {
