@@ -15,6 +15,9 @@ use obscurance::sampling::{CpMode, SampleCount, SamplerConfig, SamplerKind};
 use obscurance::scene::{CameraSpec, Scene};
 use obscurance::{with_backend, with_sampler};
 
+#[path = "cli_study.rs"]
+mod study;
+
 /// Default image size without a sidecar or flags.
 const DEFAULT_SIZE: (u32, u32) = (640, 480);
 /// Largest image edge accepted.
@@ -38,6 +41,8 @@ pub enum Command {
     Points(PointsArgs),
     /// Describe a scene and the backend built over it.
     Info(InfoArgs),
+    /// Compare samplers: MSE against time over runs, error and variance maps, a report.
+    Study(study::StudyArgs),
 }
 
 /// `render` options.
@@ -184,6 +189,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Render(args) => run_render(&args),
         Command::Points(args) => run_points(&args),
         Command::Info(args) => run_info(&args),
+        Command::Study(args) => study::run_study(&args),
     }
 }
 

@@ -15,5 +15,6 @@ pub mod points;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+pub mod study;
 
 pub use error::{Error, Result};
