@@ -43,6 +43,10 @@ pub enum Command {
     Info(InfoArgs),
     /// Compare samplers: MSE against time over runs, error and variance maps, a report.
     Study(study::StudyArgs),
+    /// Bake obscurance per vertex (PLY, CSV) or into a lightmap (EXR, PNG), whole or as a shard.
+    Bake(crate::cli_bake::BakeArgs),
+    /// Merge the shards of a bake into exactly the output a single run writes.
+    Merge(crate::cli_bake::MergeArgs),
 }
 
 /// `render` options.
@@ -190,11 +194,13 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Points(args) => run_points(&args),
         Command::Info(args) => run_info(&args),
         Command::Study(args) => study::run_study(&args),
+        Command::Bake(args) => crate::cli_bake::run_bake(&args),
+        Command::Merge(args) => crate::cli_bake::run_merge(&args),
     }
 }
 
 impl BackendArgs {
-    fn kind(&self) -> BackendKind {
+    pub(crate) fn kind(&self) -> BackendKind {
         match self.backend {
             Some(BackendArg::Embree) => BackendKind::Embree,
             Some(BackendArg::Obvhs) => BackendKind::Obvhs,
@@ -202,14 +208,14 @@ impl BackendArgs {
         }
     }
 
-    fn config(&self) -> BackendConfig {
+    pub(crate) fn config(&self) -> BackendConfig {
         BackendConfig {
             threads: self.threads,
         }
     }
 
     /// A thread pool of `--threads` workers, each prepared for tracing.
-    fn pool(&self) -> Result<rayon::ThreadPool> {
+    pub(crate) fn pool(&self) -> Result<rayon::ThreadPool> {
         if self.threads == Some(0) {
             bail!("--threads 0: must be at least 1");
         }
@@ -222,7 +228,7 @@ impl BackendArgs {
 }
 
 impl SamplingArgs {
-    fn sampler(&self) -> Result<SamplerConfig> {
+    pub(crate) fn sampler(&self) -> Result<SamplerConfig> {
         let count = self
             .samples
             .for_sampler(self.sampler)
@@ -238,14 +244,14 @@ impl SamplingArgs {
         })
     }
 
-    fn estimator(&self, scene: &Scene) -> Result<EstimatorConfig> {
+    pub(crate) fn estimator(&self, scene: &Scene) -> Result<EstimatorConfig> {
         let dmax = self.dmax.unwrap_or_else(|| scene.default_max_distance());
         Ok(EstimatorConfig::new(self.rho, dmax)?.with_queries(self.queries))
     }
 }
 
 /// The provenance every output records.
-fn provenance(
+pub(crate) fn provenance(
     scene: &Path,
     sampler: &SamplerConfig,
     estimator: &EstimatorConfig,

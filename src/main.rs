@@ -1,6 +1,7 @@
 //! The `obscurance` command line: parse, run, exit code.
 
 mod cli;
+mod cli_bake;
 
 use clap::Parser;
 

@@ -1,6 +1,7 @@
 //! The integration tests, built as one binary.
 
 mod analytic;
+mod bake;
 mod backends_agree;
 mod cli;
 mod shapes;

@@ -19,8 +19,13 @@ use crate::estimator::{Estimator, EstimatorConfig, SurfacePoint};
 use crate::sampling::HemisphereSampler;
 use crate::scene::TriangleMesh;
 
-/// Work items per parallel chunk: the grain of progress reports and of cancellation.
+/// Most work items per parallel chunk, the grain of progress reports and of cancellation.
+/// Items with many rays get smaller chunks, down to one, so that a chunk holds about
+/// [`CHUNK_RAYS`] rays.
 pub const CHUNK_ITEMS: usize = 256;
+
+/// Rays a chunk aims at.
+pub const CHUNK_RAYS: usize = 1 << 16;
 
 /// A bake's work: items (a vertex or a texel) stored under their index, each the mean of
 /// `points_per_item` consecutive surface points (one, or N×N when a texel is supersampled).
@@ -85,9 +90,11 @@ pub fn bake_items<B: RayBackend, S: HemisphereSampler + Sync>(
     debug_assert_eq!(work.points.len(), work.len() * k);
     let mut out = vec![0.0; work.len()];
     let spawn_floor = mesh.spawn_floor();
+    let rays_per_item = k * sampler.samples_per_point() as usize;
+    let chunk = (CHUNK_RAYS / rays_per_item.max(1)).clamp(1, CHUNK_ITEMS);
     work.points
-        .par_chunks(CHUNK_ITEMS * k)
-        .zip(out.par_chunks_mut(CHUNK_ITEMS))
+        .par_chunks(chunk * k)
+        .zip(out.par_chunks_mut(chunk))
         .for_each_init(
             || {
                 (

@@ -1,0 +1,558 @@
+//! `obscurance bake` and `merge`: per-vertex and lightmap bakes, their agreement with `points`,
+//! padding, shards, determinism, leaks at corners, bad meshes and Ctrl-C.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_obscurance");
+
+fn scene(name: &str) -> String {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name);
+    p.to_str().expect("utf-8 path").to_owned()
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("runs")
+}
+
+fn ok(args: &[&str]) -> Output {
+    let o = run(args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    o
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).expect("write");
+    p
+}
+
+/// Channels Y and A of an EXR, and its width.
+fn read_exr(path: &Path) -> (usize, Vec<f32>, Vec<f32>) {
+    use exr::prelude::*;
+    let image = read_all_flat_layers_from_file(path).expect("valid EXR");
+    let layer = &image.layer_data[0];
+    let channel = |name: &str| -> Vec<f32> {
+        let c = layer.channel_data.list.iter().find(|c| c.name == *name);
+        c.expect("channel").sample_data.values_as_f32().collect()
+    };
+    (layer.size.0, channel("Y"), channel("A"))
+}
+
+/// The obscurance column of a CSV written by `points` or `bake --csv`.
+fn last_column(path: &Path) -> Vec<f32> {
+    let text = std::fs::read_to_string(path).expect("read");
+    text.lines()
+        .filter(|l| !l.starts_with(['x', 'v']))
+        .map(|l| {
+            l.rsplit(',')
+                .next()
+                .expect("field")
+                .parse()
+                .expect("number")
+        })
+        .collect()
+}
+
+/// A unit floor in y = 0 (2×2 quads, UVs (x, z)/2) and a wall in z = 0 facing +z (UVs in the
+/// atlas's right half), so the floor's obscurance varies.
+const FLOOR_AND_WALL: &str = "\
+v 0 0 0\nv 0.5 0 0\nv 1 0 0\nv 0 0 0.5\nv 0.5 0 0.5\nv 1 0 0.5\nv 0 0 1\nv 0.5 0 1\nv 1 0 1
+vt 0 0\nvt 0.25 0\nvt 0.5 0\nvt 0 0.25\nvt 0.25 0.25\nvt 0.5 0.25\nvt 0 0.5\nvt 0.25 0.5\nvt 0.5 0.5
+f 1/1 4/4 5/5 2/2\nf 2/2 5/5 6/6 3/3\nf 4/4 7/7 8/8 5/5\nf 5/5 8/8 9/9 6/6
+v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0
+vt 0.6 0.1\nvt 0.9 0.1\nvt 0.9 0.4\nvt 0.6 0.4
+f 10/10 11/11 12/12 13/13
+";
+
+#[test]
+fn lightmap_texels_agree_with_points_and_vertices() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mesh = write(dir.path(), "fw.obj", FLOOR_AND_WALL);
+    let common = [
+        "--rho",
+        "sqrt",
+        "--dmax",
+        "1",
+        "--sampler",
+        "random",
+        "--samples",
+        "4096",
+    ];
+    let exr = dir.path().join("lm.exr");
+    let mut args = vec![
+        "bake",
+        s(&mesh),
+        "--lightmap",
+        "10",
+        "--out",
+        s(&exr),
+        "--padding",
+        "0",
+    ];
+    args.extend(common);
+    ok(&args);
+    let (w, y, a) = read_exr(&exr);
+    assert_eq!(w, 10);
+    // Row i of the points file is texel i: the floor texels' centres, mapped by hand.
+    let mut rows = String::new();
+    let mut floor = Vec::new();
+    for i in 0..100 {
+        let (tx, ty) = (i % 10, i / 10);
+        let (u, v) = ((tx as f32 + 0.5) / 10.0, 1.0 - (ty as f32 + 0.5) / 10.0);
+        if u < 0.5 && v < 0.5 {
+            floor.push(i);
+            rows.push_str(&format!("{},0,{},0,1,0\n", 2.0 * u, 2.0 * v));
+        } else {
+            rows.push_str("0.5,0.5,0.5,0,1,0\n");
+        }
+    }
+    assert_eq!(floor.len(), 25);
+    let input = write(dir.path(), "in.csv", &rows);
+    let out = dir.path().join("out.csv");
+    let mut args = vec![
+        "points",
+        s(&mesh),
+        "--input",
+        s(&input),
+        "--output",
+        s(&out),
+    ];
+    args.extend(common);
+    ok(&args);
+    let points = last_column(&out);
+    for &i in &floor {
+        assert_eq!(a[i], 1.0, "texel {i} covered");
+        assert!(
+            (y[i] - points[i]).abs() < 1e-4,
+            "texel {i}: {} vs {}",
+            y[i],
+            points[i]
+        );
+    }
+    let (lo, hi) = floor
+        .iter()
+        .fold((1.0f32, 0.0f32), |(l, h), &i| (l.min(y[i]), h.max(y[i])));
+    assert!(hi - lo > 0.1, "the wall shades the floor: {lo}..{hi}");
+    // The floor's centre vertex (0.5, 0, 0.5) lies at the centre of texel (2, 7); vertex and
+    // texel draw different random numbers, so they agree within the Monte Carlo error
+    // (σ ≤ 0.5/64 each).
+    let ply = dir.path().join("v.ply");
+    let csv = dir.path().join("v.csv");
+    let mut args = vec!["bake", s(&mesh), "--per-vertex", s(&ply), "--csv", s(&csv)];
+    args.extend(common);
+    ok(&args);
+    let vertices = last_column(&csv);
+    assert_eq!(vertices.len(), 13);
+    let (texel, vertex) = (y[72], vertices[4]);
+    assert!(
+        (texel - vertex).abs() < 0.05,
+        "texel {texel} vs vertex {vertex}"
+    );
+    assert_ne!(texel, vertex, "independent random numbers");
+}
+
+#[test]
+fn padding_fills_the_gutter_without_touching_covered_texels() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let bake = |padding: &str| {
+        let out = dir.path().join(format!("p{padding}.exr"));
+        let args = [
+            "bake",
+            &scene("box_uv.obj"),
+            "--lightmap",
+            "128",
+            "--out",
+            s(&out),
+        ];
+        ok(&[
+            &args[..],
+            &["--padding", padding, "--no-preview", "--samples", "4"],
+        ]
+        .concat());
+        read_exr(&out)
+    };
+    let (w, y0, a0) = bake("0");
+    let (_, y3, a3) = bake("1");
+    assert_eq!(a0, a3, "padding leaves the coverage alone");
+    let covered: Vec<usize> = (0..w * w).filter(|&i| a0[i] == 1.0).collect();
+    assert!(covered.len() > w * w / 2, "{} covered", covered.len());
+    for &i in &covered {
+        assert_eq!(
+            y0[i].to_bits(),
+            y3[i].to_bits(),
+            "covered texel {i} changed"
+        );
+    }
+    let dist = |i: usize| {
+        let (x, y) = ((i % w) as i64, (i / w) as i64);
+        covered
+            .iter()
+            .map(|&j| ((j % w) as i64 - x).abs().max(((j / w) as i64 - y).abs()))
+            .min()
+            .expect("some covered")
+    };
+    let (mut gutter, mut beyond) = (0, 0);
+    for i in (0..w * w).filter(|&i| a0[i] == 0.0) {
+        assert_eq!(y0[i], 0.0, "unpadded gutter texel {i}");
+        if dist(i) <= 1 {
+            assert!(y3[i] > 0.0, "gutter texel {i} not padded");
+            gutter += 1;
+        } else {
+            assert_eq!(y3[i], 0.0, "texel {i} beyond the padding");
+            beyond += 1;
+        }
+    }
+    assert!(gutter > 0 && beyond > 0, "{gutter} padded, {beyond} beyond");
+}
+
+/// Bakes `kind_args` once whole and once as 3 shards (with different thread counts), merges,
+/// and checks the outputs are byte for byte the same.
+fn shards_merge_to_the_single_run(kind_args: &[&str], outputs: &[&str], merge_args: &[&str]) {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let whole = dir.path().join("whole");
+    let parts = dir.path().join("parts");
+    std::fs::create_dir_all(&whole).expect("mkdir");
+    std::fs::create_dir_all(&parts).expect("mkdir");
+    let mesh = scene("box_uv.obj");
+    let with = |d: &Path, extra: &[&str], threads: &str| {
+        let mut args = vec!["bake".to_owned(), mesh.clone(), "--quiet".into()];
+        for a in kind_args {
+            args.push(a.replace("@", s(d)));
+        }
+        args.extend(["--threads", threads, "--samples", "8"].map(String::from));
+        args.extend(extra.iter().map(|a| a.to_string()));
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        ok(&refs);
+    };
+    with(&whole, &[], "2");
+    for k in 0..3 {
+        with(
+            &parts,
+            &["--shard", &format!("{k}/3")],
+            if k == 1 { "1" } else { "2" },
+        );
+    }
+    let mut shards: Vec<String> = std::fs::read_dir(&parts)
+        .expect("ls")
+        .map(|e| s(&e.expect("entry").path()).to_owned())
+        .collect();
+    shards.sort();
+    assert_eq!(shards.len(), 3, "{shards:?}");
+    let merged = dir.path().join("merged");
+    std::fs::create_dir_all(&merged).expect("mkdir");
+    let mut args: Vec<String> = vec!["merge".into(), shards[2].clone(), shards[0].clone()];
+    args.push(shards[1].clone());
+    args.extend(merge_args.iter().map(|a| a.replace("@", s(&merged))));
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    ok(&refs);
+    for name in outputs {
+        let a = std::fs::read(whole.join(name)).expect("single-run output");
+        let b = std::fs::read(merged.join(name)).expect("merged output");
+        assert!(
+            a == b,
+            "{name} differs between the single run and the merge"
+        );
+    }
+    // A missing part, or a part with other settings, is refused.
+    let o = run(&[
+        "merge",
+        &shards[0],
+        &shards[1],
+        "--out",
+        s(&merged.join(outputs[0])),
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("shard 2 of 3 is missing"),
+        "{}",
+        stderr(&o)
+    );
+    let other = dir.path().join("other");
+    std::fs::create_dir_all(&other).expect("mkdir");
+    with(&other, &["--shard", "2/3", "--seed", "9"], "2");
+    let odd = std::fs::read_dir(&other)
+        .expect("ls")
+        .next()
+        .expect("one")
+        .expect("entry");
+    let o = run(&[
+        "merge",
+        &shards[0],
+        &shards[1],
+        s(&odd.path()),
+        "--out",
+        s(&other.join(outputs[0])),
+    ]);
+    assert!(stderr(&o).contains("seed differs"), "{}", stderr(&o));
+    assert!(!other.join(outputs[0]).exists());
+}
+
+#[test]
+fn vertex_shards_merge_to_the_bytes_of_one_run() {
+    shards_merge_to_the_single_run(
+        &["--per-vertex", "@/v.ply", "--csv", "@/v.csv"],
+        &["v.ply", "v.csv"],
+        &["--out", "@/v.ply", "--csv", "@/v.csv"],
+    );
+}
+
+#[test]
+fn lightmap_shards_merge_to_the_bytes_of_one_run() {
+    shards_merge_to_the_single_run(
+        &[
+            "--lightmap",
+            "48",
+            "--out",
+            "@/lm.exr",
+            "--supersample",
+            "2",
+        ],
+        &["lm.exr", "lm.png"],
+        &["--out", "@/lm.exr"],
+    );
+}
+
+/// A closed cube, faces wound to face inwards, each face split into 2×2 quads, with per-face
+/// normals in the OBJ when `normals` is set.
+fn closed_cube(normals: bool) -> String {
+    let mut text = String::new();
+    let faces: [([f32; 3], [f32; 3], [f32; 3]); 6] = [
+        ([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]),
+        ([0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+        ([0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0]),
+        ([0.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]),
+        ([1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]),
+    ];
+    let mut base = 0;
+    for (f, (o, du, dv)) in faces.iter().enumerate() {
+        let n = [0, 1, 2]
+            .map(|k| du[(k + 1) % 3] * dv[(k + 2) % 3] - du[(k + 2) % 3] * dv[(k + 1) % 3]);
+        text.push_str(&format!("vn {} {} {}\n", n[0], n[1], n[2]));
+        for j in 0..3 {
+            for i in 0..3 {
+                let (s, t) = (i as f32 / 2.0, j as f32 / 2.0);
+                let p = [0, 1, 2].map(|k| o[k] + s * du[k] + t * dv[k]);
+                text.push_str(&format!("v {} {} {}\n", p[0], p[1], p[2]));
+            }
+        }
+        for j in 0..2 {
+            for i in 0..2 {
+                let a = base + j * 3 + i + 1;
+                let q = [a, a + 1, a + 4, a + 3];
+                let c = |v: usize| {
+                    if normals {
+                        format!("{v}//{}", f + 1)
+                    } else {
+                        v.to_string()
+                    }
+                };
+                text.push_str(&format!(
+                    "f {} {} {} {}\n",
+                    c(q[0]),
+                    c(q[1]),
+                    c(q[2]),
+                    c(q[3])
+                ));
+            }
+        }
+        base += 9;
+    }
+    text
+}
+
+#[test]
+fn rays_from_corner_and_edge_vertices_do_not_leak_out_of_a_closed_box() {
+    // With ρ = step and dmax beyond the diagonal, every ray from inside hits a wall, so a
+    // vertex reads the fraction of its rays that escaped through a face.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let flags = [
+        "--rho",
+        "step",
+        "--dmax",
+        "3",
+        "--samples",
+        "1024",
+        "--sampler",
+        "random",
+    ];
+    let bake = |normals: bool| {
+        let mesh = write(dir.path(), "cube.obj", &closed_cube(normals));
+        let csv = dir.path().join("c.csv");
+        let ply = dir.path().join("c.ply");
+        let args = ["bake", s(&mesh), "--per-vertex", s(&ply), "--csv", s(&csv)];
+        ok(&[&args[..], &flags[..]].concat());
+        let values = last_column(&csv);
+        assert_eq!(values.len(), 54);
+        (mesh, values)
+    };
+    // Smooth normals: the hemisphere and the offset follow the welded normal, which points
+    // into every corner and edge; no ray escapes.
+    let (mesh, values) = bake(false);
+    assert!(values.iter().all(|&v| v == 0.0), "{values:?}");
+    // The same corner and edge offset along the floor's normal instead put the origin on the
+    // walls' planes, and most rays escape: what the welded normal prevents.
+    let input = write(dir.path(), "p.csv", "0,0,0,0,1,0\n0.5,0,0,0,1,0\n");
+    let out = dir.path().join("po.csv");
+    let args = [
+        "points",
+        s(&mesh),
+        "--input",
+        s(&input),
+        "--output",
+        s(&out),
+    ];
+    ok(&[&args[..], &flags[..]].concat());
+    let naive = last_column(&out);
+    assert!(naive.iter().all(|&v| v > 0.3), "{naive:?}");
+    // Flat OBJ normals: the hemisphere is the face's, so half of it grazes the neighbouring
+    // face right at the shared vertex, where Embree's (non-watertight) triangle test lets a
+    // few rays through (46 of 3.5 million at 65,536 samples per vertex); the offset along the
+    // welded normal keeps it that rare.
+    let (_, values) = bake(true);
+    let leaked: f32 = values.iter().sum::<f32>() * 1024.0;
+    assert!(
+        values.iter().all(|&v| v <= 2.0 / 1024.0) && leaked <= 8.0,
+        "{values:?}"
+    );
+}
+
+#[test]
+fn outputs_do_not_depend_on_threads() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut bytes = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.path().join(format!("t{threads}.exr"));
+        let ply = dir.path().join(format!("t{threads}.ply"));
+        let common = ["--threads", threads, "--samples", "8", "--quiet"];
+        ok(&[
+            &[
+                "bake",
+                &scene("box_uv.obj"),
+                "--lightmap",
+                "32",
+                "--out",
+                s(&out),
+            ],
+            &common[..],
+        ]
+        .concat());
+        ok(&[
+            &["bake", &scene("box.obj"), "--per-vertex", s(&ply)],
+            &common[..],
+        ]
+        .concat());
+        bytes.push((
+            std::fs::read(&out).expect("exr"),
+            std::fs::read(&ply).expect("ply"),
+        ));
+    }
+    assert!(bytes[0] == bytes[1]);
+}
+
+#[test]
+fn bad_meshes_and_flags_give_one_clear_line_and_no_output() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("o.exr");
+    let tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+    let cases = [
+        (
+            "nouv.obj",
+            format!("{tri}f 1 2 3\n"),
+            "has no texture coordinates",
+        ),
+        (
+            "flat.obj",
+            format!("{tri}vt 0 0\nvt 0.5 0.5\nvt 1 1\nf 1/1 2/2 3/3\n"),
+            "degenerate texture coordinates",
+        ),
+        (
+            "nan.obj",
+            format!("{tri}vt 0 0\nvt nan 0\nvt 1 1\nf 1/1 2/2 3/3\n"),
+            ":5: texture coordinate is not a finite number",
+        ),
+        (
+            "nanv.obj",
+            "v 0 0 0\nv NaN 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nf 1/1 2/2 3/3\n".to_owned(),
+            ":2: vertex coordinate",
+        ),
+    ];
+    for (name, text, message) in cases {
+        let mesh = write(dir.path(), name, &text);
+        let o = run(&["bake", s(&mesh), "--lightmap", "8", "--out", s(&out)]);
+        assert_eq!(o.status.code(), Some(1), "{name}");
+        let err = stderr(&o);
+        assert!(err.contains(message) && err.contains(name), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+    let ply = dir.path().join("o.ply");
+    let o = run(&[
+        "bake",
+        &scene("box.obj"),
+        "--per-vertex",
+        s(&ply),
+        "--shard",
+        "3/3",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let o = run(&["bake", &scene("box.obj"), "--per-vertex", s(&out)]);
+    assert!(stderr(&o).contains("must be a .ply file"), "{}", stderr(&o));
+    let o = run(&[
+        "merge",
+        s(&write(dir.path(), "junk", "junk")),
+        "--out",
+        s(&ply),
+    ]);
+    assert!(
+        stderr(&o).contains("junk: not an obscurance shard file"),
+        "{}",
+        stderr(&o)
+    );
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("ls")
+        .map(|e| e.expect("e").file_name())
+        .collect();
+    assert_eq!(names.len(), 5, "only the inputs remain: {names:?}");
+}
+
+#[test]
+fn ctrl_c_stops_the_bake_and_leaves_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let ply = dir.path().join("big.ply");
+    let child = Command::new(BIN)
+        .args([
+            "bake",
+            &scene("box.obj"),
+            "--per-vertex",
+            s(&ply),
+            "--threads",
+            "1",
+        ])
+        .args(["--samples", "65536", "--sampler", "random"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawns");
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status();
+    assert!(kill.expect("kill runs").success());
+    let o = child.wait_with_output().expect("waits");
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read_dir(dir.path()).expect("ls").count(),
+        0,
+        "no output, no temp file"
+    );
+}
