@@ -5,4 +5,5 @@ mod bake;
 mod backends_agree;
 mod cli;
 mod shapes;
+mod stability;
 mod util;
