@@ -1,6 +1,6 @@
-//! Stability where sampling methods fail or geometry is awkward: structured error, plain
-//! Halton's pattern and bias, extreme counts, grazing normals, concave corners, shared edges,
-//! extreme dmax and scale. Each test asserts the behaviour expected of a correct engine, so a
+//! Stability where sampling methods fail: structured error, plain Halton's pattern and bias,
+//! extreme and non-square counts, scale invariance (awkward geometry is in
+//! `stability_geometry.rs`). Each test asserts the behaviour expected of a correct engine, so a
 //! regression makes it fail. (Plane closed forms at three scales, 1x1 and odd counts, and a wall
 //! 1e-3 away are in `analytic.rs`.)
 
@@ -43,8 +43,14 @@ macro_rules! each_backend {
         }
     }};
 }
+pub(crate) use each_backend;
 
-fn sampler(kind: SamplerKind, count: SampleCount, seed: u64, cp: CpMode) -> SamplerConfig {
+pub(crate) fn sampler(
+    kind: SamplerKind,
+    count: SampleCount,
+    seed: u64,
+    cp: CpMode,
+) -> SamplerConfig {
     SamplerConfig {
         kind,
         count,
@@ -54,7 +60,7 @@ fn sampler(kind: SamplerKind, count: SampleCount, seed: u64, cp: CpMode) -> Samp
 }
 
 /// The estimate at each of `points` with one sampler configuration.
-fn estimate<B: RayBackend>(
+pub(crate) fn estimate<B: RayBackend>(
     b: &B,
     mesh: &TriangleMesh,
     sc: SamplerConfig,
@@ -70,13 +76,13 @@ fn estimate<B: RayBackend>(
 
 /// `n` copies of the point (p, n): the estimator keys every random number on the point id, so
 /// copies with ids `first..first + n` are independent replicates.
-fn replicates(p: Vec3, n: Vec3, first: u64, count: u64) -> Vec<SurfacePoint> {
+pub(crate) fn replicates(p: Vec3, n: Vec3, first: u64, count: u64) -> Vec<SurfacePoint> {
     (first..first + count)
         .map(|id| SurfacePoint { id, p, n, ng: n })
         .collect()
 }
 
-fn mean_se(v: &[f64]) -> (f64, f64) {
+pub(crate) fn mean_se(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let mean = v.iter().sum::<f64>() / n;
     let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
@@ -255,193 +261,6 @@ fn systematic_error_swings_with_geometry_stratified_is_even() {
     );
     eprintln!("variance-profile spread: systematic {sys:.2}, stratified {strat:.2}");
     assert!(sys > 1.8 * strat, "systematic {sys} vs stratified {strat}");
-}
-
-/// W at `point` (replicated `reps` times) for every sampler, on every backend; checks each
-/// mean against `exact` within 4 standard errors plus `tol`.
-fn check_all(
-    mesh: TriangleMesh,
-    point: (Vec3, Vec3),
-    config: EstimatorConfig,
-    exact: f64,
-    tol: f64,
-    what: &str,
-) {
-    let mesh_copy = Arc::new(mesh);
-    let mesh_ref = mesh_copy.clone();
-    let pts = replicates(point.0, point.1, 0, 600);
-    each_backend!(mesh_copy, |b| {
-        for kind in SamplerKind::ALL {
-            let v = estimate(
-                &b,
-                &mesh_ref,
-                sampler(kind, SampleCount::grid(4, 4), 5, CpMode::Point),
-                config,
-                &pts,
-            );
-            let (mean, se) = mean_se(&v);
-            assert!(
-                v.iter().all(|w| w.is_finite() && (0.0..=1.0).contains(w)),
-                "{what}: {kind} out of [0, 1]"
-            );
-            assert!(
-                (mean - exact).abs() <= 4.0 * se + tol,
-                "{what} ({}, {kind}): {mean} ± {se}, expected {exact}",
-                b.name()
-            );
-        }
-    });
-}
-
-#[test]
-fn grazing_normals_on_an_open_plane_see_the_tilted_horizon() {
-    // A hemisphere tilted by α from an open plane's normal: the directions below the plane hit
-    // it at once (ρ = 0), the rest escape, so W = (1 + cos α)/2 — 1/2 at α = 90°.
-    for alpha_deg in [60.0f32, 89.0, 89.99, 90.0] {
-        let a = alpha_deg.to_radians();
-        let mesh = quad(Vec3::ZERO, 3.0);
-        let n = Vec3::new(a.sin(), 0.0, a.cos());
-        let exact = (1.0 + f64::from(a.cos())) / 2.0;
-        let config = EstimatorConfig::new(Rho::Step, 1.0).expect("config");
-        let pts = replicates(Vec3::ZERO, n, 0, 600);
-        let mesh = Arc::new(mesh);
-        let mesh_ref = mesh.clone();
-        each_backend!(mesh, |b| {
-            for kind in SamplerKind::ALL {
-                let sc = sampler(kind, SampleCount::grid(4, 4), 5, CpMode::Point);
-                let ps: Vec<SurfacePoint> = pts
-                    .iter()
-                    .map(|p| SurfacePoint { ng: Vec3::Z, ..*p })
-                    .collect();
-                let v = estimate(&b, &mesh_ref, sc, config, &ps);
-                let (mean, se) = mean_se(&v);
-                assert!(
-                    (mean - exact).abs() <= 4.0 * se + 2e-3,
-                    "α {alpha_deg} ({}, {kind}): {mean} ± {se}, expected {exact}",
-                    b.name()
-                );
-            }
-        });
-    }
-}
-
-#[test]
-fn concave_corners_see_exactly_their_open_fraction() {
-    // On a floor against one tall wall, half the cosine-weighted hemisphere looks into the
-    // wall; in the corner of two walls, three quarters. With ρ = step and the walls' hits
-    // well inside dmax (the point 1e-4 from them), W = 1/2 and 1/4 up to O(1e-4).
-    let config = EstimatorConfig::new(Rho::Step, 1.0).expect("config");
-    let wall_x = (Vec3::new(-0.1, -0.1, -5.0), Vec3::new(0.0, 5.0, 5.0));
-    let wall_z = (Vec3::new(-5.0, -0.1, -0.1), Vec3::new(5.0, 5.0, 0.0));
-    let floor = (Vec3::new(-5.0, -0.1, -5.0), Vec3::new(5.0, 0.0, 5.0));
-    let p = (Vec3::new(1e-4, 0.0, 1e-4), Vec3::Y);
-    check_all(boxes(&[floor, wall_x]), p, config, 0.5, 2e-3, "one wall");
-    check_all(
-        boxes(&[floor, wall_x, wall_z]),
-        p,
-        config,
-        0.25,
-        2e-3,
-        "two walls",
-    );
-}
-
-#[test]
-fn shared_edges_and_closed_corners_do_not_leak() {
-    // Inside a closed cube of 12 triangles, with dmax beyond its diagonal, every ray hits, so
-    // W(step) is exactly 0 — also at a point on the floor's shared diagonal edge, under the
-    // ceiling's, and in a corner. A ray slipping between two triangles would show as W > 0.
-    // The backends hit both sides, so the cube's outward winding does not matter.
-    let mesh = Arc::new(boxes(&[(Vec3::ZERO, Vec3::ONE)]));
-    let mesh_ref = mesh.clone();
-    let config = EstimatorConfig::new(Rho::Step, 2.0).expect("config");
-    let points = [
-        (Vec3::new(0.5, 0.0, 0.5), Vec3::Y),
-        (Vec3::new(0.25, 0.0, 0.25), Vec3::Y),
-        (Vec3::new(0.7, 0.0, 0.3), Vec3::Y),
-        (Vec3::new(1e-4, 1e-4, 1e-4), Vec3::ONE.normalize()),
-        (Vec3::new(0.5, 1.0, 0.5), -Vec3::Y),
-    ];
-    each_backend!(mesh, |b| {
-        for (p, n) in points {
-            let pts = replicates(p, n, 0, 50);
-            for kind in SamplerKind::ALL {
-                let v = estimate(
-                    &b,
-                    &mesh_ref,
-                    sampler(kind, SampleCount::grid(16, 16), 2, CpMode::Point),
-                    config,
-                    &pts,
-                );
-                let worst = v.iter().copied().fold(0.0f64, f64::max);
-                assert!(
-                    worst == 0.0,
-                    "{} {kind} at {p}: W = {worst}, light leaks",
-                    b.name()
-                );
-            }
-        }
-    });
-}
-
-#[test]
-fn dmax_to_zero_gives_one_and_dmax_beyond_the_scene_sees_everything() {
-    let cube = Arc::new(boxes(&[(Vec3::ZERO, Vec3::ONE)]));
-    let cube_ref = cube.clone();
-    let centre = replicates(Vec3::new(0.3, 0.0, 0.6), Vec3::Y, 0, 40);
-    let corner = replicates(Vec3::new(1e-3, 0.0, 1e-3), Vec3::Y, 100, 40);
-    each_backend!(cube, |b| {
-        for kind in SamplerKind::ALL {
-            let sc = sampler(kind, SampleCount::grid(4, 4), 1, CpMode::Point);
-            // dmax → 0: nothing is near enough to count, W → 1 for every ρ.
-            for rho in [Rho::Step, Rho::Sqrt, Rho::Linear] {
-                let tiny = EstimatorConfig::new(rho, 1e-6).expect("config");
-                for pts in [&centre, &corner] {
-                    let v = estimate(&b, &cube_ref, sc, tiny, pts);
-                    assert!(
-                        v.iter().all(|&w| w == 1.0),
-                        "{} {kind} {rho} dmax 1e-6: {v:?}",
-                        b.name()
-                    );
-                }
-            }
-            // dmax ≫ the scene: inside the closed cube, step sees every hit (W = 0) and
-            // sqrt(d/dmax) ≤ sqrt(√3/dmax).
-            let huge = EstimatorConfig::new(Rho::Step, 1e7).expect("config");
-            assert!(
-                estimate(&b, &cube_ref, sc, huge, &centre)
-                    .iter()
-                    .all(|&w| w == 0.0)
-            );
-            let huge = EstimatorConfig::new(Rho::Sqrt, 1e7).expect("config");
-            let bound = (3f64.sqrt() / 1e7).sqrt() * 1.01;
-            let v = estimate(&b, &cube_ref, sc, huge, &centre);
-            assert!(
-                v.iter().all(|&w| w > 0.0 && w <= bound),
-                "{} {kind}: {v:?} vs {bound}",
-                b.name()
-            );
-        }
-    });
-    // On an open plane nothing is ever hit, however large dmax is.
-    let plane = Arc::new(quad(Vec3::ZERO, 1.0));
-    let plane_ref = plane.clone();
-    let huge = EstimatorConfig::new(Rho::Sqrt, 1e7).expect("config");
-    each_backend!(plane, |b| {
-        let v = estimate(
-            &b,
-            &plane_ref,
-            sampler(
-                SamplerKind::Halton,
-                SampleCount::grid(8, 8),
-                1,
-                CpMode::Point,
-            ),
-            huge,
-            &replicates(Vec3::ZERO, Vec3::Z, 0, 10),
-        );
-        assert!(v.iter().all(|&w| w == 1.0), "{}: {v:?}", b.name());
-    });
 }
 
 #[test]

@@ -6,4 +6,5 @@ mod backends_agree;
 mod cli;
 mod shapes;
 mod stability;
+mod stability_geometry;
 mod util;
