@@ -67,7 +67,7 @@ pub struct StudyArgs {
     #[arg(long)]
     pub map_samples: Option<SampleCount>,
     /// Crop x,y,w,h in pixels for crops.png [default: the central third].
-    #[arg(long, value_delimiter = ',', num_args = 4)]
+    #[arg(long, value_delimiter = ',')]
     pub crop: Option<Vec<u32>>,
     /// ρ(d): step (ambient occlusion), linear, sqrt or exp[:K].
     #[arg(long, default_value = "sqrt")]

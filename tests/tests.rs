@@ -7,4 +7,5 @@ mod cli;
 mod shapes;
 mod stability;
 mod stability_geometry;
+mod study_cli;
 mod util;

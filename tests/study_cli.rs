@@ -1,0 +1,111 @@
+//! `obscurance study` end to end on a tiny setting: every output, the cached reference, the
+//! summary recomputed from runs.csv, and bad input leaving no output.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_obscurance");
+
+fn box_scene() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/box.obj")
+}
+
+fn study(out: &Path, cache: &Path, extra: &[&str]) -> Output {
+    Command::new(BIN)
+        .arg("study")
+        .arg(box_scene())
+        .arg("--out")
+        .arg(out)
+        .arg("--cache")
+        .arg(cache)
+        .args(["--width", "32", "--height", "24"])
+        .args(if extra.contains(&"--runs") {
+            &[][..]
+        } else {
+            &["--runs", "3"][..]
+        })
+        .args(["--series", "1x1,2x2", "--reference-samples", "8x8"])
+        .args(extra)
+        .output()
+        .expect("runs")
+}
+
+const OUTPUTS: [&str; 14] = [
+    "runs.csv",
+    "summary.csv",
+    "mse_vs_time.svg",
+    "mse_vs_time.png",
+    "crops.png",
+    "report.md",
+    "mse_map_random.png",
+    "mse_map_systematic.png",
+    "mse_map_stratified.png",
+    "mse_map_halton.png",
+    "variance_map_random.png",
+    "variance_map_systematic.png",
+    "variance_map_stratified.png",
+    "variance_map_halton.png",
+];
+
+#[test]
+fn study_writes_every_output_and_reuses_its_reference() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (out, cache) = (dir.path().join("out"), dir.path().join("cache"));
+    let o = study(&out, &cache, &[]);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("rendered in"), "{err}");
+    for name in OUTPUTS {
+        let len = std::fs::metadata(out.join(name))
+            .map(|m| m.len())
+            .unwrap_or(0);
+        assert!(len > 0, "{name} missing or empty");
+    }
+    let runs = std::fs::read_to_string(out.join("runs.csv")).expect("runs.csv");
+    let rows: Vec<&str> = runs.lines().skip(1).collect();
+    assert_eq!(rows.len(), 4 * 2 * 3, "samplers x counts x runs");
+    assert!(rows.iter().all(|r| r.starts_with("box,")));
+    // The summary's mean MSE of random 2x2 is the mean of its three rows.
+    let mse: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.contains(",random,2x2,"))
+        .map(|r| r.split(',').nth(7).expect("mse").parse().expect("number"))
+        .collect();
+    let summary = std::fs::read_to_string(out.join("summary.csv")).expect("summary.csv");
+    let line = summary
+        .lines()
+        .find(|l| l.starts_with("box,random,2x2,"))
+        .expect("random 2x2 row");
+    let f: Vec<&str> = line.split(',').collect();
+    let mean_mse: f64 = f[6].parse().expect("number");
+    assert!((mean_mse - mse.iter().sum::<f64>() / 3.0).abs() < 1e-12 * mean_mse.max(1.0));
+    assert_eq!(f[8], "1", "random's efficiency relative to itself");
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report");
+    assert!(report.contains("| geometric mean |"), "{report}");
+    // A second run finds the cached reference; a different dmax does not.
+    let o = study(&out, &cache, &[]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cached in"));
+    let o = study(&out, &cache, &["--dmax", "0.3"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("rendered in"));
+    assert_eq!(std::fs::read_dir(&cache).expect("cache").count(), 2);
+}
+
+#[test]
+fn study_rejects_bad_input_without_writing_anything() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (out, cache) = (dir.path().join("out"), dir.path().join("cache"));
+    for (extra, code, needle) in [
+        (&["--samplers", "random,bogus"][..], 2, "bogus"),
+        (&["--series", "2x2,5"][..], 1, "--samples 5"),
+        (&["--map-samples", "7x7"][..], 1, "--map-samples 7x7"),
+        (&["--runs", "1"][..], 1, "--runs 1"),
+        (&["--dmax", "-1"][..], 1, "--dmax"),
+        (&["--crop", "30,0,10,10"][..], 1, "--crop"),
+    ] {
+        let o = study(&out, &cache, extra);
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(code), "{extra:?}: {err}");
+        assert!(err.contains(needle), "{extra:?}: {err}");
+        assert!(!out.exists() && !cache.exists(), "{extra:?} left output");
+    }
+}
