@@ -13,7 +13,8 @@ use obscurance::render::{Camera, Film, render};
 use obscurance::sampling::SampleCount;
 use obscurance::scene::Scene;
 use obscurance::study::chart::{self, Crop};
-use obscurance::study::metrics::lag1_autocorrelation;
+use obscurance::study::markdown::{ReportMeta, StructureRow, report_md};
+use obscurance::study::metrics::{lag1_autocorrelation, spread};
 use obscurance::study::reference::{self, ReferenceKey, fnv1a64};
 use obscurance::study::report::{self, RunContext};
 use obscurance::study::{StudySampler, SweepConfig, render_reference, run_sweep};
@@ -298,11 +299,11 @@ pub fn run_study(args: &StudyArgs) -> Result<()> {
             .zip(&ref_film.y)
             .map(|(y, r)| f64::from(*y) - f64::from(*r))
             .collect();
-        structure.push((
-            s.name(),
-            lag1_autocorrelation(&err, &mask, width as usize),
-            lag1_autocorrelation(&mse_maps[k], &mask, width as usize),
-        ));
+        structure.push(StructureRow {
+            sampler: s.name(),
+            error_lag1: lag1_autocorrelation(&err, &mask, width as usize),
+            mse_spread: spread(&mse_maps[k], &mask),
+        });
     }
     let films: Vec<(String, &Film)> = args
         .samplers
@@ -312,18 +313,18 @@ pub fn run_study(args: &StudyArgs) -> Result<()> {
         .chain([("reference".to_owned(), &ref_film)])
         .collect();
     chart::crops(&out("crops.png"), &films, crop, 3)?;
-    let md = report_md(
-        args,
-        &scene_name,
-        &summary,
-        &structure,
-        (mse_max, var_max),
+    let meta = ReportMeta {
+        title: scene_name.clone(),
+        command: command_line(args),
+        setup: format!(
+            "{width} × {height} pixels, ρ = {}, backend {backend_name}, {threads} threads; reference: {REFERENCE_SAMPLER} {} ({ref_note}). Wall time of the whole command: {sweep_secs:.1} s.",
+            args.rho, args.reference_samples
+        ),
+        map_count: args.series[map_count].to_string(),
+        scales: (mse_max, var_max),
         crop,
-        &ref_note,
-        backend_name,
-        threads,
-        sweep_secs,
-    );
+    };
+    let md = report_md(&meta, &summary, &structure);
     obscurance::output::write_atomically(&out("report.md"), |w| {
         std::io::Write::write_all(w, md.as_bytes())
             .map_err(|e| obscurance::Error::io(out("report.md"), e))
@@ -360,24 +361,9 @@ fn warm_up<B: RayBackend>(
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
-fn report_md(
-    args: &StudyArgs,
-    scene: &str,
-    summary: &[report::SummaryRow],
-    structure: &[(String, Option<f64>, Option<f64>)],
-    (mse_max, var_max): (f64, f64),
-    crop: Crop,
-    ref_note: &str,
-    backend: &str,
-    threads: usize,
-    secs: f64,
-) -> String {
+fn command_line(args: &StudyArgs) -> String {
     let list = |v: Vec<String>| v.join(",");
-    let map_count = args
-        .map_samples
-        .unwrap_or(args.series[args.series.len() / 2]);
-    let cmd = format!(
+    format!(
         "obscurance study {} --out {} --samplers {} --series {} --runs {} --seed {} --width {} --height {} --reference-samples {} --rho {}{}",
         args.scene.display(),
         args.out.display(),
@@ -390,29 +376,5 @@ fn report_md(
         args.reference_samples,
         args.rho,
         args.dmax.map_or(String::new(), |d| format!(" --dmax {d}")),
-    );
-    let mut md = format!("# Sampler study: {scene}\n\n```sh\n{cmd}\n```\n\n");
-    md += &format!(
-        "{} × {} pixels, ρ = {}, backend {backend}, {threads} threads; reference: {REFERENCE_SAMPLER} {} ({ref_note}). Sweep (reference included): {secs:.1} s.\n\n",
-        args.width, args.height, args.rho, args.reference_samples
-    );
-    md += "## Efficiency relative to random\n\nEach cell: efficiency ÷ random's at the same count, where efficiency = 1 / (mean MSE · mean seconds per image); in brackets mean MSE · mean seconds. Source: `summary.csv` (from `runs.csv`).\n\n";
-    md += &report::efficiency_table(summary);
-    md += "\n![MSE against time](mse_vs_time.svg)\n\n";
-    md += &format!("## Maps and crops at {map_count}\n\n");
-    md += &format!(
-        "Per-pixel MSE over the runs (`mse_map_*.png`, viridis on a square-root scale, 0 … {mse_max:.3e}) and per-pixel sample variance (`variance_map_*.png`, 0 … {var_max:.3e}); one scale for all samplers (the 99th percentile of the largest). `crops.png`: run 0 at pixels ({}, {}) size {}×{}, three times magnified, beside the reference.\n\n",
-        crop.x, crop.y, crop.width, crop.height
-    );
-    md += "| sampler | lag-1 autocorrelation of run 0's error | of the MSE map | MSE map | variance map |\n|---|---|---|---|---|\n";
-    let f = |v: Option<f64>| v.map_or("–".to_owned(), |v| format!("{v:.3}"));
-    for (name, e, m) in structure {
-        md += &format!(
-            "| {name} | {} | {} | ![](mse_map_{name}.png) | ![](variance_map_{name}.png) |\n",
-            f(*e),
-            f(*m)
-        );
-    }
-    md += "\n![crops](crops.png)\n";
-    md
+    )
 }

@@ -118,6 +118,20 @@ pub fn lag1_autocorrelation(values: &[f64], mask: &[bool], width: usize) -> Opti
     (pairs > 0).then(|| cov / pairs as f64 / var)
 }
 
+/// Standard deviation over mean of the masked values (`None` if none or the mean is 0).
+pub fn spread(values: &[f64], mask: &[bool]) -> Option<f64> {
+    let v: Vec<f64> = values
+        .iter()
+        .zip(mask)
+        .filter(|(_, m)| **m)
+        .map(|(v, _)| *v)
+        .collect();
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
+    (!v.is_empty() && mean != 0.0).then(|| var.sqrt() / mean)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -142,6 +156,8 @@ mod tests {
         let c = lag1_autocorrelation(&checker, &mask, width).expect("spread");
         assert!((c + 1.0).abs() < 1e-9, "checkerboard gives -1, got {c}");
         assert_eq!(lag1_autocorrelation(&[1.0; 4], &[true; 4], 2), None);
+        assert_eq!(spread(&[1.0, 3.0, 9.0], &[true, true, false]), Some(0.5));
+        assert_eq!(spread(&[1.0], &[false]), None);
     }
 
     #[test]

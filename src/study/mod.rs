@@ -5,6 +5,7 @@
 //! the summary, the chart and the report are computed from the rows read back from `runs.csv`.
 
 pub mod chart;
+pub mod markdown;
 pub mod metrics;
 pub mod reference;
 pub mod report;

@@ -126,6 +126,8 @@ pub struct SummaryRow {
     pub efficiency: f64,
     /// `efficiency` over random's at the same count (`None` without a random row).
     pub efficiency_vs_random: Option<f64>,
+    /// Median wall time of an image: a check on `mean_seconds` on a busy machine.
+    pub median_seconds: f64,
 }
 
 /// Means per (sampler, count), in the order they first appear in `rows`.
@@ -147,6 +149,9 @@ pub fn summarise(rows: &[RunRow]) -> Vec<SummaryRow> {
             let n = group.len() as f64;
             let mean_seconds = group.iter().map(|r| r.seconds).sum::<f64>() / n;
             let mean_mse = group.iter().map(|r| r.mse).sum::<f64>() / n;
+            let mut secs: Vec<f64> = group.iter().map(|r| r.seconds).collect();
+            secs.sort_by(f64::total_cmp);
+            let median_seconds = 0.5 * (secs[(secs.len() - 1) / 2] + secs[secs.len() / 2]);
             SummaryRow {
                 sampler,
                 samples,
@@ -156,6 +161,7 @@ pub fn summarise(rows: &[RunRow]) -> Vec<SummaryRow> {
                 mean_mse,
                 efficiency: 1.0 / (mean_mse * mean_seconds),
                 efficiency_vs_random: None,
+                median_seconds,
             }
         })
         .collect();
@@ -179,13 +185,13 @@ pub fn write_summary(path: &Path, scene: &str, summary: &[SummaryRow]) -> Result
         let io = |e| Error::io(path, e);
         writeln!(
             w,
-            "scene,sampler,samples,spp,runs,mean_seconds,mean_mse,efficiency,efficiency_vs_random"
+            "scene,sampler,samples,spp,runs,mean_seconds,mean_mse,efficiency,efficiency_vs_random,median_seconds"
         )
         .map_err(io)?;
         for s in summary {
             writeln!(
                 w,
-                "{scene},{},{},{},{},{},{},{},{}",
+                "{scene},{},{},{},{},{},{},{},{},{}",
                 s.sampler,
                 s.samples,
                 s.spp,
@@ -194,7 +200,8 @@ pub fn write_summary(path: &Path, scene: &str, summary: &[SummaryRow]) -> Result
                 s.mean_mse,
                 s.efficiency,
                 s.efficiency_vs_random
-                    .map_or(String::new(), |v| v.to_string())
+                    .map_or(String::new(), |v| v.to_string()),
+                s.median_seconds
             )
             .map_err(io)?;
         }
