@@ -46,7 +46,7 @@ pub enum Command {
     /// Bake obscurance per vertex (PLY, CSV) or into a lightmap (EXR, PNG), whole or as a shard.
     Bake(crate::cli_bake::BakeArgs),
     /// Merge the shards of a bake into exactly the output a single run writes.
-    Merge(crate::cli_bake::MergeArgs),
+    Merge(crate::cli_merge::MergeArgs),
 }
 
 /// `render` options.
@@ -195,7 +195,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Info(args) => run_info(&args),
         Command::Study(args) => study::run_study(&args),
         Command::Bake(args) => crate::cli_bake::run_bake(&args),
-        Command::Merge(args) => crate::cli_bake::run_merge(&args),
+        Command::Merge(args) => crate::cli_merge::run_merge(&args),
     }
 }
 

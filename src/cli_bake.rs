@@ -1,5 +1,5 @@
-//! The `bake` and `merge` subcommands: per-vertex and lightmap bakes, whole or as shards, with
-//! progress on stderr and a clean stop on Ctrl-C.
+//! The `bake` subcommand: per-vertex and lightmap bakes, whole or as shards, with progress on
+//! stderr and a clean stop on Ctrl-C. `merge` is in `cli_merge.rs`.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -10,8 +10,8 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
 
 use obscurance::backend::RayBackend;
-use obscurance::bake::lightmap::{self, lightmap_film, lightmap_work, rasterise};
-use obscurance::bake::shard::{Shard, merge};
+use obscurance::bake::lightmap::{lightmap_film, lightmap_work, rasterise};
+use obscurance::bake::shard::Shard;
 use obscurance::bake::vertex::{scatter, vertex_normals, vertex_work};
 use obscurance::bake::{WorkList, bake_items, hash_file, shard_range};
 use obscurance::output::{self, PendingFile, Provenance};
@@ -75,26 +75,6 @@ pub struct BakeArgs {
     pub backend: BackendArgs,
 }
 
-/// `merge` options.
-#[derive(Debug, Args)]
-pub struct MergeArgs {
-    /// The shard files of one bake, every part once, in any order.
-    #[arg(required = true)]
-    pub parts: Vec<PathBuf>,
-    /// The output: OUT.ply for a per-vertex bake, OUT.exr for a lightmap.
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Per-vertex bakes: also write the values as CSV.
-    #[arg(long, value_name = "OUT.csv")]
-    pub csv: Option<PathBuf>,
-    /// The mesh, where it is not at the path recorded in the shards (its bytes must match).
-    #[arg(long)]
-    pub mesh: Option<PathBuf>,
-    /// Do not write the lightmap's PNG preview.
-    #[arg(long)]
-    pub no_preview: bool,
-}
-
 fn parse_shard(s: &str) -> std::result::Result<(u32, u32), String> {
     let bad = || format!("`{s}` is not K/N with 0 <= K < N (e.g. 0/4)");
     let (k, n) = s.split_once('/').ok_or_else(bad)?;
@@ -108,7 +88,7 @@ fn parse_shard(s: &str) -> std::result::Result<(u32, u32), String> {
     Ok((k, n))
 }
 
-fn check_extension(flag: &str, path: &Path, ext: &str) -> Result<()> {
+pub(crate) fn check_extension(flag: &str, path: &Path, ext: &str) -> Result<()> {
     if path.extension().and_then(|e| e.to_str()) != Some(ext) {
         bail!(
             "{flag} {}: the output must be a .{ext} file",
@@ -144,6 +124,9 @@ pub fn run_bake(args: &BakeArgs) -> Result<()> {
     }
     if let Some(p) = &args.out {
         check_extension("--out", p, "exr")?;
+    }
+    if args.shard.is_some() && args.csv.is_some() {
+        bail!("--csv: a shard writes no CSV; give --csv to `obscurance merge`");
     }
     if args.supersample == 0 || args.supersample > MAX_SUPERSAMPLE {
         bail!(
@@ -197,8 +180,7 @@ pub fn run_bake(args: &BakeArgs) -> Result<()> {
     let range = args
         .shard
         .map_or(0..total, |(k, n)| shard_range(k, n, total));
-    let part = work.slice(range);
-    drop(work);
+    let part = work.into_part(range);
     let rays_per_item = (part.points_per_item as u64 * u64::from(sampler.count.total())) as f64;
     let bar = progress_bar(&part, rays_per_item, args.quiet, args.lightmap.is_some());
     let start = Instant::now();
@@ -314,7 +296,7 @@ fn commit_all(files: Vec<PendingFile>) -> Result<()> {
     Ok(())
 }
 
-fn write_vertex(
+pub(crate) fn write_vertex(
     out: &Path,
     csv: Option<&Path>,
     mesh: &TriangleMesh,
@@ -333,7 +315,7 @@ fn write_vertex(
     })
 }
 
-fn write_lightmap(
+pub(crate) fn write_lightmap(
     out: &Path,
     no_preview: bool,
     (size, padding): (u32, u32),
@@ -353,103 +335,4 @@ fn write_lightmap(
     } else {
         format!("{} and {}", out.display(), png.display())
     })
-}
-
-/// Runs `obscurance merge`.
-pub fn run_merge(args: &MergeArgs) -> Result<()> {
-    let parts = args
-        .parts
-        .iter()
-        .map(|p| Ok((p.clone(), Shard::read(p)?)))
-        .collect::<Result<Vec<_>>>()?;
-    let merged = merge(parts)?;
-    let param = |key: &str| {
-        merged
-            .param(key)
-            .with_context(|| format!("{}: the shards lack `{key}`", args.parts[0].display()))
-    };
-    let prov: Provenance = merged
-        .params
-        .iter()
-        .filter(|(k, _)| k != "mesh_hash")
-        .cloned()
-        .collect();
-    let hash = param("mesh_hash")?;
-    let scene = PathBuf::from(param("scene")?);
-    let mesh_path = args.mesh.clone().unwrap_or(scene);
-    let check_mesh = || -> Result<()> {
-        let actual = format!("{:016x}", hash_file(&mesh_path)?);
-        if actual != hash {
-            bail!(
-                "{}: not the mesh the shards were baked from (hash {actual}, shards {hash})",
-                mesh_path.display()
-            );
-        }
-        Ok(())
-    };
-    let written = match param("bake")? {
-        "vertex" => {
-            check_extension("--out", &args.out, "ply")?;
-            check_mesh()?;
-            let mesh = obscurance::scene::load_obj(&mesh_path)?;
-            if merged
-                .indices
-                .last()
-                .is_some_and(|&i| i as usize >= mesh.num_vertices())
-            {
-                bail!(
-                    "{}: the shards index past its vertices",
-                    mesh_path.display()
-                );
-            }
-            let normals = vertex_normals(&mesh);
-            let all = scatter(mesh.num_vertices(), &merged.indices, &merged.values);
-            write_vertex(
-                &args.out,
-                args.csv.as_deref(),
-                &mesh,
-                &normals.n,
-                &all,
-                &prov,
-            )?
-        }
-        "lightmap" => {
-            check_extension("--out", &args.out, "exr")?;
-            if args.csv.is_some() {
-                bail!("--csv: only per-vertex bakes have a CSV");
-            }
-            if args.mesh.is_some() {
-                check_mesh()?;
-            }
-            let number = |key: &str| -> Result<u32> {
-                param(key)?
-                    .parse()
-                    .with_context(|| format!("{}: bad `{key}`", args.parts[0].display()))
-            };
-            let size = number("size")?.min(lightmap::MAX_LIGHTMAP_SIZE);
-            if merged
-                .indices
-                .last()
-                .is_some_and(|&i| u64::from(i) >= u64::from(size).pow(2))
-            {
-                bail!("{}: texel index past the map", args.parts[0].display());
-            }
-            let lm = (size, number("padding")?);
-            write_lightmap(
-                &args.out,
-                args.no_preview,
-                lm,
-                &merged.indices,
-                &merged.values,
-                &prov,
-            )?
-        }
-        other => bail!("{}: unknown bake kind `{other}`", args.parts[0].display()),
-    };
-    eprintln!(
-        "wrote {written}: {} shards, {} items",
-        args.parts.len(),
-        merged.items
-    );
-    Ok(())
 }

@@ -2,6 +2,7 @@
 
 mod analytic;
 mod bake;
+mod bake_shards;
 mod backends_agree;
 mod cli;
 mod shapes;

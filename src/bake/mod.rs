@@ -50,14 +50,14 @@ impl WorkList {
         self.indices.is_empty()
     }
 
-    /// The items of `range` as a list of their own.
-    pub fn slice(&self, range: std::ops::Range<usize>) -> WorkList {
+    /// The items of `range` only, kept in place (no copy of the points).
+    pub fn into_part(mut self, range: std::ops::Range<usize>) -> WorkList {
         let k = self.points_per_item;
-        WorkList {
-            indices: self.indices[range.clone()].to_vec(),
-            points: self.points[range.start * k..range.end * k].to_vec(),
-            points_per_item: k,
-        }
+        self.indices.truncate(range.end);
+        self.indices.drain(..range.start);
+        self.points.truncate(range.end * k);
+        self.points.drain(..range.start * k);
+        self
     }
 }
 
@@ -179,6 +179,24 @@ mod tests {
                 assert_eq!(next, len);
             }
         }
+    }
+
+    #[test]
+    fn a_part_keeps_its_items_points() {
+        let point = |id| SurfacePoint {
+            id,
+            p: glam::Vec3::ZERO,
+            n: glam::Vec3::Z,
+            ng: glam::Vec3::Z,
+        };
+        let work = WorkList {
+            indices: vec![3, 5, 8],
+            points: (0..6).map(point).collect(),
+            points_per_item: 2,
+        };
+        let part = work.into_part(1..2);
+        assert_eq!(part.indices, vec![5]);
+        assert_eq!(part.points, vec![point(2), point(3)]);
     }
 
     #[test]
