@@ -1,38 +1,48 @@
-//! The pure-Rust backend: an obvhs 0.4 binary BVH (PLOC build, in parallel on rayon) over the
-//! backend's own copy of the triangles, stored in the BVH's primitive order so that a leaf's
-//! triangles are read contiguously.
+//! The pure-Rust backend: obvhs 0.4 builds a binary BVH (PLOC with reinsertion, in parallel on
+//! rayon), which `bvh4` collapses into a 4-wide BVH with structure-of-arrays child boxes and
+//! triangles stored four at a time as precomputed edges, traversed nearest child first.
 //!
-//! Triangles are intersected with the shared [`intersect_triangle`] against the caller's ray,
-//! so hits agree exactly with [`super::brute::BruteForceBackend`]. obvhs only prunes: its node
-//! boxes are padded by a few ulps and the distances it prunes with are widened by as much, so
-//! rounding in its slab test never culls a triangle the exact test would hit. The binary BVH is used rather
-//! than obvhs's compressed wide BVH, whose traversal drops nodes nearer than an absolute
+//! Triangles are intersected with the same f32 operations as the shared
+//! [`super::intersect_triangle`], against the caller's ray, so hits agree exactly with
+//! [`super::brute::BruteForceBackend`]. The BVH only prunes: its node boxes are padded by a
+//! few ulps and the distances it prunes with are widened by as much, so rounding in the slab
+//! test never culls a triangle the exact test would hit. obvhs's binary BVH is used rather
+//! than its compressed wide BVH, whose traversal drops nodes nearer than an absolute
 //! t = 1e-4 and so fails on small-scale scenes.
+//!
+//! The build and traversal choices, and how to measure them, are in `trace_bench` (ignored
+//! tests); `-C target-cpu=native` speeds the traversal up further (see the README).
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use glam::{Vec3, Vec3A};
+use glam::Vec3A;
 use obvhs::BvhBuildParams;
 use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::builder::build_bvh2_from_tris;
 use obvhs::bvh2::node::Bvh2Node;
-use obvhs::ray::RayHit;
+use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::triangle::Triangle;
 
-use super::{BackendConfig, BackendInfo, Hit, RayBackend, intersect_triangle};
+use self::bvh4::{Bvh4, TraversalRay};
+
+use super::{BackendConfig, BackendInfo, Hit, RayBackend};
 use crate::Error;
 use crate::geom::Ray;
 use crate::scene::TriangleMesh;
 
-/// The build preset, from `preset_bench` (builds on two threads, AO rays traced on one). On a
-/// 480k-triangle city of boxes, `medium_build` builds in 0.27 s and traces 0.83 M nearest-hit
-/// and 2.75 M occlusion rays/s, `slow_build` 0.69 s, 0.94 M and 3.02 M, `very_slow_build`
-/// 2.0 s, 1.19 M and 3.50 M; on a 499k-triangle bumpy sphere all three trace alike
-/// (0.41 M nearest-hit rays/s). `slow_build`'s pre-splitting of long triangles pays for its
-/// build time on scenes like the city; `very_slow_build`'s extra reinsertion pays only on long
-/// renders.
-const BUILD_PARAMS: BvhBuildParams = BvhBuildParams::slow_build();
+/// The build preset. On the bundled scenes (`trace_bench::presets_on_the_bundled_scenes`,
+/// one thread, AO rays with dmax = 1/4 of the diagonal, on a shared 2-core machine) the
+/// 4-wide traversal ran: box (9.8k triangles) `medium_build` 0.38 M nearest-hit rays/s,
+/// `slow_build` 0.64 M, `very_slow_build` 3.27 M (PLOC alone builds poor trees over the box's
+/// coplanar wall grids; reinsertion of every node repairs them); kitchen (484k triangles)
+/// 0.73 M, 0.83 M and 1.17 M, building in 0.33, 0.79 and 2.1 s. Leaves of 4 and extra
+/// reinsertion passes gained nothing measurable. `preset_bench` has older numbers on two
+/// generated 500k-triangle scenes.
+const BUILD_PARAMS: BvhBuildParams = BvhBuildParams::very_slow_build();
+
+/// Reinsertion passes over every node run after obvhs's own build (none: see above).
+const EXTRA_REINSERTION_PASSES: u32 = 0;
 
 /// Relative slack (2^-20, 8 f32 ulps) by which node boxes are grown and `tmax` widened.
 const SLACK_REL: f32 = 1.0 / 1_048_576.0;
@@ -40,18 +50,14 @@ const SLACK_REL: f32 = 1.0 / 1_048_576.0;
 /// An obvhs binary BVH with the triangles it indexes.
 #[derive(Clone)]
 pub struct ObvhsBackend {
-    bvh: Bvh2,
-    /// Triangle corners in BVH primitive order: entry `i` is mesh triangle
-    /// `bvh.primitive_indices[i]`.
-    triangles: Vec<[Vec3; 3]>,
+    bvh: Bvh4,
     build_secs: f64,
 }
 
 impl std::fmt::Debug for ObvhsBackend {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ObvhsBackend")
-            .field("nodes", &self.bvh.nodes.len())
-            .field("triangles", &self.triangles.len())
+            .field("bytes", &self.bvh.memory_bytes())
             .field("build_secs", &self.build_secs)
             .finish()
     }
@@ -61,13 +67,14 @@ impl ObvhsBackend {
     /// Builds the BVH over `mesh`, on a pool of `config.threads` threads where given, else on
     /// the current rayon pool.
     pub fn new(mesh: Arc<TriangleMesh>, config: &BackendConfig) -> crate::Result<Self> {
-        Self::with_params(&mesh, config, BUILD_PARAMS)
+        Self::with_params(&mesh, config, BUILD_PARAMS, EXTRA_REINSERTION_PASSES)
     }
 
     fn with_params(
         mesh: &TriangleMesh,
         config: &BackendConfig,
         params: BvhBuildParams,
+        extra_passes: u32,
     ) -> crate::Result<Self> {
         let start = Instant::now();
         let tris: Vec<Triangle> = (0..mesh.num_triangles() as u32)
@@ -80,7 +87,11 @@ impl ObvhsBackend {
             if tris.is_empty() {
                 return Bvh2::default();
             }
-            build_bvh2_from_tris(&tris, params, &mut Duration::default())
+            let mut bvh = build_bvh2_from_tris(&tris, params, &mut Duration::default());
+            for _ in 0..extra_passes {
+                ReinsertionOptimizer::default().run(&mut bvh, 1.0, None);
+            }
+            bvh
         };
         let mut bvh = match config.threads {
             Some(threads) => rayon::ThreadPoolBuilder::new()
@@ -91,14 +102,9 @@ impl ObvhsBackend {
             None => build(),
         };
         bvh.nodes.iter_mut().for_each(pad_node);
-        let triangles = bvh
-            .primitive_indices
-            .iter()
-            .map(|&i| mesh.triangle(i))
-            .collect();
+        let bvh = Bvh4::from_bvh2(&bvh, |t| mesh.triangle(t));
         Ok(ObvhsBackend {
             bvh,
-            triangles,
             build_secs: start.elapsed().as_secs_f64(),
         })
     }
@@ -131,20 +137,18 @@ fn safe_recip(d: f32) -> f32 {
     }
 }
 
-/// The obvhs ray for `ray`, accepting up to a widened `t_max`, and the absolute slack for
-/// [`widen`]: a few ulps of the origin's coordinates, the scale of the rounding error in a
-/// computed distance.
-fn to_obvhs(ray: &Ray) -> (obvhs::ray::Ray, f32) {
+/// `ray` prepared for [`Bvh4`]: the box test accepts from a little before `t_min` to a
+/// widened `t_max`, with the absolute slack for [`widen`] a few ulps of the origin's
+/// coordinates, the scale of the rounding error in a computed distance.
+fn traversal_ray(ray: &Ray) -> TraversalRay<'_> {
     let slack = ray.origin.abs().max_element() * SLACK_REL + f32::MIN_POSITIVE;
-    let dir = Vec3A::from(ray.dir);
-    let obvhs_ray = obvhs::ray::Ray {
-        origin: Vec3A::from(ray.origin),
-        direction: dir,
-        inv_direction: Vec3A::new(safe_recip(dir.x), safe_recip(dir.y), safe_recip(dir.z)),
-        tmin: ray.t_min,
-        tmax: widen(ray.t_max, slack),
-    };
-    (obvhs_ray, slack)
+    TraversalRay {
+        ray,
+        inv: ray.dir.to_array().map(safe_recip),
+        t_lo: ray.t_min - ray.t_min.abs() * SLACK_REL - slack,
+        t_hi: widen(ray.t_max, slack),
+        slack,
+    }
 }
 
 impl RayBackend for ObvhsBackend {
@@ -155,42 +159,18 @@ impl RayBackend for ObvhsBackend {
     }
 
     fn occluded(&self, ray: &Ray) -> bool {
-        let (obvhs_ray, _) = to_obvhs(ray);
-        let miss = self.bvh.ray_traverse_miss(obvhs_ray, |_, i| {
-            let [a, b, c] = self.triangles[i];
-            match intersect_triangle(ray, a, b, c) {
-                Some(_) => f32::NEG_INFINITY,
-                None => f32::INFINITY,
-            }
-        });
-        !miss
+        self.bvh.occluded(&mut traversal_ray(ray))
     }
 
     /// The hit with the smallest `t`; among equal `t`, the lowest triangle id.
     fn nearest_hit(&self, ray: &Ray) -> Option<Hit> {
-        let (obvhs_ray, slack) = to_obvhs(ray);
-        let mut best: Option<Hit> = None;
-        let mut obvhs_hit = RayHit::none();
-        self.bvh.ray_traverse(obvhs_ray, &mut obvhs_hit, |_, i| {
-            let [a, b, c] = self.triangles[i];
-            let Some((t, b1, b2)) = intersect_triangle(ray, a, b, c) else {
-                return f32::INFINITY;
-            };
-            let prim_id = self.bvh.primitive_indices[i];
-            if best.is_none_or(|h| t < h.t || (t == h.t && prim_id < h.prim_id)) {
-                best = Some(Hit { t, prim_id, b1, b2 });
-                widen(t, slack)
-            } else {
-                f32::INFINITY
-            }
-        });
-        best
+        self.bvh
+            .nearest(&mut traversal_ray(ray))
+            .map(|(t, prim_id, b1, b2)| Hit { t, prim_id, b1, b2 })
     }
 
     fn info(&self) -> BackendInfo {
-        let memory_bytes = self.bvh.nodes.len() * std::mem::size_of::<Bvh2Node>()
-            + self.bvh.primitive_indices.len() * std::mem::size_of::<u32>()
-            + self.triangles.len() * std::mem::size_of::<[Vec3; 3]>();
+        let memory_bytes = self.bvh.memory_bytes();
         BackendInfo {
             name: "obvhs",
             version: Some("0.4".to_owned()),
@@ -203,6 +183,8 @@ impl RayBackend for ObvhsBackend {
 
 #[cfg(test)]
 mod tests {
+    use glam::Vec3;
+
     use super::*;
     use crate::backend::brute::BruteForceBackend;
     use crate::backend::brute::tests::{
@@ -328,5 +310,8 @@ mod tests {
     }
 }
 
+mod bvh4;
 #[cfg(test)]
 mod preset_bench;
+#[cfg(test)]
+mod trace_bench;

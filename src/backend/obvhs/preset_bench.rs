@@ -9,6 +9,8 @@ use std::time::Instant;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
+use glam::Vec3;
+
 use super::*;
 use crate::geom::{Frame, spawn_origin};
 
@@ -147,7 +149,7 @@ fn preset_trade_off() {
             let mut build_secs = Vec::new();
             let mut backend = None;
             for _ in 0..3 {
-                let b = ObvhsBackend::with_params(&mesh, &BackendConfig::default(), params);
+                let b = ObvhsBackend::with_params(&mesh, &BackendConfig::default(), params, 0);
                 let b = b.expect("the build succeeds");
                 build_secs.push(b.build_secs);
                 backend = Some(b);
