@@ -1,9 +1,9 @@
 //! The integration tests, built as one binary.
 
 mod analytic;
+mod backends_agree;
 mod bake;
 mod bake_shards;
-mod backends_agree;
 mod cli;
 mod shapes;
 mod stability;
