@@ -142,6 +142,7 @@ pub fn run_bake(args: &BakeArgs) -> Result<()> {
     let estimator = args.sampling.estimator(&scene)?;
     let mesh_hash = hash_file(&args.mesh)?;
     let mesh = scene.mesh.clone();
+    let prepare = Instant::now();
     let (work, normals) = match args.lightmap {
         Some(size) => {
             let cov = rasterise(&mesh, &args.mesh, size, args.skip_degenerate_uvs)?;
@@ -177,6 +178,7 @@ pub fn run_bake(args: &BakeArgs) -> Result<()> {
         }
     };
     let total = work.len();
+    let prepare_secs = prepare.elapsed().as_secs_f64();
     let range = args
         .shard
         .map_or(0..total, |(k, n)| shard_range(k, n, total));
@@ -251,14 +253,13 @@ pub fn run_bake(args: &BakeArgs) -> Result<()> {
     };
     if !args.quiet {
         let rays = part.len() as f64 * rays_per_item;
+        let (unit, prepared) = match args.lightmap {
+            Some(_) => ("texels", "rasterise"),
+            None => ("vertices", "normals"),
+        };
         eprintln!(
-            "wrote {written}: {} {} of {total}; build {:.3} s, bake {bake_secs:.3} s, {:.1} Mrays/s",
+            "wrote {written}: {} {unit} of {total}; {prepared} {prepare_secs:.3} s, build {:.3} s, bake {bake_secs:.3} s, {:.1} Mrays/s",
             part.len(),
-            if args.lightmap.is_some() {
-                "texels"
-            } else {
-                "vertices"
-            },
             info.build_secs,
             rays / bake_secs.max(1e-9) / 1e6,
         );

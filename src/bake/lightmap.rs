@@ -217,9 +217,8 @@ pub fn lightmap_work(mesh: &TriangleMesh, coverage: &Coverage, supersample: u32)
             let uv = uvs[i as usize];
             Vec2::new(uv.x * s, (1.0 - uv.y) * s)
         });
-        let Some(uvt) = UvTriangle::new(q) else {
-            continue;
-        };
+        // `rasterise` assigns only triangles it could solve, with the same arithmetic.
+        let uvt = UvTriangle::new(q).expect("covered texels map to non-degenerate UV triangles");
         let [a, b, c] = mesh.triangle(t);
         let ng = mesh.face_normal(t);
         let (x, y) = (texel % coverage.size, texel / coverage.size);
