@@ -343,6 +343,25 @@ mod tests {
     }
 
     #[test]
+    fn stacked_charts_are_counted_and_shared_edges_are_not() {
+        let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::new(1.0, 1.0, 0.0)];
+        let uv = vec![Vec2::ZERO, Vec2::X, Vec2::Y, Vec2::ONE];
+        let path = std::path::Path::new("t.obj");
+        // Two triangles sharing the diagonal of the unit square: full coverage, no overlap.
+        let quad = uv_mesh(p.clone(), uv.clone(), vec![[0, 1, 3], [0, 3, 2]]);
+        let cov = rasterise(&quad, path, 8, false).expect("ok");
+        assert_eq!((cov.texels.len(), cov.overlapping_texels), (64, 0));
+        // The same triangle's UVs used twice (a mirrored chart): its texels overlap, and each
+        // takes the lower-numbered triangle.
+        let stacked = uv_mesh(p, uv, vec![[0, 1, 3], [2, 1, 3]]);
+        let stacked = stacked.with_uvs(vec![Vec2::ZERO, Vec2::X, Vec2::ZERO, Vec2::ONE]);
+        let cov = rasterise(&stacked, path, 8, false).expect("ok");
+        assert_eq!(cov.overlapping_texels, 28);
+        assert!(cov.triangles.iter().all(|&t| t == 0));
+        assert_eq!(cov.outside_triangles, 0);
+    }
+
+    #[test]
     fn padding_fills_only_the_gutter() {
         let film = lightmap_film(5, &[12], &[0.5], 1);
         assert_eq!(film.a.iter().filter(|&&a| a > 0.0).count(), 1);
