@@ -159,14 +159,32 @@ impl RayBackend for ObvhsBackend {
     }
 
     fn occluded(&self, ray: &Ray) -> bool {
-        self.bvh.occluded(&mut traversal_ray(ray))
+        self.bvh
+            .occluded(&mut self.bvh.new_stack(), &mut traversal_ray(ray))
     }
 
     /// The hit with the smallest `t`; among equal `t`, the lowest triangle id.
     fn nearest_hit(&self, ray: &Ray) -> Option<Hit> {
         self.bvh
-            .nearest(&mut traversal_ray(ray))
+            .nearest(&mut self.bvh.new_stack(), &mut traversal_ray(ray))
             .map(|(t, prim_id, b1, b2)| Hit { t, prim_id, b1, b2 })
+    }
+
+    fn occluded_batch(&self, rays: &[Ray], out: &mut [bool]) {
+        let mut stack = self.bvh.new_stack();
+        for (ray, o) in rays.iter().zip(out) {
+            *o = self.bvh.occluded(&mut stack, &mut traversal_ray(ray));
+        }
+    }
+
+    fn nearest_distance_batch(&self, rays: &[Ray], out: &mut [f32]) {
+        let mut stack = self.bvh.new_stack();
+        for (ray, o) in rays.iter().zip(out) {
+            *o = self
+                .bvh
+                .nearest(&mut stack, &mut traversal_ray(ray))
+                .map_or(f32::INFINITY, |h| h.0);
+        }
     }
 
     fn info(&self) -> BackendInfo {

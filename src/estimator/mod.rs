@@ -2,6 +2,8 @@
 
 mod falloff;
 mod layout;
+#[cfg(all(test, feature = "embree"))]
+mod layout_bench;
 
 pub use falloff::Rho;
 pub use layout::{QueryMode, RayLayout};

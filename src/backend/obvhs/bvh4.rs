@@ -20,8 +20,9 @@ const W: usize = 4;
 const LEAF: u32 = 1 << 31;
 /// An absent child.
 const EMPTY: u32 = u32::MAX;
-/// Deepest traversal stack needed: 3 entries per level of a 4-wide tree, with room to spare.
-const STACK: usize = 256;
+
+/// A traversal stack entry: child reference, leaf packet count, entry distance.
+pub(super) type Entry = (u32, u32, f32);
 
 /// A 4-wide node: the children's boxes, and what each child is.
 #[derive(Clone, Copy, Debug)]
@@ -165,28 +166,19 @@ impl Bvh4 {
         ((slot as u32, 0), depth)
     }
 
+    /// A traversal stack deep enough for this tree: each level leaves at most `W - 1`
+    /// entries behind. Batches reuse one for all their rays.
+    pub(super) fn new_stack(&self) -> Vec<Entry> {
+        vec![(0, 0, 0.0); (W - 1) * self.depth + W]
+    }
+
     /// Visits the leaves the ray's box test reaches, nearest child first, calling `leaf` with
     /// the ray and each leaf's packets; `leaf` may shrink `ray.t_hi` and returns `false` to
-    /// stop.
+    /// stop. `stack` comes from [`Bvh4::new_stack`].
     #[inline(always)]
     fn traverse(
         &self,
-        ray: &mut TraversalRay<'_>,
-        leaf: impl FnMut(&mut TraversalRay<'_>, &[Tri4]) -> bool,
-    ) {
-        // Each level leaves at most W - 1 entries behind on the stack.
-        let needed = (W - 1) * self.depth + W;
-        if needed <= STACK {
-            self.traverse_with(&mut [(0, 0, 0.0); STACK], ray, leaf);
-        } else {
-            self.traverse_with(&mut vec![(0, 0, 0.0); needed], ray, leaf);
-        }
-    }
-
-    #[inline(always)]
-    fn traverse_with(
-        &self,
-        stack: &mut [(u32, u32, f32)],
+        stack: &mut [Entry],
         ray: &mut TraversalRay<'_>,
         mut leaf: impl FnMut(&mut TraversalRay<'_>, &[Tri4]) -> bool,
     ) {
@@ -239,9 +231,9 @@ impl Bvh4 {
     }
 
     /// Whether anything is hit in `[t_min, t_max]`.
-    pub(super) fn occluded(&self, ray: &mut TraversalRay<'_>) -> bool {
+    pub(super) fn occluded(&self, stack: &mut [Entry], ray: &mut TraversalRay<'_>) -> bool {
         let mut hit = false;
-        self.traverse(ray, |ray, packets| {
+        self.traverse(stack, ray, |ray, packets| {
             hit = packets
                 .iter()
                 .any(|p| intersect4(ray.ray, p).iter().any(Option::is_some));
@@ -251,9 +243,13 @@ impl Bvh4 {
     }
 
     /// The hit with the smallest `t`; among equal `t`, the lowest triangle id.
-    pub(super) fn nearest(&self, ray: &mut TraversalRay<'_>) -> Option<LaneHit> {
+    pub(super) fn nearest(
+        &self,
+        stack: &mut [Entry],
+        ray: &mut TraversalRay<'_>,
+    ) -> Option<LaneHit> {
         let mut best: Option<LaneHit> = None;
-        self.traverse(ray, |ray, packets| {
+        self.traverse(stack, ray, |ray, packets| {
             for p in packets {
                 for (lane, h) in intersect4(ray.ray, p).into_iter().enumerate() {
                     let Some((t, b1, b2)) = h else { continue };
