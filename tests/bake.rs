@@ -323,3 +323,38 @@ fn rays_from_corner_and_edge_vertices_do_not_leak_out_of_a_closed_box() {
         "{values:?}"
     );
 }
+
+#[test]
+fn lightmap_texels_of_a_closed_room_see_no_way_out() {
+    // box_uv.obj is closed: with ρ = step and dmax beyond the diagonal, a covered texel reads
+    // the fraction of its rays that escaped, chart borders (points pulled onto triangle edges,
+    // next to walls meeting at right angles) included. The residual allowed is that of a
+    // non-watertight triangle test (measured: 0 of 1.8 million rays here, 3 of 53 million at
+    // 256² with 1024 samples).
+    let dir = tempfile::tempdir().expect("tempdir");
+    let exr = dir.path().join("room.exr");
+    let args = [
+        "bake",
+        &scene("box_uv.obj"),
+        "--lightmap",
+        "64",
+        "--out",
+        s(&exr),
+    ];
+    let flags = [
+        "--rho",
+        "step",
+        "--dmax",
+        "3",
+        "--samples",
+        "512",
+        "--sampler",
+        "random",
+    ];
+    ok(&[&args[..], &flags[..], &["--padding", "0", "--no-preview"]].concat());
+    let (_, y, a) = read_exr(&exr);
+    let covered = a.iter().filter(|&&a| a == 1.0).count();
+    assert_eq!(covered, 3600);
+    let escaped: f32 = y.iter().sum::<f32>() * 512.0;
+    assert!(escaped <= 2.0, "{escaped} rays escaped");
+}

@@ -10,7 +10,9 @@
 //!   inside), ties going to the lower triangle index, so the result is deterministic.
 //! - **Texel → surface.** The texel centre (or, with supersampling, each of N×N sub-texel
 //!   points) is mapped through the triangle's barycentric coordinates to a position and an
-//!   interpolated shading normal (the hemisphere axis); rays leave along the face normal. A
+//!   interpolated shading normal (the hemisphere axis); rays leave along the interpolated
+//!   welded geometric normals of its corners (the face normal inside a flat region, leaning
+//!   into the room near a concave edge, as the per-vertex bake's normal does at the edge). A
 //!   point outside the triangle is first moved to the nearest point of the triangle, then
 //!   1/1024 of the way towards its centroid, so it never lies exactly on an edge shared with a
 //!   face at an angle.
@@ -202,6 +204,7 @@ pub fn rasterise(
 /// The lightmap bake's work: one item per covered texel, with `supersample²` points at the
 /// centres of an N×N grid over the texel, point `k` of texel `i` keyed by `i·N² + k`.
 pub fn lightmap_work(mesh: &TriangleMesh, coverage: &Coverage, supersample: u32) -> WorkList {
+    let welded = super::vertex::vertex_normals(mesh).ng;
     let uvs = mesh.uvs().unwrap_or(&[]);
     let s = coverage.size as f32;
     let ss = supersample.max(1);
@@ -220,7 +223,8 @@ pub fn lightmap_work(mesh: &TriangleMesh, coverage: &Coverage, supersample: u32)
         // `rasterise` assigns only triangles it could solve, with the same arithmetic.
         let uvt = UvTriangle::new(q).expect("covered texels map to non-degenerate UV triangles");
         let [a, b, c] = mesh.triangle(t);
-        let ng = mesh.face_normal(t);
+        let face = mesh.face_normal(t);
+        let corner_ng = tri.map(|i| welded[i as usize]);
         let (x, y) = (texel % coverage.size, texel / coverage.size);
         for j in 0..ss {
             for i in 0..ss {
@@ -239,12 +243,30 @@ pub fn lightmap_work(mesh: &TriangleMesh, coverage: &Coverage, supersample: u32)
                     id: u64::from(texel) * k as u64 + u64::from(j * ss + i),
                     p,
                     n: mesh.shading_normal(t, b1, b2),
-                    ng,
+                    ng: spawn_normal(face, corner_ng, b1, b2),
                 });
             }
         }
     }
     work
+}
+
+/// Least cosine between the spawn direction and the face normal.
+const MIN_SPAWN_COS: f32 = 0.25;
+
+/// The direction rays leave a point of a triangle along: its corners' welded geometric normals
+/// (see [`super::vertex`]) interpolated, which is the face normal inside a flat region and
+/// leans away from a face meeting it at a concave edge (towards it at a convex one), so that
+/// origins near an edge are in front of both faces; the face normal where the interpolation
+/// strays too far from it.
+fn spawn_normal(face: Vec3, corners: [Vec3; 3], b1: f32, b2: f32) -> Vec3 {
+    let n = (1.0 - b1 - b2) * corners[0] + b1 * corners[1] + b2 * corners[2];
+    let n = n.normalize_or_zero();
+    if n.dot(face) >= MIN_SPAWN_COS {
+        n
+    } else {
+        face
+    }
 }
 
 /// The lightmap film: each baked texel's value with coverage A = 1, then `padding` rounds of
