@@ -76,9 +76,10 @@ impl RayLayout {
         RayLayout::Octant,
     ];
 
-    /// The layout a stream uses by default for `sampler`: the fastest measured by
-    /// `benches/throughput.rs` on this project's reference machine (see the README's
-    /// Performance section). Point-major won for every sampler there.
+    /// The layout a stream uses by default for `sampler`: the fastest measured
+    /// (`layout_bench`, round-robin, 2 threads, box and kitchen scenes; numbers in the README's
+    /// Performance section). Point-major won for every sampler: sample-major ran 0.88–0.96×
+    /// of it for systematic and stratified, octant sorting 0.85–0.99× for random and Halton.
     pub fn default_for(sampler: SamplerKind) -> RayLayout {
         match sampler {
             SamplerKind::Random

@@ -21,6 +21,9 @@ use crate::scene::{Scene, TriangleMesh};
 use crate::with_sampler;
 
 const ROUNDS: usize = 7;
+
+/// A named, timed case.
+type Case<'a> = (&'static str, Box<dyn FnMut() + 'a>);
 const POINTS: usize = 20_000;
 
 /// `n` area-weighted surface points in random order, face normals as axes.
@@ -110,7 +113,7 @@ fn run_sampler<S: HemisphereSampler + Sync>(cx: &Ctx<'_>, s: &S) {
         pool.install(|| estimate_points_in(order, e, cx.mesh, s, config, cx.points));
     };
     let c = cx.config;
-    let mut cases: Vec<(&str, Box<dyn FnMut() + '_>)> = vec![
+    let mut cases: Vec<Case<'_>> = vec![
         (
             "raw rtcIntersect1",
             Box::new(|| {
