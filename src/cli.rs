@@ -487,11 +487,17 @@ fn run_info(args: &InfoArgs) -> Result<()> {
     if let Some(isa) = &info.backend.isa {
         println!("isa                 {isa}");
     }
-    println!("bvh build           {:.4} s", info.backend.build_secs);
+    let mtris = (info.triangles as f64 / 1e6).max(1e-6);
+    println!(
+        "bvh build           {:.4} s ({:.3} s per million triangles)",
+        info.backend.build_secs,
+        info.backend.build_secs / mtris
+    );
     if let Some(bytes) = info.backend.memory_bytes {
+        let mib = bytes as f64 / (1 << 20) as f64;
         println!(
-            "bvh memory          {:.1} MiB",
-            bytes as f64 / (1 << 20) as f64
+            "bvh memory          {mib:.1} MiB ({:.1} MiB per million triangles)",
+            mib / mtris
         );
     }
     println!(
