@@ -49,15 +49,30 @@ impl HaltonSampler {
             return self.cursor.random_1d();
         };
         self.cursor.take(1);
-        let v = radical_inverse(base, self.cursor.index) + self.offset(self.cursor.point, dim);
-        let v = if v >= 1.0 { v - 1.0 } else { v };
-        v.clamp(0.0, super::ONE_MINUS_EPSILON)
+        rotate(
+            radical_inverse(base, self.cursor.index),
+            self.offset(self.cursor.point, dim),
+        )
     }
+}
+
+/// `v + offset` modulo 1, kept in `[0, 1)`.
+#[inline]
+fn rotate(v: f32, offset: f32) -> f32 {
+    let v = v + offset;
+    let v = if v >= 1.0 { v - 1.0 } else { v };
+    v.clamp(0.0, super::ONE_MINUS_EPSILON)
 }
 
 /// The radical inverse of `index` in `base`: its digits mirrored about the radix point, as f32
 /// rounded down so that the result stays below 1.
 pub fn radical_inverse(base: u32, mut index: u32) -> f32 {
+    if base == 2 {
+        // The digits in base 2 are the bits: mirrored, they are the bit-reversed index over
+        // 2^32, exact in f64, so this is the loop's value bit for bit.
+        let v = f64::from(index.reverse_bits()) * (1.0 / 4_294_967_296.0);
+        return (v as f32).min(super::ONE_MINUS_EPSILON);
+    }
     let inv_base = 1.0 / f64::from(base);
     let mut reversed: u64 = 0;
     let mut inv_base_n = 1.0f64;
@@ -87,6 +102,20 @@ impl HemisphereSampler for HaltonSampler {
     fn next_2d(&mut self) -> Vec2 {
         let x = self.value();
         Vec2::new(x, self.value())
+    }
+
+    /// The same values as [`HemisphereSampler::next_2d`] per sample, with the point's two
+    /// offsets hashed once rather than once per sample.
+    fn fill_2d(&mut self, point: PointId, first_index: u32, out: &mut [Vec2]) {
+        let (o1, o2) = (self.offset(point, 0), self.offset(point, 1));
+        for (k, u) in (first_index..).zip(out.iter_mut()) {
+            *u = Vec2::new(
+                rotate(radical_inverse(2, k), o1),
+                rotate(radical_inverse(3, k), o2),
+            );
+        }
+        self.cursor.start(point, first_index + out.len() as u32);
+        self.cursor.take(2);
     }
 
     fn name(&self) -> &'static str {

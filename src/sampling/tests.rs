@@ -155,6 +155,26 @@ fn systematic_grid_spacing_is_exact() {
 }
 
 #[test]
+fn base_2_radical_inverse_matches_the_digit_loop() {
+    let digit_loop = |mut index: u32| {
+        let (mut reversed, mut scale) = (0u64, 1.0f64);
+        while index > 0 {
+            reversed = reversed * 2 + u64::from(index & 1);
+            scale *= 0.5;
+            index >>= 1;
+        }
+        ((reversed as f64 * scale) as f32).min(ONE_MINUS_EPSILON)
+    };
+    for k in (0..70_000).chain([u32::MAX - 1, u32::MAX, 1 << 31, (1 << 31) + 1]) {
+        assert_eq!(
+            radical_inverse(2, k).to_bits(),
+            digit_loop(k).to_bits(),
+            "{k}"
+        );
+    }
+}
+
+#[test]
 fn halton_radical_inverses() {
     assert_eq!(radical_inverse(2, 0), 0.0);
     assert_eq!(radical_inverse(2, 1), 0.5);
