@@ -24,30 +24,8 @@ use obscurance::scene::TriangleMesh;
 use obscurance::with_sampler;
 
 use crate::shapes::{icosphere, quad};
+use crate::util::each_backend;
 
-/// Runs `$body` with `$b` bound to each compiled-in backend over `$mesh`.
-macro_rules! each_backend {
-    ($mesh:expr, |$b:ident| $body:expr) => {{
-        let mesh = std::sync::Arc::new($mesh);
-        let config = BackendConfig::default();
-        {
-            let $b = BruteForceBackend::new(mesh.clone(), &config).expect("brute");
-            $body
-        }
-        #[cfg(feature = "embree")]
-        {
-            let $b = obscurance::backend::embree::EmbreeBackend::new(mesh.clone(), &config)
-                .expect("embree");
-            $body
-        }
-        #[cfg(feature = "obvhs")]
-        {
-            let $b = obscurance::backend::obvhs::ObvhsBackend::new(mesh.clone(), &config)
-                .expect("obvhs");
-            $body
-        }
-    }};
-}
 
 /// The exponential integral E1(x) for x > 0 (series; accurate to ~1e-12 for x ≤ 10).
 fn e1(x: f64) -> f64 {

@@ -18,32 +18,8 @@ use obscurance::study::metrics::lag1_autocorrelation;
 use obscurance::with_sampler;
 
 use crate::shapes::quad;
-use crate::util::boxes;
+use crate::util::{boxes, each_backend};
 
-/// Runs `$body` with `$b` bound to each compiled-in backend over `$mesh` (an `Arc`).
-macro_rules! each_backend {
-    ($mesh:expr, |$b:ident| $body:expr) => {{
-        let mesh: Arc<TriangleMesh> = $mesh;
-        let config = BackendConfig::default();
-        {
-            let $b = BruteForceBackend::new(mesh.clone(), &config).expect("brute");
-            $body
-        }
-        #[cfg(feature = "embree")]
-        {
-            let $b = obscurance::backend::embree::EmbreeBackend::new(mesh.clone(), &config)
-                .expect("embree");
-            $body
-        }
-        #[cfg(feature = "obvhs")]
-        {
-            let $b = obscurance::backend::obvhs::ObvhsBackend::new(mesh.clone(), &config)
-                .expect("obvhs");
-            $body
-        }
-    }};
-}
-pub(crate) use each_backend;
 
 pub(crate) fn sampler(
     kind: SamplerKind,

@@ -5,14 +5,14 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
-use obscurance::backend::brute::BruteForceBackend;
-use obscurance::backend::{BackendConfig, RayBackend};
+use obscurance::backend::RayBackend;
 use obscurance::estimator::{EstimatorConfig, Rho, SurfacePoint};
 use obscurance::sampling::{CpMode, SampleCount, SamplerKind};
 use obscurance::scene::TriangleMesh;
 
 use crate::shapes::quad;
-use crate::stability::{each_backend, estimate, mean_se, replicates, sampler};
+use crate::stability::{estimate, mean_se, replicates, sampler};
+use crate::util::each_backend;
 use crate::util::boxes;
 
 /// W at `point` (replicated `reps` times) for every sampler, on every backend; checks each

@@ -75,3 +75,30 @@ pub fn boxes(bounds: &[(Vec3, Vec3)]) -> TriangleMesh {
     }
     TriangleMesh::new(positions, triangles, None)
 }
+
+/// Runs `$body` with `$b` bound to each compiled-in backend (brute force, then Embree and
+/// obvhs where their features are on) over `$mesh`, a `TriangleMesh` or an `Arc` of one.
+macro_rules! each_backend {
+    ($mesh:expr, |$b:ident| $body:expr) => {{
+        let mesh: std::sync::Arc<obscurance::scene::TriangleMesh> = ($mesh).into();
+        let config = obscurance::backend::BackendConfig::default();
+        {
+            let $b = obscurance::backend::brute::BruteForceBackend::new(mesh.clone(), &config)
+                .expect("brute");
+            $body
+        }
+        #[cfg(feature = "embree")]
+        {
+            let $b = obscurance::backend::embree::EmbreeBackend::new(mesh.clone(), &config)
+                .expect("embree");
+            $body
+        }
+        #[cfg(feature = "obvhs")]
+        {
+            let $b = obscurance::backend::obvhs::ObvhsBackend::new(mesh.clone(), &config)
+                .expect("obvhs");
+            $body
+        }
+    }};
+}
+pub(crate) use each_backend;
