@@ -26,7 +26,6 @@ use obscurance::with_sampler;
 use crate::shapes::{icosphere, quad};
 use crate::util::each_backend;
 
-
 /// The exponential integral E1(x) for x > 0 (series; accurate to ~1e-12 for x ≤ 10).
 fn e1(x: f64) -> f64 {
     const EULER_GAMMA: f64 = 0.577_215_664_901_532_9;

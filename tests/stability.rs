@@ -20,7 +20,6 @@ use obscurance::with_sampler;
 use crate::shapes::quad;
 use crate::util::{boxes, each_backend};
 
-
 pub(crate) fn sampler(
     kind: SamplerKind,
     count: SampleCount,
