@@ -24,7 +24,10 @@ fn report<B: RayBackend>(scene: &common::BenchScene, backend: &B) {
 
 fn all(c: &mut Criterion) {
     let pool = common::pool(2);
-    let config = BackendConfig { threads: Some(2) };
+    let config = BackendConfig {
+        threads: Some(2),
+        ..BackendConfig::default()
+    };
     for scene in common::scenes() {
         let mut group = c.benchmark_group(format!("build/{}", scene.name));
         group.throughput(Throughput::Elements(scene.mesh.num_triangles() as u64));

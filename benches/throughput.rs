@@ -247,7 +247,10 @@ fn all(c: &mut Criterion) {
     let scenes = common::scenes();
     for scene in &scenes {
         let pool = common::pool(2);
-        let config = BackendConfig { threads: Some(2) };
+        let config = BackendConfig {
+            threads: Some(2),
+            ..BackendConfig::default()
+        };
         let setup = Setup {
             scene,
             points: common::surface_points(&scene.mesh, POINTS),

@@ -155,6 +155,10 @@ pub struct BackendArgs {
     /// Worker threads [default: all cores].
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Embree: robust (watertight) traversal, RTC_SCENE_FLAG_ROBUST — no ray slips through
+    /// shared edges, at 25–35% of the speed.
+    #[arg(long)]
+    pub robust: bool,
 }
 
 /// `--backend` values.
@@ -211,6 +215,7 @@ impl BackendArgs {
     pub(crate) fn config(&self) -> BackendConfig {
         BackendConfig {
             threads: self.threads,
+            robust: self.robust,
         }
     }
 
@@ -274,6 +279,9 @@ pub(crate) fn provenance(
             CpMode::None => "none",
         };
         p.push(("cp".to_owned(), cp.to_owned()));
+    }
+    if backend.robust {
+        p.push(("robust".to_owned(), "true".to_owned()));
     }
     p
 }
@@ -486,6 +494,9 @@ fn run_info(args: &InfoArgs) -> Result<()> {
     }
     if let Some(isa) = &info.backend.isa {
         println!("isa                 {isa}");
+    }
+    if info.backend.robust {
+        println!("robust mode         on (RTC_SCENE_FLAG_ROBUST)");
     }
     let mtris = (info.triangles as f64 / 1e6).max(1e-6);
     println!(

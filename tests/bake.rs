@@ -324,6 +324,34 @@ fn rays_from_corner_and_edge_vertices_do_not_leak_out_of_a_closed_box() {
     );
 }
 
+#[cfg(feature = "embree")]
+#[test]
+fn robust_mode_closes_the_shared_edge_gaps() {
+    // The flat-normal cube at 65,536 samples per vertex (3.5 million rays): in its fast mode
+    // Embree lets a few dozen rays through where they leave along a shared edge; with
+    // `--robust` (RTC_SCENE_FLAG_ROBUST) none escapes.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mesh = write(dir.path(), "cube.obj", &closed_cube(true));
+    let leaked = |extra: &[&str]| {
+        let csv = dir.path().join("c.csv");
+        let ply = dir.path().join("c.ply");
+        let args = ["bake", s(&mesh), "--per-vertex", s(&ply), "--csv", s(&csv)];
+        let flags = [
+            "--rho",
+            "step",
+            "--dmax",
+            "3",
+            "--samples",
+            "65536",
+            "--quiet",
+        ];
+        ok(&[&args[..], &flags[..], extra].concat());
+        (last_column(&csv).iter().map(|&v| f64::from(v)).sum::<f64>() * 65536.0).round()
+    };
+    eprintln!("fast mode: {} rays escaped", leaked(&[]));
+    assert_eq!(leaked(&["--robust"]), 0.0);
+}
+
 #[test]
 fn lightmap_texels_of_a_closed_room_see_no_way_out() {
     // box_uv.obj is closed: with ρ = step and dmax beyond the diagonal, a covered texel reads

@@ -72,6 +72,7 @@ impl RayBackend for BruteForceBackend {
             isa: None,
             build_secs: self.build_secs,
             memory_bytes: Some(self.triangles.len() * std::mem::size_of::<[Vec3; 3]>()),
+            robust: false,
         }
     }
 }

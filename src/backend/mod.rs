@@ -73,6 +73,11 @@ pub trait RayBackend: Send + Sync {
 pub struct BackendConfig {
     /// Threads the backend may use to build its acceleration structure (`None`: all cores).
     pub threads: Option<usize>,
+    /// Embree only: trace in robust mode (`RTC_SCENE_FLAG_ROBUST`), which closes the rare
+    /// gaps Embree's fast mode leaves where rays leave exactly along a shared edge or vertex
+    /// (a closed cube's flat-normal vertex bake: 46 of 3.5 million rays escaped, none in robust
+    /// mode), at 25–35% of the trace rate. The Rust backends' tests are exact either way.
+    pub robust: bool,
 }
 
 /// A description of a built backend.
@@ -88,6 +93,8 @@ pub struct BackendInfo {
     pub build_secs: f64,
     /// Bytes held by the acceleration structure, where known.
     pub memory_bytes: Option<usize>,
+    /// Whether Embree traced in robust mode (see [`BackendConfig::robust`]).
+    pub robust: bool,
 }
 
 /// Which backend to trace with; the values match the cargo features.

@@ -195,6 +195,7 @@ impl RayBackend for ObvhsBackend {
             isa: None,
             build_secs: self.build_secs,
             memory_bytes: Some(memory_bytes),
+            robust: false,
         }
     }
 }
@@ -255,7 +256,10 @@ mod tests {
             Vec3::new(0.0, 0.0, 1.0),
         ];
         let mesh = Arc::new(TriangleMesh::new(p, vec![[0, 1, 2]], None));
-        let config = BackendConfig { threads: Some(1) };
+        let config = BackendConfig {
+            threads: Some(1),
+            ..BackendConfig::default()
+        };
         let brute = BruteForceBackend::new(mesh.clone(), &config).unwrap();
         let b = ObvhsBackend::new(mesh, &config).unwrap();
         let dir = Vec3::new(1.0, 1e-9, 0.0).normalize();

@@ -239,7 +239,10 @@ fn modes_and_layouts_interleaved() {
             continue;
         };
         let mesh = &*scene.mesh;
-        let config = BackendConfig { threads: Some(2) };
+        let config = BackendConfig {
+            threads: Some(2),
+            ..BackendConfig::default()
+        };
         let embree = EmbreeBackend::new(scene.mesh.clone(), &config).expect("embree");
         #[cfg(feature = "obvhs")]
         let obvhs =

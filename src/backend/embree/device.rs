@@ -237,7 +237,11 @@ mod tests {
 
     #[test]
     fn device_reports_embree_4_and_records_errors() {
-        let device = Device::new(&BackendConfig { threads: Some(1) }).expect("device");
+        let device = Device::new(&BackendConfig {
+            threads: Some(1),
+            ..BackendConfig::default()
+        })
+        .expect("device");
         assert!(device.version().starts_with("4."), "{}", device.version());
         // An unknown property is an invalid argument, recorded by the callback, reported once.
         device.property(sys::RTCDeviceProperty(12345));

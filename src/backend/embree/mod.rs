@@ -65,7 +65,11 @@ pub struct EmbreeBackend {
 impl EmbreeBackend {
     /// Builds the Embree scene over `mesh` with the default build options.
     pub fn new(mesh: Arc<TriangleMesh>, config: &BackendConfig) -> Result<Self> {
-        Self::with_options(mesh, config, BuildOptions::default())
+        let options = BuildOptions {
+            robust: config.robust,
+            ..BuildOptions::default()
+        };
+        Self::with_options(mesh, config, options)
     }
 
     /// Builds the Embree scene over `mesh` with explicit build options.
@@ -88,6 +92,7 @@ impl EmbreeBackend {
             isa: Some(isa_description(width)),
             build_secs,
             memory_bytes: usize::try_from(bytes).ok(),
+            robust: options.robust,
         };
         Ok(EmbreeBackend { scene, width, info })
     }
@@ -218,7 +223,14 @@ mod tests {
     }
 
     fn backend(mesh: Arc<TriangleMesh>) -> EmbreeBackend {
-        EmbreeBackend::new(mesh, &BackendConfig { threads: Some(2) }).expect("embree backend")
+        EmbreeBackend::new(
+            mesh,
+            &BackendConfig {
+                threads: Some(2),
+                ..BackendConfig::default()
+            },
+        )
+        .expect("embree backend")
     }
 
     fn up(x: f32, y: f32, t_min: f32, t_max: f32) -> Ray {
