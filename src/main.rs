@@ -2,6 +2,7 @@
 
 mod cli;
 mod cli_bake;
+mod cli_info;
 mod cli_merge;
 
 use clap::Parser;

@@ -1,0 +1,131 @@
+//! `obscurance info`: what a scene is and what the backend built over it.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+
+use obscurance::backend::{BackendInfo, RayBackend};
+use obscurance::scene::Scene;
+use obscurance::with_backend;
+
+use crate::cli::BackendArgs;
+
+/// `info` options.
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// The scene (an OBJ).
+    pub scene: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Backend options.
+    #[command(flatten)]
+    pub backend: BackendArgs,
+}
+
+/// What `info` prints.
+#[derive(serde::Serialize)]
+struct SceneInfo {
+    scene: String,
+    triangles: usize,
+    vertices: usize,
+    skipped_degenerate: usize,
+    vertex_normals: bool,
+    bounds_min: [f32; 3],
+    bounds_max: [f32; 3],
+    diagonal: f32,
+    default_dmax: f32,
+    dmax_source: &'static str,
+    mesh_bytes: usize,
+    backend: BackendInfo,
+}
+
+/// Loads the scene, builds the backend and prints what `info` reports.
+pub fn run_info(args: &InfoArgs) -> Result<()> {
+    let pool = args.backend.pool()?;
+    let scene = Scene::load(&args.scene)?;
+    let mesh = scene.mesh.clone();
+    let backend = pool.install(|| -> Result<_> {
+        with_backend!(
+            args.backend.kind(),
+            mesh.clone(),
+            &args.backend.config(),
+            |b| Ok(b.info())
+        )
+    })?;
+    let b = mesh.bounds();
+    let info = SceneInfo {
+        scene: args.scene.display().to_string(),
+        triangles: mesh.num_triangles(),
+        vertices: mesh.num_vertices(),
+        skipped_degenerate: mesh.skipped_degenerate(),
+        vertex_normals: mesh.has_vertex_normals(),
+        bounds_min: b.min.to_array(),
+        bounds_max: b.max.to_array(),
+        diagonal: b.diagonal(),
+        default_dmax: scene.default_max_distance(),
+        dmax_source: if scene.defaults.dmax.is_some() {
+            "sidecar"
+        } else {
+            "0.25 x bounding-box diagonal"
+        },
+        mesh_bytes: mesh.memory_bytes(),
+        backend,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&info)?);
+        return Ok(());
+    }
+    let v = |a: [f32; 3]| format!("({}, {}, {})", a[0], a[1], a[2]);
+    println!("scene               {}", info.scene);
+    println!("triangles           {}", info.triangles);
+    println!("skipped degenerate  {}", info.skipped_degenerate);
+    println!("vertices            {}", info.vertices);
+    println!(
+        "vertex normals      {}",
+        if info.vertex_normals {
+            "from the OBJ"
+        } else {
+            "flat"
+        }
+    );
+    println!(
+        "bounds              {} .. {}",
+        v(info.bounds_min),
+        v(info.bounds_max)
+    );
+    println!("diagonal            {}", info.diagonal);
+    println!(
+        "default dmax        {} ({})",
+        info.default_dmax, info.dmax_source
+    );
+    println!("backend             {}", info.backend.name);
+    if let Some(version) = &info.backend.version {
+        println!("version             {version}");
+    }
+    if let Some(isa) = &info.backend.isa {
+        println!("isa                 {isa}");
+    }
+    if info.backend.robust {
+        println!("robust mode         on (RTC_SCENE_FLAG_ROBUST)");
+    }
+    let mtris = (info.triangles as f64 / 1e6).max(1e-6);
+    println!(
+        "bvh build           {:.4} s ({:.3} s per million triangles)",
+        info.backend.build_secs,
+        info.backend.build_secs / mtris
+    );
+    if let Some(bytes) = info.backend.memory_bytes {
+        let mib = bytes as f64 / (1 << 20) as f64;
+        println!(
+            "bvh memory          {mib:.1} MiB ({:.1} MiB per million triangles)",
+            mib / mtris
+        );
+    }
+    println!(
+        "mesh memory         {:.1} MiB",
+        info.mesh_bytes as f64 / (1 << 20) as f64
+    );
+    Ok(())
+}
