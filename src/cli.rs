@@ -143,7 +143,7 @@ pub struct BackendArgs {
     #[arg(long)]
     pub threads: Option<usize>,
     /// Embree: robust (watertight) traversal, RTC_SCENE_FLAG_ROBUST — no ray slips through
-    /// shared edges, at 25–35% of the speed.
+    /// shared edges; costs 25–35% of the trace rate.
     #[arg(long)]
     pub robust: bool,
 }

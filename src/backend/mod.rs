@@ -76,7 +76,7 @@ pub struct BackendConfig {
     /// Embree only: trace in robust mode (`RTC_SCENE_FLAG_ROBUST`), which closes the rare
     /// gaps Embree's fast mode leaves where rays leave exactly along a shared edge or vertex
     /// (a closed cube's flat-normal vertex bake: 46 of 3.5 million rays escaped, none in robust
-    /// mode), at 25–35% of the trace rate. The Rust backends' tests are exact either way.
+    /// mode), at a cost of 25–35% of the trace rate. The Rust backends' tests are exact either way.
     pub robust: bool,
 }
 
