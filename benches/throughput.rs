@@ -253,7 +253,7 @@ fn all(c: &mut Criterion) {
         };
         let setup = Setup {
             scene,
-            points: common::surface_points(&scene.mesh, POINTS),
+            points: obscurance::points::surface_points(&scene.mesh, POINTS, 0),
             camera: Camera::new(&scene.camera, IMAGE.0, IMAGE.1).expect("bench camera"),
             #[cfg(feature = "embree")]
             embree: pool

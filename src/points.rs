@@ -1,12 +1,13 @@
 //! The `points` driver: obscurance at given positions and normals, traced in spatial (Morton)
 //! order in parallel chunks and returned in input order.
 
+use glam::Vec2;
 use rayon::prelude::*;
 
 use crate::backend::RayBackend;
 use crate::estimator::{Estimator, EstimatorConfig, SurfacePoint};
 use crate::geom::Bounds;
-use crate::sampling::HemisphereSampler;
+use crate::sampling::{HemisphereSampler, hash_to_unit2, hash4};
 use crate::scene::TriangleMesh;
 
 /// Points per parallel work item.
@@ -21,6 +22,38 @@ pub enum PointOrder {
     Morton,
     /// As given.
     Input,
+}
+
+/// `n` points drawn on the surface (area-weighted, uniform on each triangle) in random order,
+/// each with its face normal as the axis and its place in the list as its id: the inputs of
+/// benchmarks and tests that want "points in any order". The draw is a pure function of
+/// (`seed`, point index).
+pub fn surface_points(mesh: &TriangleMesh, n: usize, seed: u64) -> Vec<SurfacePoint> {
+    let mut cdf = Vec::with_capacity(mesh.num_triangles());
+    let mut total = 0.0f64;
+    for t in 0..mesh.num_triangles() as u32 {
+        let [a, b, c] = mesh.triangle(t);
+        total += f64::from((b - a).cross(c - a).length());
+        cdf.push(total);
+    }
+    (0..n)
+        .map(|i| {
+            let x = (hash4(seed, i as u64, 0, 0) >> 11) as f64 / (1u64 << 53) as f64 * total;
+            let t = cdf.partition_point(|&c| c <= x).min(cdf.len() - 1) as u32;
+            let [a, b, c] = mesh.triangle(t);
+            let mut uv = hash_to_unit2(hash4(seed, i as u64, 0, 1));
+            if uv.x + uv.y > 1.0 {
+                uv = Vec2::ONE - uv;
+            }
+            let ng = mesh.face_normal(t);
+            SurfacePoint {
+                id: i as u64,
+                p: a + uv.x * (b - a) + uv.y * (c - a),
+                n: ng,
+                ng,
+            }
+        })
+        .collect()
 }
 
 /// The obscurance at each point, in input order, tracing the points in Morton order. Each
@@ -135,6 +168,36 @@ mod tests {
     use crate::sampling::{HaltonSampler, SampleCount};
 
     #[test]
+    fn surface_points_lie_on_the_mesh_weighted_by_area() {
+        // Two triangles in z = 0, the second three times the first's area.
+        let p = vec![
+            Vec3::ZERO,
+            Vec3::X,
+            Vec3::Y,
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(5.0, 0.0, 0.0),
+            Vec3::new(2.0, 2.0, 0.0),
+        ];
+        let mesh = TriangleMesh::new(p, vec![[0, 1, 2], [3, 4, 5]], None);
+        let points = surface_points(&mesh, 20_000, 7);
+        assert_eq!(points, surface_points(&mesh, 20_000, 7));
+        assert_ne!(points, surface_points(&mesh, 20_000, 4));
+        let mut big = 0;
+        for (i, pt) in points.iter().enumerate() {
+            assert_eq!((pt.id, pt.p.z, pt.n), (i as u64, 0.0, Vec3::Z));
+            if pt.p.x >= 2.0 {
+                assert!(pt.p.y <= 2.0 * (5.0 - pt.p.x) / 3.0 + 1e-5, "{}", pt.p);
+                big += 1;
+            } else {
+                assert!(pt.p.x + pt.p.y <= 1.0 + 1e-6, "{}", pt.p);
+            }
+        }
+        // 6/7 of the points on the larger triangle (area 3 against 0.5): 17,143 ± 4 standard
+        // deviations (49.5 each).
+        assert!((big - 17_143i32).abs() < 200, "{big}");
+    }
+
+    #[test]
     fn spread_bits_interleaves() {
         assert_eq!(spread_bits(0b1011), 0b001_000_001_001);
         assert_eq!(spread_bits(0x1f_ffff), 0x1249_2492_4924_9249);
@@ -168,29 +231,15 @@ mod tests {
         assert_eq!(morton_order(&points, bounds), [1, 5, 2, 3, 4, 0]);
     }
 
-    /// Points on the soup's triangles, each with an id unrelated to its place in the list.
-    fn surface_points(mesh: &TriangleMesh, n: usize) -> Vec<SurfacePoint> {
-        (0..n)
-            .map(|i| {
-                let t = (i * 7919 % mesh.num_triangles()) as u32;
-                let [a, b, c] = mesh.triangle(t);
-                let (u, v) = ((i % 5) as f32 * 0.15 + 0.05, (i % 3) as f32 * 0.2 + 0.1);
-                let ng = mesh.face_normal(t);
-                SurfacePoint {
-                    id: 1000 + 3 * i as u64,
-                    p: a + u * (b - a) + v * (c - a),
-                    n: ng,
-                    ng,
-                }
-            })
-            .collect()
-    }
-
     #[test]
     fn shuffled_input_gives_the_same_value_per_point() {
         let mesh = Arc::new(random_soup(150, 3, 1.0));
         let backend = BruteForceBackend::new(mesh.clone(), &BackendConfig::default()).unwrap();
-        let points = surface_points(&mesh, 700);
+        // Ids unrelated to the points' places in the list.
+        let mut points = surface_points(&mesh, 700, 1);
+        for (i, p) in points.iter_mut().enumerate() {
+            p.id = 1000 + 3 * i as u64;
+        }
         let config = EstimatorConfig::new(Rho::Sqrt, 0.6).unwrap();
         let sampler = HaltonSampler::new(16, 9, Default::default());
         let want = estimate_points_in(

@@ -126,56 +126,6 @@ fn stand_in() -> BenchScene {
     }
 }
 
-/// A fixed-seed generator (PCG-style LCG), so every run benchmarks the same points.
-pub struct Lcg(u64);
-
-impl Lcg {
-    /// A generator from `seed`.
-    pub fn new(seed: u64) -> Self {
-        Lcg(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-
-    /// A float in [0, 1).
-    pub fn next(&mut self) -> f32 {
-        self.0 = self
-            .0
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (self.0 >> 40) as f32 / (1u64 << 24) as f32
-    }
-}
-
-/// `n` points on the surface (area-weighted, uniform on each triangle) in random order, each
-/// with the face normal as its axis; ids are their places in the list.
-pub fn surface_points(mesh: &TriangleMesh, n: usize) -> Vec<SurfacePoint> {
-    let mut cdf = Vec::with_capacity(mesh.num_triangles());
-    let mut total = 0.0f64;
-    for t in 0..mesh.num_triangles() as u32 {
-        let [a, b, c] = mesh.triangle(t);
-        total += f64::from((b - a).cross(c - a).length());
-        cdf.push(total);
-    }
-    let mut rng = Lcg::new(20_000);
-    (0..n)
-        .map(|i| {
-            let x = f64::from(rng.next()) * total;
-            let t = cdf.partition_point(|&c| c <= x).min(cdf.len() - 1) as u32;
-            let [a, b, c] = mesh.triangle(t);
-            let (mut u, mut v) = (rng.next(), rng.next());
-            if u + v > 1.0 {
-                (u, v) = (1.0 - u, 1.0 - v);
-            }
-            let ng = mesh.face_normal(t);
-            SurfacePoint {
-                id: i as u64,
-                p: a + u * (b - a) + v * (c - a),
-                n: ng,
-                ng,
-            }
-        })
-        .collect()
-}
-
 /// The sampler configuration for `kind`, 4×4 samples, seed 0.
 pub fn sampler_config(kind: SamplerKind) -> SamplerConfig {
     SamplerConfig {

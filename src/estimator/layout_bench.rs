@@ -26,42 +26,6 @@ const ROUNDS: usize = 7;
 type Case<'a> = (&'static str, Box<dyn FnMut() + 'a>);
 const POINTS: usize = 20_000;
 
-/// `n` area-weighted surface points in random order, face normals as axes.
-fn surface_points(mesh: &TriangleMesh, n: usize) -> Vec<SurfacePoint> {
-    let mut cdf = Vec::new();
-    let mut total = 0.0f64;
-    for t in 0..mesh.num_triangles() as u32 {
-        let [a, b, c] = mesh.triangle(t);
-        total += f64::from((b - a).cross(c - a).length());
-        cdf.push(total);
-    }
-    let mut s = 0x9E37_79B9_7F4A_7C15u64;
-    let mut next = move || {
-        s = s
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (s >> 40) as f32 / (1u64 << 24) as f32
-    };
-    (0..n)
-        .map(|i| {
-            let x = f64::from(next()) * total;
-            let t = cdf.partition_point(|&c| c <= x).min(cdf.len() - 1) as u32;
-            let [a, b, c] = mesh.triangle(t);
-            let (mut u, mut v) = (next(), next());
-            if u + v > 1.0 {
-                (u, v) = (1.0 - u, 1.0 - v);
-            }
-            let ng = mesh.face_normal(t);
-            SurfacePoint {
-                id: i as u64,
-                p: a + u * (b - a) + v * (c - a),
-                n: ng,
-                ng,
-            }
-        })
-        .collect()
-}
-
 fn pool(threads: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -247,7 +211,7 @@ fn modes_and_layouts_interleaved() {
         #[cfg(feature = "obvhs")]
         let obvhs =
             crate::backend::obvhs::ObvhsBackend::new(scene.mesh.clone(), &config).expect("obvhs");
-        let points = surface_points(mesh, POINTS);
+        let points = crate::points::surface_points(mesh, POINTS, 0);
         let cx = Ctx {
             mesh,
             points: &points,
