@@ -16,7 +16,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
-use crate::geom::Ray;
+use crate::geom::{Ray, RaySlice};
 use crate::scene::TriangleMesh;
 
 /// The nearest intersection of a ray with the scene.
@@ -64,9 +64,38 @@ pub trait RayBackend: Send + Sync {
         }
     }
 
+    /// Occlusion of each ray of a structure-of-arrays batch, written to `out`. By default the
+    /// rays go to [`RayBackend::occluded_batch`] in runs of [`STREAM_RUN`].
+    fn occluded_stream(&self, rays: RaySlice<'_>, out: &mut [bool]) {
+        assert_eq!(rays.len(), out.len(), "one output per ray");
+        let mut run = Vec::with_capacity(STREAM_RUN);
+        for (rays, out) in rays.chunks(STREAM_RUN).zip(out.chunks_mut(STREAM_RUN)) {
+            run.clear();
+            run.extend(rays.iter());
+            self.occluded_batch(&run, out);
+        }
+    }
+
+    /// Nearest-hit distance of each ray of a structure-of-arrays batch (`f32::INFINITY` on a
+    /// miss), written to `out`. By default the rays go to
+    /// [`RayBackend::nearest_distance_batch`] in runs of [`STREAM_RUN`].
+    fn nearest_distance_stream(&self, rays: RaySlice<'_>, out: &mut [f32]) {
+        assert_eq!(rays.len(), out.len(), "one output per ray");
+        let mut run = Vec::with_capacity(STREAM_RUN);
+        for (rays, out) in rays.chunks(STREAM_RUN).zip(out.chunks_mut(STREAM_RUN)) {
+            run.clear();
+            run.extend(rays.iter());
+            self.nearest_distance_batch(&run, out);
+        }
+    }
+
     /// What `obscurance info` reports about the backend.
     fn info(&self) -> BackendInfo;
 }
+
+/// Rays per run the default stream methods convert to [`Ray`]s at a time (a multiple of every
+/// packet width; 8 KiB of rays).
+pub const STREAM_RUN: usize = 256;
 
 /// Options for building a backend.
 #[derive(Clone, Debug, Default)]

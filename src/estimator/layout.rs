@@ -9,7 +9,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use crate::geom::Ray;
+use crate::geom::RaySlice;
 use crate::sampling::SamplerKind;
 
 /// How rays are submitted to the backend.
@@ -110,7 +110,7 @@ impl fmt::Display for RayLayout {
 /// Returns `false` (and leaves `order` empty) where the layout is the identity.
 pub(crate) fn trace_order(
     layout: RayLayout,
-    rays: &[Ray],
+    rays: RaySlice<'_>,
     points: usize,
     spp: usize,
     order: &mut Vec<u32>,
@@ -126,21 +126,21 @@ pub(crate) fn trace_order(
             true
         }
         RayLayout::Octant => {
-            let octant = |r: &Ray| {
-                usize::from(r.dir.x < 0.0)
-                    | usize::from(r.dir.y < 0.0) << 1
-                    | usize::from(r.dir.z < 0.0) << 2
+            let octant = |i: usize| {
+                usize::from(rays.dx[i] < 0.0)
+                    | usize::from(rays.dy[i] < 0.0) << 1
+                    | usize::from(rays.dz[i] < 0.0) << 2
             };
             let mut start = [0u32; 9];
-            for r in rays {
-                start[octant(r) + 1] += 1;
+            for i in 0..rays.len() {
+                start[octant(i) + 1] += 1;
             }
             for i in 1..9 {
                 start[i] += start[i - 1];
             }
             order.resize(rays.len(), 0);
-            for (i, r) in rays.iter().enumerate() {
-                let slot = &mut start[octant(r)];
+            for i in 0..rays.len() {
+                let slot = &mut start[octant(i)];
                 order[*slot as usize] = i as u32;
                 *slot += 1;
             }
@@ -154,6 +154,7 @@ mod tests {
     use glam::Vec3;
 
     use super::*;
+    use crate::geom::{Ray, RayStream};
 
     fn is_permutation(order: &[u32], n: usize) -> bool {
         let mut seen = vec![false; n];
@@ -163,7 +164,7 @@ mod tests {
                 .all(|&i| !std::mem::replace(&mut seen[i as usize], true))
     }
 
-    fn rays(n: usize) -> Vec<Ray> {
+    fn rays(n: usize) -> RayStream {
         (0..n)
             .map(|i| {
                 let a = i as f32 * 2.39996;
@@ -177,16 +178,28 @@ mod tests {
     fn sample_major_transposes_whole_points() {
         let r = rays(12);
         let mut order = Vec::new();
-        assert!(trace_order(RayLayout::SampleMajor, &r, 3, 4, &mut order));
-        assert_eq!(order, [0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11]);
-        assert!(!trace_order(
+        assert!(trace_order(
             RayLayout::SampleMajor,
-            &r[..11],
+            r.as_slice(),
             3,
             4,
             &mut order
         ));
-        assert!(!trace_order(RayLayout::PointMajor, &r, 3, 4, &mut order));
+        assert_eq!(order, [0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11]);
+        assert!(!trace_order(
+            RayLayout::SampleMajor,
+            r.as_slice().sub(0..11),
+            3,
+            4,
+            &mut order
+        ));
+        assert!(!trace_order(
+            RayLayout::PointMajor,
+            r.as_slice(),
+            3,
+            4,
+            &mut order
+        ));
         assert!(order.is_empty());
     }
 
@@ -194,10 +207,16 @@ mod tests {
     fn octant_order_groups_directions_and_keeps_origin_order_within_a_group() {
         let r = rays(200);
         let mut order = Vec::new();
-        assert!(trace_order(RayLayout::Octant, &r, 50, 4, &mut order));
+        assert!(trace_order(
+            RayLayout::Octant,
+            r.as_slice(),
+            50,
+            4,
+            &mut order
+        ));
         assert!(is_permutation(&order, r.len()));
         let key = |i: u32| {
-            let d = r[i as usize].dir;
+            let d = r.as_slice().ray(i as usize).dir;
             (
                 u8::from(d.z < 0.0) << 2 | u8::from(d.y < 0.0) << 1 | u8::from(d.x < 0.0),
                 i,

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use super::{EstimatorConfig, QueryMode, RayLayout, Rho, SurfacePoint};
 use crate::backend::embree::EmbreeBackend;
 use crate::backend::{BackendConfig, RayBackend};
-use crate::geom::{Frame, Ray, spawn_origin};
+use crate::geom::{Frame, Ray, RayStream, spawn_origin};
 use crate::points::{PointOrder, estimate_points_in, morton_order};
 use crate::sampling::warp::sample_cosine_hemisphere;
 use crate::sampling::{HemisphereSampler, SampleCount, SamplerConfig, SamplerKind};
@@ -72,6 +72,8 @@ fn run_sampler<S: HemisphereSampler + Sync>(cx: &Ctx<'_>, s: &S) {
     let rays = rays_of(s, cx.mesh, &sorted, cx.config.max_distance);
     let mut out = vec![0.0f32; rays.len()];
     let mut raw16 = vec![0.0f32; rays.len()];
+    let stream: RayStream = rays.iter().copied().collect();
+    let mut raw16s = vec![0.0f32; rays.len()];
     let e = cx.embree;
     let engine = |pool: &rayon::ThreadPool, config: EstimatorConfig, order: PointOrder| {
         pool.install(|| estimate_points_in(order, e, cx.mesh, s, config, cx.points));
@@ -144,6 +146,25 @@ fn run_sampler<S: HemisphereSampler + Sync>(cx: &Ctx<'_>, s: &S) {
         1,
         (
             "raw rtcIntersect16",
+            Box::new(|| {
+                two.install(|| {
+                    raw16s
+                        .par_chunks_mut(4096)
+                        .zip(
+                            (0..stream.len())
+                                .into_par_iter()
+                                .step_by(4096)
+                                .map(|s| stream.as_slice().sub(s..(s + 4096).min(stream.len()))),
+                        )
+                        .for_each(|(o, r)| e.nearest_distance_stream(r, o))
+                })
+            }),
+        ),
+    );
+    cases.insert(
+        2,
+        (
+            "raw rtcIntersect16 AoS",
             Box::new(|| {
                 two.install(|| {
                     raw16

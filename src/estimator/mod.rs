@@ -1,6 +1,7 @@
 //! The obscurance estimator: W(P) ≈ mean of ρ(d) over cosine-weighted directions around n.
 
 mod falloff;
+mod kernel;
 mod layout;
 #[cfg(all(test, feature = "embree"))]
 mod layout_bench;
@@ -12,8 +13,7 @@ use glam::{Vec2, Vec3};
 
 use crate::backend::RayBackend;
 use crate::error::{Error, Result};
-use crate::geom::{Frame, Ray, spawn_origin};
-use crate::sampling::warp::sample_cosine_hemisphere;
+use crate::geom::{Ray, RaySlice, RayStream};
 use crate::sampling::{HemisphereSampler, PointId, SamplerKind};
 
 /// Most rays one batch holds (2 MiB of rays): large enough to feed a backend whole tiles,
@@ -82,7 +82,7 @@ pub struct Estimator<'b, B, S> {
     spawn_floor: f32,
     layout: RayLayout,
     us: Vec<Vec2>,
-    rays: Vec<Ray>,
+    rays: RayStream,
     scratch: Scratch,
     distances: Vec<f32>,
     occluded: Vec<bool>,
@@ -92,7 +92,7 @@ pub struct Estimator<'b, B, S> {
 #[derive(Default)]
 struct Scratch {
     order: Vec<u32>,
-    rays: Vec<Ray>,
+    rays: RayStream,
     distances: Vec<f32>,
     occluded: Vec<bool>,
 }
@@ -114,7 +114,7 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
             spawn_floor,
             layout,
             us: Vec::new(),
-            rays: Vec::new(),
+            rays: RayStream::default(),
             scratch: Scratch::default(),
             distances: Vec::new(),
             occluded: Vec::new(),
@@ -139,10 +139,7 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
         if spp <= MAX_BATCH_RAYS {
             let group = MAX_BATCH_RAYS / spp;
             for (points, out) in points.chunks(group).zip(out.chunks_mut(group)) {
-                self.rays.clear();
-                for point in points {
-                    self.push_rays(point, 0, spp);
-                }
+                self.generate(points, 0, spp);
                 self.trace(points.len(), spp);
                 for (o, values) in out.iter_mut().zip(self.distances.chunks_exact(spp)) {
                     *o = (values.iter().map(|&v| f64::from(v)).sum::<f64>() * inv) as f32;
@@ -153,8 +150,7 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
                 let mut sum = 0.0;
                 for first in (0..spp).step_by(MAX_BATCH_RAYS) {
                     let take = (spp - first).min(MAX_BATCH_RAYS);
-                    self.rays.clear();
-                    self.push_rays(point, first, take);
+                    self.generate(std::slice::from_ref(point), first, take);
                     self.trace(1, take);
                     sum += self.distances.iter().map(|&v| f64::from(v)).sum::<f64>();
                 }
@@ -163,17 +159,18 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
         }
     }
 
-    /// Appends rays `first .. first + take` of `point`.
-    fn push_rays(&mut self, point: &SurfacePoint, first: usize, take: usize) {
-        let frame = Frame::from_normal(point.n);
-        let origin = spawn_origin(point.p, point.ng, self.spawn_floor);
-        self.us.resize(take, Vec2::ZERO);
-        self.sampler.fill_2d(point.id, first as u32, &mut self.us);
-        let t_max = self.config.max_distance;
-        self.rays.extend(
-            self.us
-                .iter()
-                .map(|&u| Ray::new(origin, frame.to_world(sample_cosine_hemisphere(u)), t_max)),
+    /// Makes the batch's rays those `first .. first + take` of each of `points`.
+    fn generate(&mut self, points: &[SurfacePoint], first: usize, take: usize) {
+        self.rays.resize(points.len() * take);
+        kernel::generate_rays(
+            &mut self.sampler,
+            points,
+            first as u32,
+            take,
+            self.spawn_floor,
+            self.config.max_distance,
+            &mut self.us,
+            &mut self.rays,
         );
     }
 
@@ -184,13 +181,13 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
         if self.config.rho.is_binary() {
             run_queries(
                 (mode, layout, points, spp),
-                &self.rays,
+                self.rays.as_slice(),
                 &mut self.scratch.order,
                 &mut self.scratch.rays,
                 &mut self.scratch.occluded,
                 &mut self.occluded,
                 |r| b.occluded(r),
-                |r, o| b.occluded_batch(r, o),
+                |r, o| b.occluded_stream(r, o),
             );
             self.distances.clear();
             self.distances
@@ -198,18 +195,19 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
         } else {
             run_queries(
                 (mode, layout, points, spp),
-                &self.rays,
+                self.rays.as_slice(),
                 &mut self.scratch.order,
                 &mut self.scratch.rays,
                 &mut self.scratch.distances,
                 &mut self.distances,
                 |r| b.nearest_hit(r).map_or(f32::INFINITY, |h| h.t),
-                |r, o| b.nearest_distance_batch(r, o),
+                |r, o| b.nearest_distance_stream(r, o),
             );
-            let (rho, dmax) = (self.config.rho, self.config.max_distance);
-            for d in &mut self.distances {
-                *d = rho.eval(*d, dmax);
-            }
+            kernel::rho_in_place(
+                self.config.rho,
+                &mut self.distances,
+                self.config.max_distance,
+            );
         }
     }
 }
@@ -220,20 +218,20 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
 #[allow(clippy::too_many_arguments)]
 fn run_queries<T: Copy + Default>(
     (mode, layout, points, spp): (QueryMode, RayLayout, usize, usize),
-    rays: &[Ray],
+    rays: RaySlice<'_>,
     order: &mut Vec<u32>,
-    traced: &mut Vec<Ray>,
+    traced: &mut RayStream,
     traced_out: &mut Vec<T>,
     out: &mut Vec<T>,
     single: impl Fn(&Ray) -> T,
-    batch: impl Fn(&[Ray], &mut [T]),
+    batch: impl Fn(RaySlice<'_>, &mut [T]),
 ) {
-    out.clear();
+    // Every element is overwritten below, so the old values may stay.
     out.resize(rays.len(), T::default());
     match mode {
         QueryMode::Single => {
-            for (o, r) in out.iter_mut().zip(rays) {
-                *o = single(r);
+            for (o, r) in out.iter_mut().zip(rays.iter()) {
+                *o = single(&r);
             }
         }
         QueryMode::Packet => {
@@ -243,11 +241,9 @@ fn run_queries<T: Copy + Default>(
         }
         QueryMode::Stream => {
             if layout::trace_order(layout, rays, points, spp, order) {
-                traced.clear();
-                traced.extend(order.iter().map(|&i| rays[i as usize]));
-                traced_out.clear();
+                traced.gather(rays, order);
                 traced_out.resize(rays.len(), T::default());
-                batch(traced, traced_out);
+                batch(traced.as_slice(), traced_out);
                 for (&i, &v) in order.iter().zip(traced_out.iter()) {
                     out[i as usize] = v;
                 }

@@ -56,6 +56,20 @@ impl HaltonSampler {
     }
 }
 
+/// Samples whose unrotated 2D Halton point [`HALTON_2D`] tables: 2^14 (128 KiB, of which a
+/// point with n samples touches the first n), every sample of a point up to 128x128 samples.
+const TABLED: usize = 1 << 14;
+
+/// `(radical_inverse(2, k), radical_inverse(3, k))` for `k < TABLED`, computed by it (so the
+/// same bits). Without rotation every point has the same Halton points, so a fill is a table
+/// read and a rotation, which vectorise; the base-3 digit loop with its divisions was most of
+/// the sampler's cost.
+static HALTON_2D: std::sync::LazyLock<Vec<Vec2>> = std::sync::LazyLock::new(|| {
+    (0..TABLED as u32)
+        .map(|k| Vec2::new(radical_inverse(2, k), radical_inverse(3, k)))
+        .collect()
+});
+
 /// `v + offset` modulo 1, kept in `[0, 1)`.
 #[inline]
 fn rotate(v: f32, offset: f32) -> f32 {
@@ -106,13 +120,21 @@ impl HemisphereSampler for HaltonSampler {
 
     /// The same values as [`HemisphereSampler::next_2d`] per sample, with the point's two
     /// offsets hashed once rather than once per sample.
+    #[inline(always)]
     fn fill_2d(&mut self, point: PointId, first_index: u32, out: &mut [Vec2]) {
         let (o1, o2) = (self.offset(point, 0), self.offset(point, 1));
-        for (k, u) in (first_index..).zip(out.iter_mut()) {
-            *u = Vec2::new(
-                rotate(radical_inverse(2, k), o1),
-                rotate(radical_inverse(3, k), o2),
-            );
+        let (first, end) = (first_index as usize, first_index as usize + out.len());
+        if let Some(table) = HALTON_2D.get(first..end) {
+            for (u, h) in out.iter_mut().zip(table) {
+                *u = Vec2::new(rotate(h.x, o1), rotate(h.y, o2));
+            }
+        } else {
+            for (k, u) in (first_index..).zip(out.iter_mut()) {
+                *u = Vec2::new(
+                    rotate(radical_inverse(2, k), o1),
+                    rotate(radical_inverse(3, k), o2),
+                );
+            }
         }
         self.cursor.start(point, first_index + out.len() as u32);
         self.cursor.take(2);

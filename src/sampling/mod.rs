@@ -12,6 +12,7 @@ pub mod warp;
 
 use std::fmt;
 use std::str::FromStr;
+use std::sync::Arc;
 
 use glam::Vec2;
 
@@ -297,12 +298,40 @@ impl Cursor {
     }
 }
 
+/// Samples of a grid whose cells [`cell_table`] tables: 2^14 (128 KiB).
+const CELLS_TABLED: u32 = 1 << 14;
+
+/// Cell `(i, j) = (k mod n1, k div n1)` of sample `k`, as floats.
+#[inline]
+fn grid_cell(k: u32, n1: u32) -> Vec2 {
+    Vec2::new((k % n1) as f32, (k / n1) as f32)
+}
+
+/// The cells of the first samples of an n1×n2 grid (all of them, up to [`CELLS_TABLED`]), so
+/// that the grid samplers' fills read them instead of dividing per sample, and vectorise.
+fn cell_table(count: SampleCount) -> Arc<[Vec2]> {
+    (0..count.total().min(CELLS_TABLED))
+        .map(|k| grid_cell(k, count.n1))
+        .collect()
+}
+
 /// A 64-bit hash of (seed, point, sample index, dimension): the root of every random number.
 #[inline]
 pub fn hash4(seed: u64, point: PointId, index: u32, dim: u32) -> u64 {
-    let mut h = mix64(seed ^ 0x9e37_79b9_7f4a_7c15);
-    h = mix64(h ^ point);
-    mix64(h ^ ((u64::from(index) << 32) | u64::from(dim)))
+    hash_sample(point_key(seed, point), index, dim)
+}
+
+/// The part of [`hash4`] that depends on (seed, point) only, for samplers that hash many
+/// samples of one point.
+#[inline]
+pub fn point_key(seed: u64, point: PointId) -> u64 {
+    mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15) ^ point)
+}
+
+/// [`hash4`] from a [`point_key`]: `hash_sample(point_key(s, p), i, d) == hash4(s, p, i, d)`.
+#[inline]
+pub fn hash_sample(key: u64, index: u32, dim: u32) -> u64 {
+    mix64(key ^ ((u64::from(index) << 32) | u64::from(dim)))
 }
 
 /// A uniform value in `[0, 1)` from a hash: its top 24 bits.

@@ -2,7 +2,7 @@
 
 use glam::Vec2;
 
-use super::{Cursor, HemisphereSampler, PointId};
+use super::{Cursor, HemisphereSampler, PointId, hash_sample, hash_to_unit2, point_key};
 
 /// Every (ξ1, ξ2) independent and uniform, hashed from (seed, point, sample index, dimension).
 #[derive(Clone, Debug)]
@@ -36,6 +36,17 @@ impl HemisphereSampler for RandomSampler {
 
     fn next_2d(&mut self) -> Vec2 {
         self.cursor.random_2d()
+    }
+
+    /// The same values as [`HemisphereSampler::next_2d`] per sample, hashing the point once.
+    #[inline(always)]
+    fn fill_2d(&mut self, point: PointId, first_index: u32, out: &mut [Vec2]) {
+        let key = point_key(self.cursor.seed, point);
+        for (k, u) in (first_index..).zip(out.iter_mut()) {
+            *u = hash_to_unit2(hash_sample(key, k, 0));
+        }
+        self.cursor.start(point, first_index + out.len() as u32);
+        self.cursor.take(2);
     }
 
     fn name(&self) -> &'static str {

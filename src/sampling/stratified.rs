@@ -1,8 +1,13 @@
 //! Stratified sampling: one uniform sample inside each of the n1×n2 strata.
 
+use std::sync::Arc;
+
 use glam::Vec2;
 
-use super::{Cursor, HemisphereSampler, ONE_MINUS_EPSILON, PointId, SampleCount};
+use super::{
+    Cursor, HemisphereSampler, ONE_MINUS_EPSILON, PointId, SampleCount, cell_table, hash_sample,
+    hash_to_unit2, point_key,
+};
 
 /// Sample `k` of a point lies in cell `(i, j) = (k mod n1, k div n1)`, jittered by a fresh
 /// uniform (ξ_i, ξ_j) for that cell: `u = ((ξ_i + i)/n1, (ξ_j + j)/n2)` — the paper's
@@ -11,6 +16,7 @@ use super::{Cursor, HemisphereSampler, ONE_MINUS_EPSILON, PointId, SampleCount};
 pub struct StratifiedSampler {
     n1: u32,
     n2: u32,
+    cells: Arc<[Vec2]>,
     cursor: Cursor,
 }
 
@@ -20,6 +26,7 @@ impl StratifiedSampler {
         StratifiedSampler {
             n1: count.n1,
             n2: count.n2,
+            cells: cell_table(count),
             cursor: Cursor::new(seed),
         }
     }
@@ -50,6 +57,32 @@ impl HemisphereSampler for StratifiedSampler {
             ((jitter.x + i as f32) / self.n1 as f32).min(ONE_MINUS_EPSILON),
             ((jitter.y + j as f32) / self.n2 as f32).min(ONE_MINUS_EPSILON),
         )
+    }
+
+    /// The same values as [`HemisphereSampler::next_2d`] per sample, hashing the point once.
+    #[inline(always)]
+    fn fill_2d(&mut self, point: PointId, first_index: u32, out: &mut [Vec2]) {
+        let key = point_key(self.cursor.seed, point);
+        let (n1, n2) = (self.n1 as f32, self.n2 as f32);
+        let cell = |k: u32, c: Vec2| {
+            let jitter = hash_to_unit2(hash_sample(key, k, 0));
+            Vec2::new(
+                ((jitter.x + c.x) / n1).min(ONE_MINUS_EPSILON),
+                ((jitter.y + c.y) / n2).min(ONE_MINUS_EPSILON),
+            )
+        };
+        let range = first_index as usize..first_index as usize + out.len();
+        if let Some(cells) = self.cells.get(range) {
+            for ((k, u), &c) in (first_index..).zip(out.iter_mut()).zip(cells) {
+                *u = cell(k, c);
+            }
+        } else {
+            for (k, u) in (first_index..).zip(out.iter_mut()) {
+                *u = cell(k, super::grid_cell(k, self.n1));
+            }
+        }
+        self.cursor.start(point, first_index + out.len() as u32);
+        self.cursor.take(2);
     }
 
     fn name(&self) -> &'static str {

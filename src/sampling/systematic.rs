@@ -1,9 +1,12 @@
 //! Systematic sampling: one random offset per point shifts a regular grid.
 
+use std::sync::Arc;
+
 use glam::Vec2;
 
 use super::{
-    Cursor, HemisphereSampler, ONE_MINUS_EPSILON, PointId, SampleCount, hash_to_unit2, hash4,
+    Cursor, HemisphereSampler, ONE_MINUS_EPSILON, PointId, SampleCount, cell_table, hash_to_unit2,
+    hash4,
 };
 
 /// Sample `k` of a point is cell `(i, j) = (k mod n1, k div n1)` of the n1×n2 grid, shifted by
@@ -15,6 +18,7 @@ use super::{
 pub struct SystematicSampler {
     n1: u32,
     n2: u32,
+    cells: Arc<[Vec2]>,
     cursor: Cursor,
 }
 
@@ -24,6 +28,7 @@ impl SystematicSampler {
         SystematicSampler {
             n1: count.n1,
             n2: count.n2,
+            cells: cell_table(count),
             cursor: Cursor::new(seed),
         }
     }
@@ -65,10 +70,25 @@ impl HemisphereSampler for SystematicSampler {
         self.grid_point(self.offset(self.cursor.point), self.cursor.index)
     }
 
+    #[inline(always)]
     fn fill_2d(&mut self, point: PointId, first_index: u32, out: &mut [Vec2]) {
         let xi = self.offset(point);
-        for (k, u) in (first_index..).zip(out.iter_mut()) {
-            *u = self.grid_point(xi, k);
+        let (n1, n2) = (self.n1 as f32, self.n2 as f32);
+        let cell = |c: Vec2| {
+            Vec2::new(
+                ((xi.x + c.x) / n1).min(ONE_MINUS_EPSILON),
+                ((xi.y + c.y) / n2).min(ONE_MINUS_EPSILON),
+            )
+        };
+        let range = first_index as usize..first_index as usize + out.len();
+        if let Some(cells) = self.cells.get(range) {
+            for (u, &c) in out.iter_mut().zip(cells) {
+                *u = cell(c);
+            }
+        } else {
+            for (k, u) in (first_index..).zip(out.iter_mut()) {
+                *u = cell(super::grid_cell(k, self.n1));
+            }
         }
         self.cursor.start(point, first_index + out.len() as u32);
         self.cursor.take(2);

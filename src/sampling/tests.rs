@@ -81,6 +81,13 @@ fn fill_2d_matches_next_2d() {
                 b.start_point(11, k as u32);
                 assert_eq!(*u, b.next_2d(), "{kind} sample {k}");
             }
+            // Across the end of Halton's base-3 table (6561 entries).
+            let mut out = [Vec2::ZERO; 40];
+            a.fill_2d(12, 6540, &mut out);
+            for (k, u) in (6540..).zip(&out) {
+                b.start_point(12, k);
+                assert_eq!(*u, b.next_2d(), "{kind} sample {k}");
+            }
         });
     }
 }

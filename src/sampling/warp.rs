@@ -6,13 +6,46 @@ use glam::{Vec2, Vec3};
 
 /// The paper's cosine-weighted direction: φ = 2π u.x, θ = asin √u.y (so sin²θ = u.y and
 /// cos θ = √(1 − u.y)).
-#[inline]
+#[inline(always)]
 pub fn sample_cosine_hemisphere(u: Vec2) -> Vec3 {
-    let phi = TAU * u.x;
-    let sin_theta = u.y.sqrt();
-    let cos_theta = (1.0 - u.y).max(0.0).sqrt();
-    let (s, c) = phi.sin_cos();
-    Vec3::new(c * sin_theta, s * sin_theta, cos_theta)
+    let (x, y, z) = cosine_hemisphere_xyz(u.x, u.y);
+    Vec3::new(x, y, z)
+}
+
+/// [`sample_cosine_hemisphere`] on plain floats: straight-line arithmetic without calls or
+/// branches, so that loops over many samples vectorise (the estimator's batch kernel runs it
+/// lane by lane and gets the same bits as the scalar warp).
+#[inline(always)]
+pub fn cosine_hemisphere_xyz(u1: f32, u2: f32) -> (f32, f32, f32) {
+    let sin_theta = u2.sqrt();
+    let cos_theta = (1.0 - u2).max(0.0).sqrt();
+    let (s, c) = sin_cos_2pi(u1);
+    (c * sin_theta, s * sin_theta, cos_theta)
+}
+
+/// `(sin 2πu, cos 2πu)` for `|u| < 2^20`, to within 2 f32 ulps of 1 (absolute error below
+/// 2.5e-7; tested against f64), branch-free so that it vectorises. The angle is reduced
+/// exactly in units of a quarter turn (`4u − q` with `q` the nearest integer, found by the
+/// 1.5·2^23 rounding trick, whose low bits are the quadrant), and the remainder, at most an
+/// eighth of a turn, goes through Cephes's minimax polynomials for sin and cos on [−π/4, π/4];
+/// the quadrant swaps and negates them.
+#[inline(always)]
+pub fn sin_cos_2pi(u: f32) -> (f32, f32) {
+    const ROUND: f32 = 12_582_912.0; // 1.5 · 2^23: adding it rounds to an integer.
+    let r = 4.0 * u;
+    let biased = r + ROUND;
+    let q = biased.to_bits();
+    let f = r - (biased - ROUND); // exact: in [-0.5, 0.5]
+    let x = f * std::f32::consts::FRAC_PI_2;
+    let z = x * x;
+    let sin = x + x * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
+    let cos = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
+    // Quadrant q mod 4: (sin, cos) = (s, c), (c, -s), (-s, -c), (-c, s).
+    let swap = q & 1 != 0;
+    let (s, c) = if swap { (cos, sin) } else { (sin, cos) };
+    let s = f32::from_bits(s.to_bits() ^ ((q & 2) << 30));
+    let c = f32::from_bits(c.to_bits() ^ ((q.wrapping_add(1) & 2) << 30));
+    (s, c)
 }
 
 /// Density of [`sample_cosine_hemisphere`] per unit solid angle.
@@ -63,6 +96,47 @@ mod tests {
                 ((k / n) as f32 + 0.5) / n as f32,
             )
         })
+    }
+
+    #[test]
+    fn sin_cos_2pi_is_within_two_ulps_of_one() {
+        let mut worst = 0.0f64;
+        for k in 0..1_000_000u32 {
+            let u = k as f32 / 1_000_000.0;
+            let (s, c) = sin_cos_2pi(u);
+            let a = std::f64::consts::TAU * f64::from(u);
+            worst = worst
+                .max((f64::from(s) - a.sin()).abs())
+                .max((f64::from(c) - a.cos()).abs());
+        }
+        for u in [
+            -3.75f32,
+            -0.125,
+            0.0,
+            0.25,
+            0.5,
+            0.75,
+            0.999_999_9,
+            17.3,
+            1000.1,
+        ] {
+            let (s, c) = sin_cos_2pi(u);
+            let a = std::f64::consts::TAU * f64::from(u);
+            worst = worst
+                .max((f64::from(s) - a.sin()).abs())
+                .max((f64::from(c) - a.cos()).abs());
+        }
+        assert!(worst < 2.5e-7, "worst error {worst:e}");
+        assert_eq!(sin_cos_2pi(0.0), (0.0, 1.0));
+        assert_eq!(sin_cos_2pi(0.25), (1.0, 0.0));
+    }
+
+    #[test]
+    fn cosine_directions_are_unit_length() {
+        for u in grid(256) {
+            let w = sample_cosine_hemisphere(u);
+            assert!((w.length() - 1.0).abs() < 4e-7, "{u}: |w| = {}", w.length());
+        }
     }
 
     #[test]

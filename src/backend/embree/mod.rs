@@ -27,7 +27,7 @@ use self::packet::PacketWidth;
 use self::scene::{BuildOptions, CommittedScene, Scene};
 use crate::backend::{BackendConfig, BackendInfo, Hit, RayBackend};
 use crate::error::Result;
-use crate::geom::Ray;
+use crate::geom::{Ray, RaySlice};
 use crate::scene::TriangleMesh;
 
 /// Sets flush-to-zero and denormals-are-zero in the calling thread's MXCSR, as Embree asks of
@@ -119,6 +119,14 @@ impl RayBackend for EmbreeBackend {
 
     fn nearest_distance_batch(&self, rays: &[Ray], out: &mut [f32]) {
         packet::nearest_distance_batch(&self.scene, self.width, rays, out);
+    }
+
+    fn occluded_stream(&self, rays: RaySlice<'_>, out: &mut [bool]) {
+        packet::occluded_stream(&self.scene, self.width, rays, out);
+    }
+
+    fn nearest_distance_stream(&self, rays: RaySlice<'_>, out: &mut [f32]) {
+        packet::nearest_distance_stream(&self.scene, self.width, rays, out);
     }
 
     fn info(&self) -> BackendInfo {

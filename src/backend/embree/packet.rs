@@ -8,7 +8,7 @@ use embree_sys as sys;
 
 use super::device::Device;
 use super::scene::CommittedScene;
-use crate::geom::Ray;
+use crate::geom::{Ray, RaySlice};
 
 /// The packet width Embree traces natively on this machine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -74,10 +74,93 @@ macro_rules! load_lanes {
     };
 }
 
-/// Defines the occlusion and nearest-distance loops for one packet width.
+/// Copies the first `$len` rays of the stream slice `$rays` into a packet's ray part of width
+/// `$n` (the columns are plain copies; full packets copy whole arrays), and sets the fields
+/// every ray shares.
+macro_rules! load_stream {
+    ($packet:expr, $rays:expr, $n:literal) => {{
+        let rays: RaySlice<'_> = $rays;
+        let len = rays.len();
+        if len == $n {
+            let full = |c: &[f32]| -> [f32; $n] { c.try_into().expect("a full packet") };
+            $packet.org_x = full(rays.ox);
+            $packet.org_y = full(rays.oy);
+            $packet.org_z = full(rays.oz);
+            $packet.dir_x = full(rays.dx);
+            $packet.dir_y = full(rays.dy);
+            $packet.dir_z = full(rays.dz);
+            $packet.tfar = full(rays.t_max);
+        } else {
+            for lane in 0..len {
+                $packet.org_x[lane] = rays.ox[lane];
+                $packet.org_y[lane] = rays.oy[lane];
+                $packet.org_z[lane] = rays.oz[lane];
+                $packet.dir_x[lane] = rays.dx[lane];
+                $packet.dir_y[lane] = rays.dy[lane];
+                $packet.dir_z[lane] = rays.dz[lane];
+                $packet.tfar[lane] = rays.t_max[lane];
+            }
+        }
+        $packet.tnear = [0.0; $n];
+        $packet.time = [0.0; $n];
+        $packet.mask = [u32::MAX; $n];
+        $packet.flags = [0; $n];
+    }};
+}
+
+/// Defines the occlusion and nearest-distance loops for one packet width, over `&[Ray]`
+/// batches and over structure-of-arrays streams.
 macro_rules! packet_loops {
-    ($n:literal, $occluded:ident, $nearest:ident, $Ray:ident, $RayHit:ident,
+    ($n:literal, $occluded:ident, $nearest:ident, $occluded_stream:ident,
+     $nearest_stream:ident, $Ray:ident, $RayHit:ident,
      $rtc_occluded:ident, $rtc_intersect:ident) => {
+        fn $occluded_stream(scene: &CommittedScene, rays: RaySlice<'_>, out: &mut [bool]) {
+            let mut packet = sys::$Ray::default();
+            packet.id = std::array::from_fn(|lane| lane as u32);
+            for (rays, out) in rays.chunks($n).zip(out.chunks_mut($n)) {
+                let valid = Valid::<$n>::first(rays.len());
+                load_stream!(packet, rays, $n);
+                // SAFETY: as in the `&[Ray]` loop below.
+                unsafe {
+                    sys::$rtc_occluded(valid.0.as_ptr(), scene.raw(), &mut packet, ptr::null_mut())
+                };
+                for (lane, o) in out.iter_mut().enumerate() {
+                    *o = packet.tfar[lane] == f32::NEG_INFINITY;
+                }
+            }
+        }
+
+        fn $nearest_stream(scene: &CommittedScene, rays: RaySlice<'_>, out: &mut [f32]) {
+            let mut packet = sys::$RayHit::default();
+            packet.ray.id = std::array::from_fn(|lane| lane as u32);
+            for (rays, out) in rays.chunks($n).zip(out.chunks_mut($n)) {
+                let valid = Valid::<$n>::first(rays.len());
+                load_stream!(packet.ray, rays, $n);
+                packet.hit.geomID = [sys::RTC_INVALID_GEOMETRY_ID; $n];
+                for level in &mut packet.hit.instID {
+                    *level = [sys::RTC_INVALID_GEOMETRY_ID; $n];
+                }
+                // SAFETY: as in the `&[Ray]` loop below.
+                unsafe {
+                    sys::$rtc_intersect(valid.0.as_ptr(), scene.raw(), &mut packet, ptr::null_mut())
+                };
+                let t: [f32; $n] = std::array::from_fn(|lane| {
+                    if packet.hit.geomID[lane] == sys::RTC_INVALID_GEOMETRY_ID {
+                        f32::INFINITY
+                    } else {
+                        packet.ray.tfar[lane]
+                    }
+                });
+                if let Ok(out) = <&mut [f32; $n]>::try_from(&mut *out) {
+                    *out = t;
+                } else {
+                    for (o, t) in out.iter_mut().zip(t) {
+                        *o = t;
+                    }
+                }
+            }
+        }
+
         fn $occluded(scene: &CommittedScene, rays: &[Ray], out: &mut [bool]) {
             let mut packet = sys::$Ray::default();
             for (rays, out) in rays.chunks($n).zip(out.chunks_mut($n)) {
@@ -125,6 +208,8 @@ packet_loops!(
     16,
     occluded_16,
     nearest_16,
+    occluded_stream_16,
+    nearest_stream_16,
     RTCRay16,
     RTCRayHit16,
     rtcOccluded16,
@@ -134,6 +219,8 @@ packet_loops!(
     8,
     occluded_8,
     nearest_8,
+    occluded_stream_8,
+    nearest_stream_8,
     RTCRay8,
     RTCRayHit8,
     rtcOccluded8,
@@ -143,6 +230,8 @@ packet_loops!(
     4,
     occluded_4,
     nearest_4,
+    occluded_stream_4,
+    nearest_stream_4,
     RTCRay4,
     RTCRayHit4,
     rtcOccluded4,
@@ -185,6 +274,47 @@ pub(crate) fn nearest_distance_batch(
         PacketWidth::Scalar => {
             for (ray, o) in rays.iter().zip(out) {
                 *o = scene.intersect1(ray).map_or(f32::INFINITY, |h| h.t);
+            }
+        }
+    }
+}
+
+/// Occlusion of each ray of the stream `rays`, written to `out`, in packets of `width`.
+pub(crate) fn occluded_stream(
+    scene: &CommittedScene,
+    width: PacketWidth,
+    rays: RaySlice<'_>,
+    out: &mut [bool],
+) {
+    assert_eq!(rays.len(), out.len(), "one output per ray");
+    match width {
+        PacketWidth::W16 => occluded_stream_16(scene, rays, out),
+        PacketWidth::W8 => occluded_stream_8(scene, rays, out),
+        PacketWidth::W4 => occluded_stream_4(scene, rays, out),
+        PacketWidth::Scalar => {
+            for (ray, o) in rays.iter().zip(out) {
+                *o = scene.occluded1(&ray);
+            }
+        }
+    }
+}
+
+/// Nearest-hit distance of each ray of the stream `rays` (`f32::INFINITY` on a miss), written
+/// to `out`, in packets of `width`.
+pub(crate) fn nearest_distance_stream(
+    scene: &CommittedScene,
+    width: PacketWidth,
+    rays: RaySlice<'_>,
+    out: &mut [f32],
+) {
+    assert_eq!(rays.len(), out.len(), "one output per ray");
+    match width {
+        PacketWidth::W16 => nearest_stream_16(scene, rays, out),
+        PacketWidth::W8 => nearest_stream_8(scene, rays, out),
+        PacketWidth::W4 => nearest_stream_4(scene, rays, out),
+        PacketWidth::Scalar => {
+            for (ray, o) in rays.iter().zip(out) {
+                *o = scene.intersect1(&ray).map_or(f32::INFINITY, |h| h.t);
             }
         }
     }

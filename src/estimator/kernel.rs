@@ -1,0 +1,265 @@
+//! The estimator's per-sample arithmetic over whole batches: warping unit-square samples to
+//! world directions, and turning hit distances into ρ values. Both are straight-line loops
+//! over plain `f32` columns that the compiler vectorises; on x86-64 they are compiled a second
+//! and third time for AVX2 and AVX-512 and picked at run time, so a portable build still runs
+//! 8 or 16 lanes wide where the CPU has them. Every version does the same IEEE operations in
+//! the same order (Rust never fuses a multiply and an add on its own), so they give the same
+//! bits as each other and as the scalar warp [`sample_cosine_hemisphere`].
+//!
+//! [`sample_cosine_hemisphere`]: crate::sampling::warp::sample_cosine_hemisphere
+
+use glam::Vec2;
+
+use super::{Rho, SurfacePoint};
+use crate::geom::{Frame, RayStream, spawn_origin};
+use crate::sampling::HemisphereSampler;
+use crate::sampling::warp::cosine_hemisphere_xyz;
+
+/// Compiles `$body` (an `#[inline(always)]` function) once per instruction set and calls the
+/// widest version the CPU runs.
+macro_rules! dispatch {
+    ($body:ident($($arg:ident: $ty:ty),*)) => {{
+        #[cfg(target_arch = "x86_64")]
+        {
+            #[target_feature(enable = "avx512f,avx512vl,avx2,fma,bmi2")]
+            fn avx512($($arg: $ty),*) {
+                $body($($arg),*)
+            }
+            #[target_feature(enable = "avx2,fma,bmi2")]
+            fn avx2($($arg: $ty),*) {
+                $body($($arg),*)
+            }
+            if std::is_x86_feature_detected!("avx512f")
+                && std::is_x86_feature_detected!("avx512vl")
+            {
+                // SAFETY: the CPU was just found to have every feature `avx512` is compiled for.
+                return unsafe { avx512($($arg),*) };
+            }
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: as above, for `avx2`.
+                return unsafe { avx2($($arg),*) };
+            }
+        }
+        $body($($arg),*)
+    }};
+}
+
+/// Writes rays `first .. first + take` of each of `points` into `rays` (already holding
+/// `points.len() * take` rays), point-major: a point's origin (the spawn rule), `t_max`, and
+/// its samples from `sampler` warped around its normal. The whole pass, sampler included, is
+/// compiled for the widest instruction set the CPU has (as [`cosine_directions`] is).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn generate_rays<S: HemisphereSampler>(
+    sampler: &mut S,
+    points: &[SurfacePoint],
+    first: u32,
+    take: usize,
+    spawn_floor: f32,
+    t_max: f32,
+    us: &mut Vec<Vec2>,
+    rays: &mut RayStream,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma,bmi2")]
+        #[allow(clippy::too_many_arguments)]
+        fn avx512<S: HemisphereSampler>(
+            sampler: &mut S,
+            points: &[SurfacePoint],
+            first: u32,
+            take: usize,
+            spawn_floor: f32,
+            t_max: f32,
+            us: &mut Vec<Vec2>,
+            rays: &mut RayStream,
+        ) {
+            generate_rays_body(sampler, points, first, take, spawn_floor, t_max, us, rays)
+        }
+        #[target_feature(enable = "avx2,fma,bmi2")]
+        #[allow(clippy::too_many_arguments)]
+        fn avx2<S: HemisphereSampler>(
+            sampler: &mut S,
+            points: &[SurfacePoint],
+            first: u32,
+            take: usize,
+            spawn_floor: f32,
+            t_max: f32,
+            us: &mut Vec<Vec2>,
+            rays: &mut RayStream,
+        ) {
+            generate_rays_body(sampler, points, first, take, spawn_floor, t_max, us, rays)
+        }
+        if std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("avx512vl")
+            && std::is_x86_feature_detected!("avx512dq")
+        {
+            // SAFETY: the CPU was just found to have every feature `avx512` is compiled for.
+            return unsafe { avx512(sampler, points, first, take, spawn_floor, t_max, us, rays) };
+        }
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: as above, for `avx2`.
+            return unsafe { avx2(sampler, points, first, take, spawn_floor, t_max, us, rays) };
+        }
+    }
+    generate_rays_body(sampler, points, first, take, spawn_floor, t_max, us, rays)
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn generate_rays_body<S: HemisphereSampler>(
+    sampler: &mut S,
+    points: &[SurfacePoint],
+    first: u32,
+    take: usize,
+    spawn_floor: f32,
+    t_max: f32,
+    us: &mut Vec<Vec2>,
+    rays: &mut RayStream,
+) {
+    us.resize(take, Vec2::ZERO);
+    for (k, point) in points.iter().enumerate() {
+        let frame = Frame::from_normal(point.n);
+        let origin = spawn_origin(point.p, point.ng, spawn_floor);
+        sampler.fill_2d(point.id, first, us);
+        let (dx, dy, dz) = rays.run_mut(k * take..(k + 1) * take, origin, t_max);
+        cosine_directions_body(&frame, us, dx, dy, dz);
+    }
+}
+
+/// Writes the world direction of each sample of `us` — the cosine-weighted warp around
+/// `frame.z`, exactly `frame.to_world(sample_cosine_hemisphere(u))` — into `dx`, `dy`, `dz`
+/// (each at least `us.len()` long).
+#[inline(always)]
+fn cosine_directions_body(
+    frame: &Frame,
+    us: &[Vec2],
+    dx: &mut [f32],
+    dy: &mut [f32],
+    dz: &mut [f32],
+) {
+    let n = us.len();
+    let (dx, dy, dz) = (&mut dx[..n], &mut dy[..n], &mut dz[..n]);
+    let (fx, fy, fz) = (frame.x, frame.y, frame.z);
+    for i in 0..n {
+        let (x, y, z) = cosine_hemisphere_xyz(us[i].x, us[i].y);
+        // `Frame::to_world`'s sums, in glam's order: (fx·x + fy·y) + fz·z.
+        dx[i] = fx.x * x + fy.x * y + fz.x * z;
+        dy[i] = fx.y * x + fy.y * y + fz.y * z;
+        dz[i] = fx.z * x + fy.z * y + fz.z * z;
+    }
+}
+
+/// Replaces each hit distance of `d` (∞ for a miss) by ρ(d) with dmax = `max_distance`:
+/// [`Rho::eval`] lane by lane.
+pub(crate) fn rho_in_place(rho: Rho, d: &mut [f32], max_distance: f32) {
+    match rho {
+        Rho::Step => dispatch!(step_body(d: &mut [f32], max_distance: f32)),
+        Rho::Linear => dispatch!(linear_body(d: &mut [f32], max_distance: f32)),
+        Rho::Sqrt => dispatch!(sqrt_body(d: &mut [f32], max_distance: f32)),
+        Rho::Exp { .. } => {
+            for v in d {
+                *v = rho.eval(*v, max_distance);
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn step_body(d: &mut [f32], max_distance: f32) {
+    for v in d {
+        *v = Rho::Step.eval(*v, max_distance);
+    }
+}
+
+#[inline(always)]
+fn linear_body(d: &mut [f32], max_distance: f32) {
+    for v in d {
+        *v = Rho::Linear.eval(*v, max_distance);
+    }
+}
+
+#[inline(always)]
+fn sqrt_body(d: &mut [f32], max_distance: f32) {
+    for v in d {
+        *v = Rho::Sqrt.eval(*v, max_distance);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::Vec3;
+
+    use super::*;
+    use crate::geom::Ray;
+    use crate::sampling::warp::sample_cosine_hemisphere;
+    use crate::sampling::{CpMode, HaltonSampler, hash_to_unit2, hash4};
+
+    #[test]
+    fn generated_rays_are_the_scalar_warp_bit_for_bit() {
+        let points: Vec<SurfacePoint> = (0..200u64)
+            .map(|k| {
+                let h = hash_to_unit2(hash4(7, k, 0, 0));
+                let n = Vec3::new(h.x - 0.5, h.y - 0.5, (k % 3) as f32 - 1.0).normalize();
+                SurfacePoint {
+                    id: k,
+                    p: Vec3::new(k as f32, h.x * 100.0, -h.y),
+                    n,
+                    ng: n,
+                }
+            })
+            .collect();
+        for (first, take) in [(0, 16), (3, 37), (100, 1), (0, 9)] {
+            let mut sampler = HaltonSampler::new(256, 5, CpMode::Point);
+            let (mut us, mut rays) = (Vec::new(), RayStream::default());
+            rays.resize(points.len() * take);
+            generate_rays(
+                &mut sampler,
+                &points,
+                first,
+                take,
+                0.01,
+                0.5,
+                &mut us,
+                &mut rays,
+            );
+            let mut u = vec![Vec2::ZERO; take];
+            for (k, pt) in points.iter().enumerate() {
+                sampler.fill_2d(pt.id, first, &mut u);
+                let frame = Frame::from_normal(pt.n);
+                let origin = spawn_origin(pt.p, pt.ng, 0.01);
+                for (i, &u) in u.iter().enumerate() {
+                    let want = Ray::new(origin, frame.to_world(sample_cosine_hemisphere(u)), 0.5);
+                    let got = rays.as_slice().ray(k * take + i);
+                    let bits = |r: Ray| {
+                        [
+                            r.origin.to_array(),
+                            r.dir.to_array(),
+                            [r.t_min, r.t_max, 0.0],
+                        ]
+                        .map(|a| a.map(f32::to_bits))
+                    };
+                    assert_eq!(bits(got), bits(want), "point {k} sample {i}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn batch_rho_is_eval_bit_for_bit() {
+        let dmax = 0.7;
+        let ds: Vec<f32> = (0..300)
+            .map(|i| match i % 5 {
+                0 => f32::INFINITY,
+                1 => dmax,
+                _ => i as f32 / 300.0,
+            })
+            .collect();
+        for rho in [Rho::Step, Rho::Linear, Rho::Sqrt, Rho::Exp { k: 3.0 }] {
+            let mut got = ds.clone();
+            rho_in_place(rho, &mut got, dmax);
+            for (&d, &g) in ds.iter().zip(&got) {
+                assert_eq!(g.to_bits(), rho.eval(d, dmax).to_bits(), "{rho} at {d}");
+            }
+        }
+    }
+}
