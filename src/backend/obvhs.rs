@@ -1,6 +1,7 @@
 //! The pure-Rust backend: obvhs 0.4 builds a binary BVH (PLOC with reinsertion, in parallel on
-//! rayon), which `bvh4` collapses into a 4-wide BVH with structure-of-arrays child boxes and
-//! triangles stored four at a time as precomputed edges, traversed nearest child first.
+//! rayon), which `bvh8` collapses into an 8-wide BVH with structure-of-arrays child boxes and
+//! triangles stored eight at a time as precomputed edges, traversed nearest child first, in
+//! AVX2 where the CPU has it (detected at run time) and in portable code elsewhere.
 //!
 //! Triangles are intersected with the same f32 operations as the shared
 //! [`super::intersect_triangle`], against the caller's ray, so hits agree exactly with
@@ -11,7 +12,7 @@
 //! t = 1e-4 and so fails on small-scale scenes.
 //!
 //! The build and traversal choices, and how to measure them, are in `trace_bench` (ignored
-//! tests); `-C target-cpu=native` speeds the traversal up further (see the README).
+//! tests).
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -24,7 +25,7 @@ use obvhs::bvh2::node::Bvh2Node;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::triangle::Triangle;
 
-use self::bvh4::{Bvh4, TraversalRay};
+use self::bvh8::{Bvh8, TraversalRay};
 
 use super::{BackendConfig, BackendInfo, Hit, RayBackend};
 use crate::Error;
@@ -50,7 +51,7 @@ const SLACK_REL: f32 = 1.0 / 1_048_576.0;
 /// An obvhs binary BVH with the triangles it indexes.
 #[derive(Clone)]
 pub struct ObvhsBackend {
-    bvh: Bvh4,
+    bvh: Bvh8,
     build_secs: f64,
 }
 
@@ -77,37 +78,49 @@ impl ObvhsBackend {
         extra_passes: u32,
     ) -> crate::Result<Self> {
         let start = Instant::now();
-        let tris: Vec<Triangle> = (0..mesh.num_triangles() as u32)
-            .map(|t| {
-                let [v0, v1, v2] = mesh.triangle(t).map(Vec3A::from);
-                Triangle { v0, v1, v2 }
-            })
-            .collect();
-        let build = || {
-            if tris.is_empty() {
-                return Bvh2::default();
-            }
-            let mut bvh = build_bvh2_from_tris(&tris, params, &mut Duration::default());
-            for _ in 0..extra_passes {
-                ReinsertionOptimizer::default().run(&mut bvh, 1.0, None);
-            }
-            bvh
-        };
-        let mut bvh = match config.threads {
-            Some(threads) => rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .map_err(|e| Error::InvalidConfig(format!("obvhs build thread pool: {e}")))?
-                .install(build),
-            None => build(),
-        };
-        bvh.nodes.iter_mut().for_each(pad_node);
-        let bvh = Bvh4::from_bvh2(&bvh, |t| mesh.triangle(t));
+        let bvh2 = padded_bvh2(mesh, config, params, extra_passes)?;
+        let bvh = Bvh8::from_bvh2(&bvh2, |t| mesh.triangle(t));
         Ok(ObvhsBackend {
             bvh,
             build_secs: start.elapsed().as_secs_f64(),
         })
     }
+}
+
+/// obvhs's binary BVH over `mesh`, built with `params` and `extra_passes` more reinsertion
+/// passes, its node boxes padded.
+fn padded_bvh2(
+    mesh: &TriangleMesh,
+    config: &BackendConfig,
+    params: BvhBuildParams,
+    extra_passes: u32,
+) -> crate::Result<Bvh2> {
+    let tris: Vec<Triangle> = (0..mesh.num_triangles() as u32)
+        .map(|t| {
+            let [v0, v1, v2] = mesh.triangle(t).map(Vec3A::from);
+            Triangle { v0, v1, v2 }
+        })
+        .collect();
+    let build = || {
+        if tris.is_empty() {
+            return Bvh2::default();
+        }
+        let mut bvh = build_bvh2_from_tris(&tris, params, &mut Duration::default());
+        for _ in 0..extra_passes {
+            ReinsertionOptimizer::default().run(&mut bvh, 1.0, None);
+        }
+        bvh
+    };
+    let mut bvh = match config.threads {
+        Some(threads) => rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| Error::InvalidConfig(format!("obvhs build thread pool: {e}")))?
+            .install(build),
+        None => build(),
+    };
+    bvh.nodes.iter_mut().for_each(pad_node);
+    Ok(bvh)
 }
 
 /// Grows a node's box by [`SLACK_REL`] of its largest coordinate magnitude on every side.
@@ -171,20 +184,13 @@ impl RayBackend for ObvhsBackend {
     }
 
     fn occluded_batch(&self, rays: &[Ray], out: &mut [bool]) {
-        let mut stack = self.bvh.new_stack();
-        for (ray, o) in rays.iter().zip(out) {
-            *o = self.bvh.occluded(&mut stack, &mut traversal_ray(ray));
-        }
+        debug_assert_eq!(rays.len(), out.len());
+        self.bvh.occluded_batch(rays, out);
     }
 
     fn nearest_distance_batch(&self, rays: &[Ray], out: &mut [f32]) {
-        let mut stack = self.bvh.new_stack();
-        for (ray, o) in rays.iter().zip(out) {
-            *o = self
-                .bvh
-                .nearest(&mut stack, &mut traversal_ray(ray))
-                .map_or(f32::INFINITY, |h| h.0);
-        }
+        debug_assert_eq!(rays.len(), out.len());
+        self.bvh.nearest_batch(rays, out);
     }
 
     fn info(&self) -> BackendInfo {
@@ -192,7 +198,7 @@ impl RayBackend for ObvhsBackend {
         BackendInfo {
             name: "obvhs",
             version: Some("0.4".to_owned()),
-            isa: None,
+            isa: Some(self.bvh.isa.name().to_owned()),
             build_secs: self.build_secs,
             memory_bytes: Some(memory_bytes),
             robust: false,
@@ -332,7 +338,9 @@ mod tests {
     }
 }
 
+#[cfg(test)]
 mod bvh4;
+mod bvh8;
 #[cfg(test)]
 mod preset_bench;
 #[cfg(test)]

@@ -1,4 +1,5 @@
-//! The traversal structure the obvhs backend traces: obvhs's binary BVH collapsed into a
+//! The 4-wide traversal the obvhs backend traced before [`super::bvh8`], kept for
+//! `trace_bench` to measure against: obvhs's binary BVH collapsed into a
 //! 4-wide BVH whose nodes hold their children's boxes as structure-of-arrays, and whose leaves
 //! hold triangles four at a time as precomputed Möller–Trumbore data (corner `a`, edges
 //! `b - a` and `c - a`). Four boxes and four triangles are tested with straight-line
@@ -12,6 +13,7 @@
 use glam::Vec3;
 use obvhs::bvh2::Bvh2;
 
+use super::bvh8::TraversalRay;
 use crate::geom::Ray;
 
 /// Children and triangles per node and per leaf packet.
@@ -45,20 +47,6 @@ struct Tri4 {
     e1: [[f32; W]; 3],
     e2: [[f32; W]; 3],
     prim: [u32; W],
-}
-
-/// A ray prepared for traversal.
-pub(super) struct TraversalRay<'r> {
-    /// The caller's ray: triangles are tested against it exactly.
-    pub ray: &'r Ray,
-    /// Per-axis `1 / dir` without infinities.
-    pub inv: [f32; 3],
-    /// Lower bound of the box test (`t_min` less the slack).
-    pub t_lo: f32,
-    /// Upper bound of the box test (`t_max` widened), shrunk as nearer hits are found.
-    pub t_hi: f32,
-    /// Absolute slack added when widening a hit distance into `t_hi`.
-    pub slack: f32,
 }
 
 /// The 4-wide BVH and its triangles.

@@ -1,21 +1,21 @@
-//! Single-thread trace rates of the obvhs backend (4-wide traversal, its build preset) against
-//! obvhs's own binary-BVH traversal over a `slow_build` BVH (what the backend used before)
-//! and, where compiled in, Embree's `rtcIntersect1`, on the same AO rays, interleaved and best of five so that a shared,
-//! noisy machine still gives fair ratios. Ignored by default; run with
-//! `cargo test --release --features obvhs --lib traversal_against_obvhs_and_embree --
-//! --ignored --nocapture` (uses `scenes/kitchen.obj` where it exists, and `scenes/box.obj`).
+//! Single-thread trace rates of the obvhs backend (its 8-wide traversal, AVX2 and portable)
+//! against the 4-wide traversal it used before ([`super::bvh4`], over the same binary BVH) and,
+//! where compiled in, Embree's `rtcIntersect1` and its 16-ray packets, on the same AO rays,
+//! round-robin and best of five so that a shared, noisy machine still gives fair ratios.
+//! Ignored by default; run with `cargo test --release --features obvhs --lib
+//! traversal_against_obvhs_and_embree -- --ignored --nocapture` (uses `scenes/kitchen.obj`
+//! where it exists, and `scenes/box.obj`). Before the 4-wide BVH, obvhs's own binary-BVH
+//! traversal ran 0.65 Mrays/s on the box and 0.66 on the kitchen (the 4-wide one 4.5x and
+//! 1.45x that).
 
 use std::hint::black_box;
 use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
-use glam::Vec3;
 use obvhs::bvh2::builder::build_bvh2_from_tris;
-use obvhs::ray::RayHit;
 
 use super::*;
-use crate::backend::intersect_triangle;
 use crate::geom::{Frame, spawn_origin};
 use crate::sampling::warp::sample_cosine_hemisphere;
 
@@ -48,31 +48,24 @@ fn ao_rays(mesh: &TriangleMesh, points: usize, t_max: f32) -> Vec<Ray> {
     rays
 }
 
-/// The nearest hit through obvhs's own traversal, as the backend did before the 4-wide BVH.
-fn obvhs_nearest(bvh: &Bvh2, tris: &[[Vec3; 3]], ray: &Ray) -> f32 {
-    let slack = ray.origin.abs().max_element() * SLACK_REL + f32::MIN_POSITIVE;
-    let dir = Vec3A::from(ray.dir);
-    let obvhs_ray = obvhs::ray::Ray {
-        origin: Vec3A::from(ray.origin),
-        direction: dir,
-        inv_direction: Vec3A::new(safe_recip(dir.x), safe_recip(dir.y), safe_recip(dir.z)),
-        tmin: ray.t_min,
-        tmax: widen(ray.t_max, slack),
-    };
-    let mut best = f32::INFINITY;
-    bvh.ray_traverse(obvhs_ray, &mut RayHit::none(), |_, i| {
-        let [a, b, c] = tris[i];
-        match intersect_triangle(ray, a, b, c) {
-            Some((t, _, _)) if t < best => {
-                best = t;
-                widen(t, slack)
-            }
-            _ => f32::INFINITY,
-        }
-    });
-    best
+/// The old 4-wide traversal ([`bvh4`]) over the same padded binary BVH.
+fn bvh4_of(mesh: &TriangleMesh) -> bvh4::Bvh4 {
+    let bvh2 = padded_bvh2(mesh, &BackendConfig::default(), BUILD_PARAMS, 0).expect("build");
+    bvh4::Bvh4::from_bvh2(&bvh2, |t| mesh.triangle(t))
 }
 
+/// Times `f` on `rays` (writing into `out`), keeping the best time in `best`.
+fn time<T>(best: &mut f64, rays: &[Ray], out: &mut [T], f: impl Fn(&[Ray], &mut [T])) {
+    let start = Instant::now();
+    f(rays, out);
+    black_box(&out);
+    *best = best.min(start.elapsed().as_secs_f64());
+}
+
+/// Trace rates (Mrays/s, one thread) of the current traversal, the old 4-wide one and Embree
+/// (`rtcIntersect1` one ray at a time, and the batch interface, which traces 16-ray packets),
+/// nearest-hit and occlusion queries, round-robin and best of five; checks that the old and
+/// new traversals agree exactly.
 #[test]
 #[ignore = "timing: run in release with --ignored --nocapture"]
 fn traversal_against_obvhs_and_embree() {
@@ -87,53 +80,108 @@ fn traversal_against_obvhs_and_embree() {
         let rays = ao_rays(&mesh, 20_000, dmax);
         let config = BackendConfig::default();
         let backend = ObvhsBackend::new(mesh.clone(), &config).expect("build");
-        let tris: Vec<Triangle> = (0..mesh.num_triangles() as u32)
-            .map(|t| {
-                let [v0, v1, v2] = mesh.triangle(t).map(Vec3A::from);
-                Triangle { v0, v1, v2 }
-            })
-            .collect();
-        let mut bvh2 = build_bvh2_from_tris(
-            &tris,
-            BvhBuildParams::slow_build(),
-            &mut Duration::default(),
+        let old = bvh4_of(&mesh);
+        let mut portable = backend.clone();
+        portable.bvh.isa = bvh8::Isa::Portable;
+        println!(
+            "{name}: {} triangles, {} rays, BVH {:.1} MB (old 4-wide {:.1} MB)",
+            mesh.num_triangles(),
+            rays.len(),
+            backend.bvh.memory_bytes() as f64 / 1e6,
+            old.memory_bytes() as f64 / 1e6
         );
-        bvh2.nodes.iter_mut().for_each(pad_node);
-        let ordered: Vec<[Vec3; 3]> = bvh2
-            .primitive_indices
-            .iter()
-            .map(|&i| mesh.triangle(i))
-            .collect();
         #[cfg(feature = "embree")]
         let embree =
             crate::backend::embree::EmbreeBackend::new(mesh.clone(), &config).expect("embree");
 
-        let mut best = [f64::INFINITY; 3];
+        let n = rays.len();
+        let (mut d_new, mut d_old) = (vec![0.0; n], vec![0.0; n]);
+        let (mut o_new, mut o_old) = (vec![false; n], vec![false; n]);
+        // [new, old, embree1, embree16, new portable] × [nearest, occluded]
+        let mut best = [[f64::INFINITY; 2]; 5];
         for _ in 0..5 {
-            let mut time = |k: usize, f: &dyn Fn(&Ray) -> f32| {
-                let start = Instant::now();
-                black_box(rays.iter().map(f).filter(|t| t.is_finite()).count());
-                best[k] = best[k].min(start.elapsed().as_secs_f64());
-            };
-            time(0, &|r| {
-                backend.nearest_hit(r).map_or(f32::INFINITY, |h| h.t)
+            time(&mut best[0][0], &rays, &mut d_new, |r, o| {
+                backend.nearest_distance_batch(r, o)
             });
-            time(1, &|r| obvhs_nearest(&bvh2, &ordered, r));
+            time(&mut best[1][0], &rays, &mut d_old, |r, o| {
+                let mut stack = old.new_stack();
+                for (ray, o) in r.iter().zip(o) {
+                    *o = old
+                        .nearest(&mut stack, &mut traversal_ray(ray))
+                        .map_or(f32::INFINITY, |h| h.0);
+                }
+            });
+            time(&mut best[0][1], &rays, &mut o_new, |r, o| {
+                backend.occluded_batch(r, o)
+            });
+            if portable.bvh.isa != backend.bvh.isa {
+                let mut d = vec![0.0; n];
+                let mut b = vec![false; n];
+                time(&mut best[4][0], &rays, &mut d, |r, o| {
+                    portable.nearest_distance_batch(r, o)
+                });
+                time(&mut best[4][1], &rays, &mut b, |r, o| {
+                    portable.occluded_batch(r, o)
+                });
+                assert!(
+                    d.iter()
+                        .zip(&d_new)
+                        .all(|(a, b)| a.to_bits() == b.to_bits())
+                );
+                assert_eq!(b, o_new);
+            }
+            time(&mut best[1][1], &rays, &mut o_old, |r, o| {
+                let mut stack = old.new_stack();
+                for (ray, o) in r.iter().zip(o) {
+                    *o = old.occluded(&mut stack, &mut traversal_ray(ray));
+                }
+            });
             #[cfg(feature = "embree")]
-            time(2, &|r| embree.nearest_hit(r).map_or(f32::INFINITY, |h| h.t));
+            {
+                let mut d = vec![0.0; n];
+                let mut b = vec![false; n];
+                time(&mut best[2][0], &rays, &mut d, |r, o| {
+                    for (ray, o) in r.iter().zip(o) {
+                        *o = embree.nearest_hit(ray).map_or(f32::INFINITY, |h| h.t);
+                    }
+                });
+                time(&mut best[3][0], &rays, &mut d, |r, o| {
+                    embree.nearest_distance_batch(r, o)
+                });
+                time(&mut best[2][1], &rays, &mut b, |r, o| {
+                    for (ray, o) in r.iter().zip(o) {
+                        *o = embree.occluded(ray);
+                    }
+                });
+                time(&mut best[3][1], &rays, &mut b, |r, o| {
+                    embree.occluded_batch(r, o)
+                });
+            }
         }
-        let rate = best.map(|s| rays.len() as f64 / s / 1e6);
-        println!(
-            "{name}: {} triangles, {} rays: 4-wide {:.2} Mrays/s, obvhs Bvh2 traversal {:.2}, \
-             Embree rtcIntersect1 {:.2}; 4-wide / Bvh2 = {:.2}, 4-wide / Embree = {:.2}",
-            mesh.num_triangles(),
-            rays.len(),
-            rate[0],
-            rate[1],
-            rate[2],
-            rate[0] / rate[1],
-            rate[0] / rate[2],
+        assert!(
+            d_new
+                .iter()
+                .zip(&d_old)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
         );
+        assert_eq!(o_new, o_old);
+        let rate = best.map(|q| q.map(|s| n as f64 / s / 1e6));
+        for (q, query) in ["nearest", "occluded"].iter().enumerate() {
+            println!(
+                "{name} {query}: obvhs {:.2} Mrays/s ({}; portable {:.2}), old 4-wide {:.2}, \
+                 Embree rtcIntersect1 {:.2}, batch (16-ray packets) {:.2}; new / old = {:.2}, \
+                 new / Embree 1 = {:.2}, new / Embree 16 = {:.2}",
+                rate[0][q],
+                backend.bvh.isa.name(),
+                rate[4][q],
+                rate[1][q],
+                rate[2][q],
+                rate[3][q],
+                rate[0][q] / rate[1][q],
+                rate[0][q] / rate[2][q],
+                rate[0][q] / rate[3][q],
+            );
+        }
     }
 }
 
