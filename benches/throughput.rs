@@ -162,9 +162,10 @@ fn bench_render<S: HemisphereSampler + Sync>(group: &mut Group<'_>, setup: &Setu
 
 /// The raw baseline: the estimator's rays for the Morton-ordered points, traced by bare
 /// `rtcIntersect1` and `rtcIntersect16` loops (no sampling, no ρ, no accumulation), 4096 rays
-/// per parallel work item.
+/// per parallel work item; the packet loop reads the rays from structure-of-arrays columns.
 #[cfg(feature = "embree")]
 fn bench_raw<S: HemisphereSampler + Sync>(group: &mut Group<'_>, setup: &Setup<'_>, s: &S) {
+    use obscurance::geom::RayStream;
     use obscurance::points::morton_order;
     use rayon::prelude::*;
 
@@ -187,12 +188,17 @@ fn bench_raw<S: HemisphereSampler + Sync>(group: &mut Group<'_>, setup: &Setup<'
             })
         })
     });
+    // The strongest packet loop: the rays stored as the columns Embree's packets are made of,
+    // so loading a packet is whole-array copies.
+    let stream: RayStream = rays.iter().copied().collect();
     group.bench_function(format!("{}/rtcIntersect16", s.name()), |bench| {
         bench.iter(|| {
             setup.pool.install(|| {
-                out.par_chunks_mut(4096)
-                    .zip(rays.par_chunks(4096))
-                    .for_each(|(o, r)| b.nearest_distance_batch(r, o))
+                out.par_chunks_mut(4096).enumerate().for_each(|(k, o)| {
+                    let start = k * 4096;
+                    let r = stream.as_slice().sub(start..start + o.len());
+                    b.nearest_distance_stream(r, o)
+                })
             })
         })
     });

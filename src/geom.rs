@@ -98,6 +98,7 @@ impl RayStream {
 
     /// Sets rays `range` to start at `origin` with `t_max`, and returns their direction
     /// columns for the caller to write.
+    #[inline(always)]
     pub fn run_mut(
         &mut self,
         range: std::ops::Range<usize>,

@@ -256,3 +256,44 @@ fn modes_and_layouts_interleaved() {
         }
     }
 }
+
+/// The default engine alone, one thread, many rounds: a target for `perf record` (run with
+/// `cargo test --release --lib engine_alone -- --ignored`; `OBSCURANCE_SAMPLER` picks the
+/// sampler, halton by default).
+#[test]
+#[ignore = "profiling target"]
+fn engine_alone() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let scene = Scene::load(&root.join("box.obj")).expect("box");
+    let embree = EmbreeBackend::new(scene.mesh.clone(), &BackendConfig::default()).expect("embree");
+    let points = crate::points::surface_points(&scene.mesh, POINTS, 0);
+    let config = EstimatorConfig::new(Rho::Sqrt, scene.default_max_distance()).expect("dmax");
+    let kind = std::env::var("OBSCURANCE_SAMPLER")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(SamplerKind::Halton);
+    let sampler = SamplerConfig {
+        kind,
+        count: SampleCount::grid(4, 4),
+        seed: 0,
+        cp: Default::default(),
+    };
+    let one = pool(1);
+    with_sampler!(sampler, |s| {
+        let start = Instant::now();
+        for _ in 0..60 {
+            one.install(|| {
+                estimate_points_in(
+                    PointOrder::Morton,
+                    &embree,
+                    &scene.mesh,
+                    &s,
+                    config,
+                    &points,
+                )
+            });
+        }
+        let rate = 60.0 * (POINTS * 16) as f64 / start.elapsed().as_secs_f64() / 1e6;
+        println!("{kind}: {rate:.2} M samples/s, 1 thread");
+    });
+}

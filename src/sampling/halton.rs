@@ -2,7 +2,7 @@
 
 use glam::Vec2;
 
-use super::{CpMode, Cursor, HemisphereSampler, PointId, hash_to_unit, hash4};
+use super::{CpMode, Cursor, HemisphereSampler, PointId, hash_sample, hash_to_unit};
 
 /// The first primes: the bases of Halton's dimensions.
 const PRIMES: [u32; 16] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53];
@@ -34,12 +34,19 @@ impl HaltonSampler {
 
     /// The Cranley–Patterson offset of `point` in dimension `dim`.
     pub fn offset(&self, point: PointId, dim: u32) -> f32 {
+        self.offsets(point, [dim])[0]
+    }
+
+    /// [`HaltonSampler::offset`] in each of `dims`, hashing the point once.
+    #[inline]
+    fn offsets<const N: usize>(&self, point: PointId, dims: [u32; N]) -> [f32; N] {
         let key = match self.cp {
             CpMode::Point => point,
             CpMode::Global => GLOBAL_POINT,
-            CpMode::None => return 0.0,
+            CpMode::None => return [0.0; N],
         };
-        hash_to_unit(hash4(self.cursor.seed, key, u32::MAX, dim))
+        let key = self.cursor.point_key(key);
+        dims.map(|dim| hash_to_unit(hash_sample(key, u32::MAX, dim)))
     }
 
     /// Dimension `dim` of the current sample; past the tabled primes, independent uniform.
@@ -122,7 +129,7 @@ impl HemisphereSampler for HaltonSampler {
     /// offsets hashed once rather than once per sample.
     #[inline(always)]
     fn fill_2d(&mut self, point: PointId, first_index: u32, out: &mut [Vec2]) {
-        let (o1, o2) = (self.offset(point, 0), self.offset(point, 1));
+        let [o1, o2] = self.offsets(point, [0, 1]);
         let (first, end) = (first_index as usize, first_index as usize + out.len());
         if let Some(table) = HALTON_2D.get(first..end) {
             for (u, h) in out.iter_mut().zip(table) {

@@ -258,7 +258,8 @@ macro_rules! with_sampler {
 /// values every sampler falls back to past the dimensions it structures.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Cursor {
-    seed: u64,
+    /// [`seed_key`] of the seed, hashed once.
+    seed_key: u64,
     point: PointId,
     index: u32,
     dim: u32,
@@ -267,9 +268,15 @@ pub(crate) struct Cursor {
 impl Cursor {
     fn new(seed: u64) -> Self {
         Cursor {
-            seed,
+            seed_key: seed_key(seed),
             ..Cursor::default()
         }
+    }
+
+    /// [`point_key`] of (seed, `point`), one mix from the cached seed key.
+    #[inline]
+    fn point_key(&self, point: PointId) -> u64 {
+        mix64(self.seed_key ^ point)
     }
 
     fn start(&mut self, point: PointId, index: u32) {
@@ -288,13 +295,13 @@ impl Cursor {
     /// An independent uniform value for the next dimension.
     fn random_1d(&mut self) -> f32 {
         let dim = self.take(1);
-        hash_to_unit(hash4(self.seed, self.point, self.index, dim))
+        hash_to_unit(hash_sample(self.point_key(self.point), self.index, dim))
     }
 
     /// Independent uniform values for the next two dimensions.
     fn random_2d(&mut self) -> Vec2 {
         let dim = self.take(2);
-        hash_to_unit2(hash4(self.seed, self.point, self.index, dim))
+        hash_to_unit2(hash_sample(self.point_key(self.point), self.index, dim))
     }
 }
 
@@ -325,7 +332,13 @@ pub fn hash4(seed: u64, point: PointId, index: u32, dim: u32) -> u64 {
 /// samples of one point.
 #[inline]
 pub fn point_key(seed: u64, point: PointId) -> u64 {
-    mix64(mix64(seed ^ 0x9e37_79b9_7f4a_7c15) ^ point)
+    mix64(seed_key(seed) ^ point)
+}
+
+/// The part of [`hash4`] that depends on the seed only.
+#[inline]
+fn seed_key(seed: u64) -> u64 {
+    mix64(seed ^ 0x9e37_79b9_7f4a_7c15)
 }
 
 /// [`hash4`] from a [`point_key`]: `hash_sample(point_key(s, p), i, d) == hash4(s, p, i, d)`.

@@ -2,7 +2,7 @@
 
 use glam::Vec2;
 
-use super::{Cursor, HemisphereSampler, PointId, hash_sample, hash_to_unit2, point_key};
+use super::{Cursor, HemisphereSampler, PointId, hash_sample, hash_to_unit2};
 
 /// Every (ξ1, ξ2) independent and uniform, hashed from (seed, point, sample index, dimension).
 #[derive(Clone, Debug)]
@@ -41,7 +41,7 @@ impl HemisphereSampler for RandomSampler {
     /// The same values as [`HemisphereSampler::next_2d`] per sample, hashing the point once.
     #[inline(always)]
     fn fill_2d(&mut self, point: PointId, first_index: u32, out: &mut [Vec2]) {
-        let key = point_key(self.cursor.seed, point);
+        let key = self.cursor.point_key(point);
         for (k, u) in (first_index..).zip(out.iter_mut()) {
             *u = hash_to_unit2(hash_sample(key, k, 0));
         }

@@ -6,7 +6,7 @@ use glam::Vec2;
 
 use super::{
     Cursor, HemisphereSampler, ONE_MINUS_EPSILON, PointId, SampleCount, cell_table, hash_sample,
-    hash_to_unit2, point_key,
+    hash_to_unit2,
 };
 
 /// Sample `k` of a point lies in cell `(i, j) = (k mod n1, k div n1)`, jittered by a fresh
@@ -62,7 +62,7 @@ impl HemisphereSampler for StratifiedSampler {
     /// The same values as [`HemisphereSampler::next_2d`] per sample, hashing the point once.
     #[inline(always)]
     fn fill_2d(&mut self, point: PointId, first_index: u32, out: &mut [Vec2]) {
-        let key = point_key(self.cursor.seed, point);
+        let key = self.cursor.point_key(point);
         let (n1, n2) = (self.n1 as f32, self.n2 as f32);
         let cell = |k: u32, c: Vec2| {
             let jitter = hash_to_unit2(hash_sample(key, k, 0));

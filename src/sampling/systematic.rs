@@ -5,8 +5,8 @@ use std::sync::Arc;
 use glam::Vec2;
 
 use super::{
-    Cursor, HemisphereSampler, ONE_MINUS_EPSILON, PointId, SampleCount, cell_table, hash_to_unit2,
-    hash4,
+    Cursor, HemisphereSampler, ONE_MINUS_EPSILON, PointId, SampleCount, cell_table, hash_sample,
+    hash_to_unit2,
 };
 
 /// Sample `k` of a point is cell `(i, j) = (k mod n1, k div n1)` of the n1×n2 grid, shifted by
@@ -35,7 +35,7 @@ impl SystematicSampler {
 
     /// The point's grid offset (ξ1, ξ2).
     pub fn offset(&self, point: PointId) -> Vec2 {
-        hash_to_unit2(hash4(self.cursor.seed, point, u32::MAX, 0))
+        hash_to_unit2(hash_sample(self.cursor.point_key(point), u32::MAX, 0))
     }
 
     /// Sample `k` of the grid shifted by `xi`.
