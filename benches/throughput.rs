@@ -3,8 +3,9 @@
 //! threads, on the box scene and a heavy scene. Before timing, each configuration's obvhs
 //! result is cross-checked against Embree's. See benches/README.md.
 //!
-//! `cargo bench --features obvhs --bench throughput` (both backends; without obvhs compiled
-//! the obvhs rows and the cross-checks are skipped, and say so).
+//! `cargo bench --bench throughput` (both backends: the dev-dependency on the package itself
+//! turns obvhs on; without Embree, `--no-default-features --features obvhs`, the Embree rows
+//! and the cross-checks are skipped, and say so).
 
 mod common;
 
@@ -248,7 +249,7 @@ fn all(c: &mut Criterion) {
     #[cfg(not(all(feature = "embree", feature = "obvhs")))]
     eprintln!(
         "NOTE: only one backend is compiled in, so the obvhs-against-Embree cross-checks (and \
-         the other backend's rows) are skipped: run `cargo bench --features obvhs`"
+         the other backend's rows) are skipped: run plain `cargo bench` for both"
     );
     let scenes = common::scenes();
     for scene in &scenes {

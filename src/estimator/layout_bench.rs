@@ -2,7 +2,7 @@
 //! scene and sampler, every mode and stream layout, the raw Embree loops on the same rays,
 //! obvhs, and one thread, timed round-robin (one run of each per round, seven rounds) so that
 //! the load of a shared machine hits all alike; medians per case, ratios of medians. Run with
-//! `cargo test --release --features obvhs --lib modes_and_layouts -- --ignored --nocapture`.
+//! `cargo test --release --lib modes_and_layouts -- --ignored --nocapture`.
 
 use std::path::Path;
 use std::time::Instant;
