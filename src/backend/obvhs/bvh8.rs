@@ -131,7 +131,9 @@ impl Bvh8 {
             ..Bvh8::default()
         };
         if !bvh.nodes.is_empty() {
-            let (root, depth) = out.add(bvh, 0, &triangle);
+            let mut sizes = vec![0; bvh.nodes.len()];
+            subtree_sizes(bvh, 0, &mut sizes);
+            let (root, depth) = out.add(bvh, &sizes, 0, &triangle);
             out.root = Some(root);
             out.depth = depth;
         }
@@ -152,15 +154,16 @@ impl Bvh8 {
     fn add(
         &mut self,
         bvh: &Bvh2,
+        sizes: &[u32],
         index: usize,
         triangle: &impl Fn(u32) -> [Vec3; 3],
     ) -> (u32, usize) {
         let node = &bvh.nodes[index];
-        if node.is_leaf() {
-            let prims = &bvh.primitive_indices
-                [node.first_index as usize..(node.first_index + node.prim_count) as usize];
+        if node.is_leaf() || sizes[index] as usize <= MERGE {
+            let mut prims = Vec::new();
+            subtree_prims(bvh, index, &mut prims);
             let aabb = *node.aabb();
-            return self.add_leaf(prims, [aabb.min.into(), aabb.max.into()], triangle);
+            return self.add_leaf(&prims, [aabb.min.into(), aabb.max.into()], triangle);
         }
         // Open the largest child until there are eight (or only leaves are left).
         let mut kids = vec![node.first_index as usize, node.first_index as usize + 1];
@@ -182,7 +185,7 @@ impl Bvh8 {
         let mut depth = 0;
         for (lane, &c) in kids.iter().enumerate() {
             let aabb = *bvh.nodes[c].aabb();
-            let (child, d) = self.add(bvh, c, triangle);
+            let (child, d) = self.add(bvh, sizes, c, triangle);
             depth = depth.max(d + 1);
             self.set_child(slot, lane, [aabb.min.into(), aabb.max.into()], child);
         }
@@ -356,9 +359,14 @@ impl Bvh8 {
         self.nearest_batch_with::<Avx2>(rays, out);
     }
 
-    /// Visits the leaves the ray's box test reaches, nearest child first. With `ANY`, returns
-    /// the first hit found (any hit); else the nearest, shrinking `ray.t_hi` as hits are
-    /// found. `stack` comes from [`Bvh8::new_stack`].
+    /// Visits the leaves the ray's box test reaches. For the nearest hit, nearest child first,
+    /// shrinking `ray.t_hi` as hits are found. With `ANY`, returns the first hit found, taking
+    /// children in the order they were collapsed rather than nearest first: AO rays leave a
+    /// surface, so the nearest box is often the one around their origin, which rarely
+    /// occludes them (`trace_bench`-style round-robin, 1 thread, occlusion Mrays/s: kitchen
+    /// 4.14 unordered against 3.12 nearest first, 3.35 with only the nearest of three or more
+    /// taken first; box 10.4 against 9.6; ordering the lanes by box area instead gained
+    /// nothing). `stack` comes from [`Bvh8::new_stack`].
     #[inline(always)]
     fn traverse<K: Kernel, const ANY: bool>(
         &self,
@@ -388,10 +396,27 @@ impl Bvh8 {
                 let b = rest.trailing_zeros() as usize;
                 let rest = rest & (rest - 1);
                 if rest == 0 {
-                    let (near_k, far_k) = if t0[a] <= t0[b] { (a, b) } else { (b, a) };
+                    let (near_k, far_k) = if ANY || t0[a] <= t0[b] {
+                        (a, b)
+                    } else {
+                        (b, a)
+                    };
                     stack[len] = (node.child[far_k], t0[far_k]);
                     len += 1;
                     cur = node.child[near_k];
+                    continue;
+                }
+                if ANY {
+                    // Three or more, for any hit: push them all in lane order, take the last.
+                    let mut m = mask;
+                    while m != 0 {
+                        let l = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        stack[len] = (node.child[l], t0[l]);
+                        len += 1;
+                    }
+                    len -= 1;
+                    cur = stack[len].0;
                     continue;
                 }
                 // Three or more: push them all, farthest deepest, and take the nearest.
@@ -449,6 +474,36 @@ impl Bvh8 {
                 }
             }
         }
+    }
+}
+
+/// Subtrees of at most this many triangles become one leaf (a packet tests eight triangles for
+/// the cost of one box test). On the kitchen: 25.6k nodes instead of 33.2k, 37.7 MB instead
+/// of 42.1, nearest 2.01 Mrays/s against 1.91, occlusion 2.85 against 2.42 (two runs of
+/// `trace_bench`, 1 thread); the box unchanged at 8.0-8.2 and 9.0-9.2.
+const MERGE: usize = 8;
+
+/// Fills `sizes[i]` with the number of triangles under obvhs node `i`, for `index` and below.
+fn subtree_sizes(bvh: &Bvh2, index: usize, sizes: &mut [u32]) -> u32 {
+    let node = &bvh.nodes[index];
+    sizes[index] = if node.is_leaf() {
+        node.prim_count
+    } else {
+        let first = node.first_index as usize;
+        subtree_sizes(bvh, first, sizes) + subtree_sizes(bvh, first + 1, sizes)
+    };
+    sizes[index]
+}
+
+/// Appends the triangles under obvhs node `index` to `prims`.
+fn subtree_prims(bvh: &Bvh2, index: usize, prims: &mut Vec<u32>) {
+    let node = &bvh.nodes[index];
+    if node.is_leaf() {
+        let first = node.first_index as usize;
+        prims.extend(&bvh.primitive_indices[first..first + node.prim_count as usize]);
+    } else {
+        subtree_prims(bvh, node.first_index as usize, prims);
+        subtree_prims(bvh, node.first_index as usize + 1, prims);
     }
 }
 
