@@ -89,6 +89,15 @@ pub trait RayBackend: Send + Sync {
         }
     }
 
+    /// The nearest hit of each ray of a structure-of-arrays batch, written to `out`. By
+    /// default one [`RayBackend::nearest_hit`] per ray.
+    fn nearest_hit_stream(&self, rays: RaySlice<'_>, out: &mut [Option<Hit>]) {
+        assert_eq!(rays.len(), out.len(), "one output per ray");
+        for (ray, o) in rays.iter().zip(out) {
+            *o = self.nearest_hit(&ray);
+        }
+    }
+
     /// What `obscurance info` reports about the backend.
     fn info(&self) -> BackendInfo;
 }

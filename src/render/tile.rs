@@ -4,8 +4,9 @@
 use rayon::prelude::*;
 
 use super::{Camera, Film};
-use crate::backend::RayBackend;
+use crate::backend::{Hit, RayBackend};
 use crate::estimator::{Estimator, EstimatorConfig, SurfacePoint};
+use crate::geom::RayStream;
 use crate::sampling::HemisphereSampler;
 use crate::scene::TriangleMesh;
 
@@ -56,14 +57,11 @@ pub fn render<B: RayBackend, S: HemisphereSampler + Sync>(
             || {
                 (
                     Estimator::new(backend, sampler.clone(), config, spawn_floor),
-                    Vec::new(),
-                    Vec::new(),
+                    TileBuffers::default(),
                 )
             },
-            |(estimator, points, values), tile| {
-                render_tile(
-                    backend, mesh, camera, width, *tile, estimator, points, values,
-                )
+            |(estimator, buffers), tile| {
+                render_tile(backend, mesh, camera, width, *tile, estimator, buffers)
             },
         )
         .collect();
@@ -77,7 +75,16 @@ pub fn render<B: RayBackend, S: HemisphereSampler + Sync>(
     film
 }
 
-#[allow(clippy::too_many_arguments)]
+/// A worker's reusable buffers: the tile's camera rays and their hits, its visible points and
+/// their values.
+#[derive(Default)]
+struct TileBuffers {
+    camera_rays: RayStream,
+    hits: Vec<Option<Hit>>,
+    points: Vec<SurfacePoint>,
+    values: Vec<f32>,
+}
+
 fn render_tile<B: RayBackend, S: HemisphereSampler>(
     backend: &B,
     mesh: &TriangleMesh,
@@ -85,33 +92,46 @@ fn render_tile<B: RayBackend, S: HemisphereSampler>(
     width: u32,
     tile: Tile,
     estimator: &mut Estimator<'_, B, S>,
-    points: &mut Vec<SurfacePoint>,
-    values: &mut Vec<f32>,
+    buffers: &mut TileBuffers,
 ) -> TileResult {
-    points.clear();
+    let TileBuffers {
+        camera_rays,
+        hits,
+        points,
+        values,
+    } = buffers;
+    // The tile's camera rays, row by row, traced as one batch (coherent packets).
+    camera_rays.clear();
     for y in tile.y0..tile.y1 {
         for x in tile.x0..tile.x1 {
-            let ray = camera.ray(x, y);
-            let Some(hit) = backend.nearest_hit(&ray) else {
-                continue;
-            };
-            let [a, b, c] = mesh.triangle(hit.prim_id);
-            let p = (1.0 - hit.b1 - hit.b2) * a + hit.b1 * b + hit.b2 * c;
-            let mut ng = mesh.face_normal(hit.prim_id);
-            if ng.dot(ray.dir) > 0.0 {
-                ng = -ng;
-            }
-            let mut n = mesh.shading_normal(hit.prim_id, hit.b1, hit.b2);
-            if n.dot(ng) < 0.0 {
-                n = -n;
-            }
-            points.push(SurfacePoint {
-                id: u64::from(y) * u64::from(width) + u64::from(x),
-                p,
-                n,
-                ng,
-            });
+            camera_rays.push(&camera.ray(x, y));
         }
+    }
+    hits.resize(camera_rays.len(), None);
+    backend.nearest_hit_stream(camera_rays.as_slice(), hits);
+    points.clear();
+    let pixels = (tile.y0..tile.y1).flat_map(|y| (tile.x0..tile.x1).map(move |x| (x, y)));
+    for (k, ((x, y), hit)) in pixels.zip(hits.iter()).enumerate() {
+        let Some(hit) = *hit else {
+            continue;
+        };
+        let dir = camera_rays.as_slice().ray(k).dir;
+        let [a, b, c] = mesh.triangle(hit.prim_id);
+        let p = (1.0 - hit.b1 - hit.b2) * a + hit.b1 * b + hit.b2 * c;
+        let mut ng = mesh.face_normal(hit.prim_id);
+        if ng.dot(dir) > 0.0 {
+            ng = -ng;
+        }
+        let mut n = mesh.shading_normal(hit.prim_id, hit.b1, hit.b2);
+        if n.dot(ng) < 0.0 {
+            n = -n;
+        }
+        points.push(SurfacePoint {
+            id: u64::from(y) * u64::from(width) + u64::from(x),
+            p,
+            n,
+            ng,
+        });
     }
     values.resize(points.len(), 0.0);
     estimator.estimate_batch(points, values);

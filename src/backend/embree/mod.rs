@@ -129,6 +129,10 @@ impl RayBackend for EmbreeBackend {
         packet::nearest_distance_stream(&self.scene, self.width, rays, out);
     }
 
+    fn nearest_hit_stream(&self, rays: RaySlice<'_>, out: &mut [Option<Hit>]) {
+        packet::nearest_hit_stream(&self.scene, self.width, rays, out);
+    }
+
     fn info(&self) -> BackendInfo {
         self.info.clone()
     }

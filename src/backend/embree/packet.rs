@@ -8,6 +8,7 @@ use embree_sys as sys;
 
 use super::device::Device;
 use super::scene::CommittedScene;
+use crate::backend::Hit;
 use crate::geom::{Ray, RaySlice};
 
 /// The packet width Embree traces natively on this machine.
@@ -274,6 +275,60 @@ pub(crate) fn nearest_distance_batch(
         PacketWidth::Scalar => {
             for (ray, o) in rays.iter().zip(out) {
                 *o = scene.intersect1(ray).map_or(f32::INFINITY, |h| h.t);
+            }
+        }
+    }
+}
+
+/// Defines the nearest-hit loop (distance, triangle and barycentrics) for one packet width.
+macro_rules! hit_loop {
+    ($n:literal, $name:ident, $RayHit:ident, $rtc_intersect:ident) => {
+        fn $name(scene: &CommittedScene, rays: RaySlice<'_>, out: &mut [Option<Hit>]) {
+            let mut packet = sys::$RayHit::default();
+            packet.ray.id = std::array::from_fn(|lane| lane as u32);
+            for (rays, out) in rays.chunks($n).zip(out.chunks_mut($n)) {
+                let valid = Valid::<$n>::first(rays.len());
+                load_stream!(packet.ray, rays, $n);
+                packet.hit.geomID = [sys::RTC_INVALID_GEOMETRY_ID; $n];
+                for level in &mut packet.hit.instID {
+                    *level = [sys::RTC_INVALID_GEOMETRY_ID; $n];
+                }
+                // SAFETY: as in the `&[Ray]` loops above.
+                unsafe {
+                    sys::$rtc_intersect(valid.0.as_ptr(), scene.raw(), &mut packet, ptr::null_mut())
+                };
+                for (lane, o) in out.iter_mut().enumerate() {
+                    *o = (packet.hit.geomID[lane] != sys::RTC_INVALID_GEOMETRY_ID).then(|| Hit {
+                        t: packet.ray.tfar[lane],
+                        prim_id: packet.hit.primID[lane],
+                        b1: packet.hit.u[lane],
+                        b2: packet.hit.v[lane],
+                    });
+                }
+            }
+        }
+    };
+}
+
+hit_loop!(16, hits_16, RTCRayHit16, rtcIntersect16);
+hit_loop!(8, hits_8, RTCRayHit8, rtcIntersect8);
+hit_loop!(4, hits_4, RTCRayHit4, rtcIntersect4);
+
+/// The nearest hit of each ray of the stream `rays`, written to `out`, in packets of `width`.
+pub(crate) fn nearest_hit_stream(
+    scene: &CommittedScene,
+    width: PacketWidth,
+    rays: RaySlice<'_>,
+    out: &mut [Option<Hit>],
+) {
+    assert_eq!(rays.len(), out.len(), "one output per ray");
+    match width {
+        PacketWidth::W16 => hits_16(scene, rays, out),
+        PacketWidth::W8 => hits_8(scene, rays, out),
+        PacketWidth::W4 => hits_4(scene, rays, out),
+        PacketWidth::Scalar => {
+            for (ray, o) in rays.iter().zip(out) {
+                *o = scene.intersect1(&ray);
             }
         }
     }
