@@ -173,13 +173,13 @@ impl RayBackend for ObvhsBackend {
 
     fn occluded(&self, ray: &Ray) -> bool {
         self.bvh
-            .occluded(&mut self.bvh.new_stack(), &mut traversal_ray(ray))
+            .with_stack(|stack| self.bvh.occluded(stack, &mut traversal_ray(ray)))
     }
 
     /// The hit with the smallest `t`; among equal `t`, the lowest triangle id.
     fn nearest_hit(&self, ray: &Ray) -> Option<Hit> {
         self.bvh
-            .nearest(&mut self.bvh.new_stack(), &mut traversal_ray(ray))
+            .with_stack(|stack| self.bvh.nearest(stack, &mut traversal_ray(ray)))
             .map(|(t, prim_id, b1, b2)| Hit { t, prim_id, b1, b2 })
     }
 
@@ -278,33 +278,38 @@ mod tests {
         let mesh = Arc::new(random_soup(300, 7, scale));
         let config = BackendConfig::default();
         let brute = BruteForceBackend::new(mesh.clone(), &config).unwrap();
-        let bvh = ObvhsBackend::new(mesh, &config).unwrap();
-        let mut hits = 0;
-        for (i, ray) in random_rays(2000, 8, scale).iter().enumerate() {
-            let (expected, got) = (brute.nearest_hit(ray), bvh.nearest_hit(ray));
-            assert_eq!(
-                brute.occluded(ray),
-                bvh.occluded(ray),
-                "ray {i} at scale {scale}"
-            );
-            match (expected, got) {
-                (Some(e), Some(g)) => {
-                    hits += 1;
-                    assert_eq!(e.prim_id, g.prim_id, "ray {i} at scale {scale}");
-                    assert!(
-                        (e.t - g.t).abs() <= 1e-5 * e.t.abs(),
-                        "ray {i}: {e:?} {g:?}"
-                    );
-                    assert_eq!((e.b1, e.b2), (g.b1, g.b2), "ray {i} at scale {scale}");
-                }
-                (None, None) => {}
-                _ => panic!("ray {i} at scale {scale}: brute {expected:?}, obvhs {got:?}"),
+        let detected = ObvhsBackend::new(mesh, &config).unwrap();
+        let mut portable = detected.clone();
+        portable.bvh.isa = bvh8::Isa::Portable;
+        let rays = random_rays(2000, 8, scale);
+        for bvh in [detected, portable] {
+            let isa = bvh.bvh.isa;
+            let mut hits = 0;
+            let (mut near, mut occ) = (vec![0.0; rays.len()], vec![false; rays.len()]);
+            bvh.nearest_distance_batch(&rays, &mut near);
+            bvh.occluded_batch(&rays, &mut occ);
+            for (i, ray) in rays.iter().enumerate() {
+                let (expected, got) = (brute.nearest_hit(ray), bvh.nearest_hit(ray));
+                assert_eq!(
+                    brute.occluded(ray),
+                    bvh.occluded(ray),
+                    "ray {i} at scale {scale}, {isa:?}"
+                );
+                assert_eq!(
+                    brute.occluded(ray),
+                    occ[i],
+                    "ray {i} at scale {scale}, {isa:?}"
+                );
+                assert_eq!(expected.map_or(f32::INFINITY, |h| h.t), near[i], "ray {i}");
+                // Exact: the same f32 operations, the same tie rule.
+                assert_eq!(expected, got, "ray {i} at scale {scale}, {isa:?}");
+                hits += usize::from(expected.is_some());
             }
+            assert!(
+                (400..1600).contains(&hits),
+                "{hits} hits: the test scene is degenerate"
+            );
         }
-        assert!(
-            (400..1600).contains(&hits),
-            "{hits} hits: the test scene is degenerate"
-        );
     }
 
     #[test]

@@ -256,7 +256,24 @@ impl Bvh8 {
     /// A traversal stack deep enough for this tree: each level leaves at most `W - 1`
     /// entries behind. Batches reuse one for all their rays.
     pub(super) fn new_stack(&self) -> Vec<Entry> {
-        vec![(0, 0.0); (W - 1) * self.depth + W]
+        vec![(0, 0.0); self.stack_len()]
+    }
+
+    fn stack_len(&self) -> usize {
+        (W - 1) * self.depth + W
+    }
+
+    /// Calls `f` with a traversal stack: on the call stack where the tree is shallow enough
+    /// (single-ray queries then allocate nothing: `nearest_hit` one ray at a time on the box
+    /// ran 7.8 Mrays/s instead of 5.8, 1 thread), else from [`Bvh8::new_stack`].
+    pub(super) fn with_stack<R>(&self, f: impl FnOnce(&mut [Entry]) -> R) -> R {
+        const ON_CALL_STACK: usize = 128;
+        let len = self.stack_len();
+        if len <= ON_CALL_STACK {
+            f(&mut [(0, 0.0); ON_CALL_STACK][..len])
+        } else {
+            f(&mut self.new_stack())
+        }
     }
 
     /// Whether anything is hit in `[t_min, t_max]`.
@@ -783,4 +800,73 @@ fn max(a: f32, b: f32) -> f32 {
 #[inline(always)]
 fn min(a: f32, b: f32) -> f32 {
     if a < b { a } else { b }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use obvhs::aabb::Aabb;
+    use obvhs::bvh2::node::Bvh2Node;
+
+    use super::*;
+    use crate::backend::brute::BruteForceBackend;
+    use crate::backend::brute::tests::{random_rays, random_soup};
+    use crate::backend::{BackendConfig, RayBackend};
+
+    /// An obvhs leaf of 300 triangles, too many for one leaf reference, becomes a node of
+    /// leaves, and every instruction set still agrees with brute force.
+    #[test]
+    fn an_oversized_leaf_is_split_and_agrees_with_brute_force() {
+        let mesh = random_soup(300, 11, 1.0);
+        let (mut min, mut max) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+        for t in 0..300 {
+            for p in mesh.triangle(t) {
+                (min, max) = (min.min(p), max.max(p));
+            }
+        }
+        let mut node = Bvh2Node::new(
+            Aabb {
+                min: min.into(),
+                max: max.into(),
+            },
+            300,
+            0,
+        );
+        super::super::pad_node(&mut node);
+        let bvh2 = Bvh2 {
+            nodes: vec![node],
+            primitive_indices: (0..300).collect(),
+            ..Bvh2::default()
+        };
+        let mut bvh = Bvh8::from_bvh2(&bvh2, |t| mesh.triangle(t));
+        assert_eq!((bvh.nodes.len(), bvh.depth), (1, 1));
+        let mesh = Arc::new(mesh);
+        let brute = BruteForceBackend::new(mesh, &BackendConfig::default()).unwrap();
+        let rays = random_rays(1000, 3, 1.0);
+        let mut isas = vec![Isa::Portable];
+        if Isa::detect() != Isa::Portable {
+            isas.push(Isa::detect());
+        }
+        for isa in isas {
+            bvh.isa = isa;
+            let (mut near, mut occ) = (vec![0.0; rays.len()], vec![false; rays.len()]);
+            bvh.nearest_batch(&rays, &mut near);
+            bvh.occluded_batch(&rays, &mut occ);
+            let mut hits = 0;
+            for (i, ray) in rays.iter().enumerate() {
+                let expected = brute.nearest_hit(ray);
+                let got = bvh.with_stack(|s| bvh.nearest(s, &mut super::super::traversal_ray(ray)));
+                assert_eq!(
+                    expected.map(|h| (h.t, h.prim_id, h.b1, h.b2)),
+                    got,
+                    "ray {i}, {isa:?}"
+                );
+                assert_eq!(expected.map_or(f32::INFINITY, |h| h.t), near[i]);
+                assert_eq!(brute.occluded(ray), occ[i], "ray {i}, {isa:?}");
+                hits += usize::from(expected.is_some());
+            }
+            assert!(hits > 100, "{hits} hits");
+        }
+    }
 }
