@@ -7,6 +7,14 @@
 //! where it exists, and `scenes/box.obj`). Before the 4-wide BVH, obvhs's own binary-BVH
 //! traversal ran 0.65 Mrays/s on the box and 0.66 on the kitchen (the 4-wide one 4.5x and
 //! 1.45x that).
+//!
+//! One run on the shared 2-core machine (AVX2), Mrays/s, 8-wide / old 4-wide / Embree batch:
+//! box nearest 8.40 / 3.13 / 12.42 (2.68x the old, 0.68x Embree), occlusion 10.68 / 4.26 /
+//! 16.81 (2.50x, 0.64x); kitchen nearest 2.08 / 1.11 / 2.56 (1.87x, 0.82x), occlusion 4.13 /
+//! 1.60 / 5.96 (2.58x, 0.69x). The portable build of the same traversal ran 5.70, 6.61, 1.61
+//! and 3.15. Through the whole engine (`render --width 1280 --height 960`, 2 threads, best of
+//! three, interleaved) obvhs ÷ Embree went from 0.32 to 0.57 on the box with ρ = sqrt, 0.31
+//! to 0.62 with ρ = step, and on the kitchen from 0.51 to 0.87 and 0.39 to 0.73.
 
 use std::hint::black_box;
 use std::path::Path;
