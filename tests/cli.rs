@@ -118,6 +118,8 @@ fn the_same_seed_gives_the_same_bytes_whatever_the_thread_count() {
         let mut outputs = Vec::new();
         for threads in ["1", "2", "3"] {
             let out = dir.path().join(format!("{sampler}-{threads}.exr"));
+            // Tall enough for many EXR blocks, whose order must not depend on the compressor's
+            // threads.
             let o = run(&[
                 "render",
                 box_obj.to_str().expect("path"),
@@ -126,7 +128,7 @@ fn the_same_seed_gives_the_same_bytes_whatever_the_thread_count() {
                 "--width",
                 "37",
                 "--height",
-                "29",
+                "290",
                 "--sampler",
                 sampler,
                 "--seed",
@@ -149,7 +151,7 @@ fn the_same_seed_gives_the_same_bytes_whatever_the_thread_count() {
         "--width",
         "37",
         "--height",
-        "29",
+        "290",
         "--sampler",
         "stratified",
         "--seed",

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use ::exr::meta::attribute::{AttributeValue, Text};
+use ::exr::meta::attribute::{AttributeValue, LineOrder, Text};
 use ::exr::prelude::{
     Encoding, Image, Layer, LayerAttributes, SpecificChannels, Vec2, WritableImage,
 };
@@ -47,7 +47,12 @@ pub fn write_exr(path: &Path, film: &Film, provenance: &Provenance) -> Result<Pe
     let layer = Layer::new(
         (width, film.height as usize),
         attributes,
-        Encoding::FAST_LOSSLESS,
+        // Increasing line order: with exr's default (unspecified) order its parallel
+        // compressor writes blocks as they finish, so the same image gave other bytes.
+        Encoding {
+            line_order: LineOrder::Increasing,
+            ..Encoding::FAST_LOSSLESS
+        },
         channels,
     );
     let image = Image::from_layer(layer);
