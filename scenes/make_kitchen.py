@@ -7,7 +7,7 @@ many small turned objects (cups, bowls, bottles, jars, plates) on the right wall
 
 Geometry only (no materials, no normals: the renderer shades flat). Every closed object winds
 outwards, the room inwards; the script checks both by signed volume. Curved objects are
-tessellated finely enough for about half a million triangles.
+tessellated finely enough for just over half a million triangles (512,284).
 
 Deterministic (a fixed-seed LCG, fixed formatting): running it again writes the same bytes.
     python3 scenes/make_kitchen.py [OUT.obj]
@@ -22,7 +22,7 @@ objects = []  # (name, first_triangle, last_triangle, expected_sign) for the win
 
 W, H, D = 4.2, 2.6, 5.0          # room: x in [0, W], y in [0, H], z in [0, D]
 WALL_T = 0.2                     # wall thickness at the window
-SEG = 128                        # segments around a turned object
+SEG = 136                        # segments around a turned object (512,284 triangles in all)
 
 
 class Lcg:
