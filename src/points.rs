@@ -13,6 +13,10 @@ use crate::scene::TriangleMesh;
 /// Points per parallel work item.
 pub const CHUNK_POINTS: usize = 256;
 
+/// Chunks of points per parallel work item on the Morton-ordered path (so that one chunk's
+/// trace hides the memory latency of gathering the next).
+const CHUNKS_PER_TASK: usize = 4;
+
 /// The order in which points are traced.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PointOrder {
@@ -92,19 +96,28 @@ pub fn estimate_points_in<B: RayBackend, S: HemisphereSampler + Sync>(
             let order = morton_order(points, mesh.bounds());
             let mut values = vec![0.0; points.len()];
             let spawn_floor = mesh.spawn_floor();
-            // Each chunk gathers its points into a small per-thread buffer.
+            // A work item is a run of chunks. Each chunk gathers its points into a small
+            // per-thread buffer, and asks for the next chunk's points to be fetched from
+            // memory while its own rays are traced.
             order
-                .par_chunks(CHUNK_POINTS)
-                .zip(values.par_chunks_mut(CHUNK_POINTS))
+                .par_chunks(CHUNK_POINTS * CHUNKS_PER_TASK)
+                .zip(values.par_chunks_mut(CHUNK_POINTS * CHUNKS_PER_TASK))
                 .for_each_init(
                     || {
                         let e = Estimator::new(backend, sampler.clone(), config, spawn_floor);
                         (e, Vec::with_capacity(CHUNK_POINTS))
                     },
                     |(estimator, chunk), (order, out)| {
-                        chunk.clear();
-                        chunk.extend(order.iter().map(|&i| points[i as usize]));
-                        estimator.estimate_batch(chunk, out);
+                        let mut chunks = order.chunks(CHUNK_POINTS).peekable();
+                        for out in out.chunks_mut(CHUNK_POINTS) {
+                            let this = chunks.next().expect("one order chunk per output chunk");
+                            chunk.clear();
+                            chunk.extend(this.iter().map(|&i| points[i as usize]));
+                            if let Some(next) = chunks.peek() {
+                                prefetch(points, next);
+                            }
+                            estimator.estimate_batch(chunk, out);
+                        }
                     },
                 );
             let mut out = vec![0.0; points.len()];
@@ -135,6 +148,20 @@ fn estimate_chunks<B: RayBackend, S: HemisphereSampler + Sync>(
     out
 }
 
+/// Hints the CPU to bring `points[order[k]]` into its caches, so that a later gather of them
+/// (the points are scattered through a list of any size in input order) does not wait on
+/// memory.
+fn prefetch(points: &[SurfacePoint], order: &[u32]) {
+    #[cfg(target_arch = "x86_64")]
+    for &i in order {
+        let p: *const SurfacePoint = &points[i as usize];
+        // SAFETY: a prefetch has no side effects, and `p` points into `points`.
+        unsafe { std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T1 }>(p.cast()) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (points, order);
+}
+
 /// Bits per axis of the Morton codes points are sorted by: 1024 cells per axis of the scene's
 /// bounds (a billion cells), far finer than a chunk of points spans.
 const MORTON_BITS: u32 = 10;
@@ -147,16 +174,14 @@ const MORTON_BITS: u32 = 10;
 pub fn morton_order(points: &[SurfacePoint], bounds: Bounds) -> Vec<u32> {
     let extent = (bounds.max - bounds.min).max(glam::Vec3::splat(f32::MIN_POSITIVE));
     let scale = ((1u32 << MORTON_BITS) - 1) as f32;
+    let to_cells = scale / extent;
     let mut keyed: Vec<u64> = points
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(i, pt)| {
-            let q = ((pt.p - bounds.min) / extent * scale)
-                .clamp(glam::Vec3::ZERO, glam::Vec3::splat(scale));
-            // NaN clamps to NaN and casts to 0; the cast saturates, so every cell is in range.
-            let code = spread_bits(q.x as u32)
-                | spread_bits(q.y as u32) << 1
-                | spread_bits(q.z as u32) << 2;
+            let q =
+                ((pt.p - bounds.min) * to_cells).clamp(glam::Vec3::ZERO, glam::Vec3::splat(scale));
+            let code = SPREAD[cell(q.x)] | SPREAD[cell(q.y)] << 1 | SPREAD[cell(q.z)] << 2;
             u64::from(code) << 32 | i as u64
         })
         .collect();
@@ -180,6 +205,24 @@ pub fn morton_order(points: &[SurfacePoint], bounds: Bounds) -> Vec<u32> {
     }
     keyed.into_iter().map(|k| k as u32).collect()
 }
+
+/// The cell of a coordinate already scaled and clamped to `[0, 1023]`: the nearest integer,
+/// read from the low mantissa bits after adding 2^23 (one add, where a saturating float to
+/// integer cast takes several instructions). A NaN lands in cell 0.
+#[inline]
+fn cell(q: f32) -> usize {
+    const MAGIC: f32 = 8_388_608.0; // 2^23: the integers' exponent
+    let bits = (q + MAGIC).to_bits();
+    if q.is_nan() {
+        0
+    } else {
+        (bits & 0x3ff) as usize
+    }
+}
+
+/// [`spread_bits`] of every 10-bit value.
+static SPREAD: std::sync::LazyLock<[u32; 1 << MORTON_BITS]> =
+    std::sync::LazyLock::new(|| std::array::from_fn(|v| spread_bits(v as u32)));
 
 /// The low 10 bits of `v`, spread to every third bit of a 30-bit word.
 fn spread_bits(v: u32) -> u32 {
@@ -236,6 +279,20 @@ mod tests {
     }
 
     #[test]
+    fn cells_are_the_nearest_integer_and_nan_is_cell_0() {
+        for (q, want) in [(0.0, 0), (0.49, 0), (0.51, 1), (511.7, 512), (1023.0, 1023)] {
+            assert_eq!(cell(q), want, "{q}");
+        }
+        assert_eq!(cell(f32::NAN), 0);
+        assert!(
+            SPREAD
+                .iter()
+                .enumerate()
+                .all(|(v, &s)| s == spread_bits(v as u32))
+        );
+    }
+
+    #[test]
     fn spread_bits_interleaves() {
         assert_eq!(spread_bits(0b1011), 0b001_000_001_001);
         assert_eq!(spread_bits(0x3ff), 0x0924_9249);
@@ -267,7 +324,8 @@ mod tests {
         let order = morton_order(&points, bounds);
         let code = |p: Vec3| {
             let q = (p * 1023.0).clamp(Vec3::ZERO, Vec3::splat(1023.0));
-            spread_bits(q.x as u32) | spread_bits(q.y as u32) << 1 | spread_bits(q.z as u32) << 2
+            let c = |v: f32| v.round() as u32;
+            spread_bits(c(q.x)) | spread_bits(c(q.y)) << 1 | spread_bits(c(q.z)) << 2
         };
         let mut want: Vec<u32> = (0..points.len() as u32).collect();
         want.sort_by_key(|&i| (code(points[i as usize].p), i));

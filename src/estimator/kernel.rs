@@ -8,7 +8,7 @@
 //!
 //! [`sample_cosine_hemisphere`]: crate::sampling::warp::sample_cosine_hemisphere
 
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 
 use super::{Rho, SurfacePoint};
 use crate::geom::{Frame, RayStream, spawn_origin};
@@ -117,36 +117,113 @@ fn generate_rays_body<S: HemisphereSampler>(
     rays: &mut RayStream,
 ) {
     us.resize(take, Vec2::ZERO);
+    let RayStream {
+        ox,
+        oy,
+        oz,
+        dx,
+        dy,
+        dz,
+        t_max: tm,
+    } = rays;
     for (k, point) in points.iter().enumerate() {
         let frame = Frame::from_normal(point.n);
         let origin = spawn_origin(point.p, point.ng, spawn_floor);
         sampler.fill_2d(point.id, first, us);
-        let (dx, dy, dz) = rays.run_mut(k * take..(k + 1) * take, origin, t_max);
-        cosine_directions_body(&frame, us, dx, dy, dz);
+        let run = k * take..(k + 1) * take;
+        let columns = [
+            &mut ox[run.clone()],
+            &mut oy[run.clone()],
+            &mut oz[run.clone()],
+            &mut dx[run.clone()],
+            &mut dy[run.clone()],
+            &mut dz[run.clone()],
+            &mut tm[run],
+        ];
+        write_rays(&frame, origin, t_max, us, columns);
     }
 }
 
-/// Writes the world direction of each sample of `us` — the cosine-weighted warp around
-/// `frame.z`, exactly `frame.to_world(sample_cosine_hemisphere(u))` — into `dx`, `dy`, `dz`
-/// (each at least `us.len()` long).
+/// Lanes per block of [`write_rays`]: one AVX-512 vector of f32.
+const LANES: usize = 16;
+
+/// Writes the rays of one point: its `origin` and `t_max`, and the world direction of each
+/// sample of `us` — the cosine-weighted warp around `frame.z`, exactly
+/// `frame.to_world(sample_cosine_hemisphere(u))` — into the columns (origin x, y, z,
+/// direction x, y, z, `t_max`), each `us.len()` long. Whole blocks of [`LANES`] samples are
+/// fixed-size straight-line code (one vector per column), the rest one by one.
 #[inline(always)]
-fn cosine_directions_body(
-    frame: &Frame,
-    us: &[Vec2],
-    dx: &mut [f32],
-    dy: &mut [f32],
-    dz: &mut [f32],
-) {
+fn write_rays(frame: &Frame, origin: Vec3, t_max: f32, us: &[Vec2], columns: [&mut [f32]; 7]) {
+    let [ox, oy, oz, dx, dy, dz, tm] = columns;
     let n = us.len();
-    let (dx, dy, dz) = (&mut dx[..n], &mut dy[..n], &mut dz[..n]);
-    let (fx, fy, fz) = (frame.x, frame.y, frame.z);
-    for i in 0..n {
-        let (x, y, z) = cosine_hemisphere_xyz(us[i].x, us[i].y);
-        // `Frame::to_world`'s sums, in glam's order: (fx·x + fy·y) + fz·z.
-        dx[i] = fx.x * x + fy.x * y + fz.x * z;
-        dy[i] = fx.y * x + fy.y * y + fz.y * z;
-        dz[i] = fx.z * x + fy.z * y + fz.z * z;
+    let blocks = n / LANES * LANES;
+    for start in (0..blocks).step_by(LANES) {
+        let u: &[Vec2; LANES] = us[start..start + LANES].try_into().expect("a block");
+        let mut w = [[0.0f32; LANES]; 3];
+        for l in 0..LANES {
+            let d = direction(frame, u[l]);
+            w[0][l] = d[0];
+            w[1][l] = d[1];
+            w[2][l] = d[2];
+        }
+        let block = start..start + LANES;
+        dx[block.clone()].copy_from_slice(&w[0]);
+        dy[block.clone()].copy_from_slice(&w[1]);
+        dz[block.clone()].copy_from_slice(&w[2]);
+        ox[block.clone()].copy_from_slice(&[origin.x; LANES]);
+        oy[block.clone()].copy_from_slice(&[origin.y; LANES]);
+        oz[block.clone()].copy_from_slice(&[origin.z; LANES]);
+        tm[block].copy_from_slice(&[t_max; LANES]);
     }
+    for i in blocks..n {
+        [dx[i], dy[i], dz[i]] = direction(frame, us[i]);
+        (ox[i], oy[i], oz[i], tm[i]) = (origin.x, origin.y, origin.z, t_max);
+    }
+}
+
+/// `frame.to_world(sample_cosine_hemisphere(u))` on plain floats, in glam's order of
+/// operations: (x·fx + y·fy) + z·fz per component.
+#[inline(always)]
+fn direction(frame: &Frame, u: Vec2) -> [f32; 3] {
+    let (x, y, z) = cosine_hemisphere_xyz(u.x, u.y);
+    let (fx, fy, fz) = (frame.x, frame.y, frame.z);
+    [
+        fx.x * x + fy.x * y + fz.x * z,
+        fx.y * x + fy.y * y + fz.y * z,
+        fx.z * x + fy.z * y + fz.z * z,
+    ]
+}
+
+/// The mean of each run of `spp` values of `values` (one run per point), written to `out`:
+/// [`sum`] of the run over `spp`.
+pub(crate) fn point_means(values: &[f32], spp: usize, out: &mut [f32]) {
+    dispatch!(point_means_body(values: &[f32], spp: usize, out: &mut [f32]))
+}
+
+#[inline(always)]
+fn point_means_body(values: &[f32], spp: usize, out: &mut [f32]) {
+    let inv = 1.0 / spp as f64;
+    for (o, run) in out.iter_mut().zip(values.chunks_exact(spp)) {
+        *o = (sum(run) * inv) as f32;
+    }
+}
+
+/// The sum of `v` in f64, in a fixed order that vectorises: eight partial sums (element `k`
+/// goes to sum `k mod 8`, in order), added pairwise. Every query mode and layout sums a
+/// point's values this way, so they give the same bits.
+#[inline(always)]
+pub(crate) fn sum(v: &[f32]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let blocks = v.len() / 8 * 8;
+    for block in v[..blocks].chunks_exact(8) {
+        for j in 0..8 {
+            acc[j] += f64::from(block[j]);
+        }
+    }
+    for (j, &x) in v[blocks..].iter().enumerate() {
+        acc[j] += f64::from(x);
+    }
+    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
 }
 
 /// Replaces each hit distance of `d` (∞ for a miss) by ρ(d) with dmax = `max_distance`:
@@ -240,6 +317,22 @@ mod tests {
                     };
                     assert_eq!(bits(got), bits(want), "point {k} sample {i}");
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn point_means_are_exact_for_sums_of_halves_and_near_a_plain_sum() {
+        for spp in [1usize, 3, 8, 16, 25, 37] {
+            let values: Vec<f32> = (0..spp * 5).map(|k| (k % 7) as f32 * 0.5).collect();
+            let mut out = vec![0.0; 5];
+            point_means(&values, spp, &mut out);
+            for (p, &o) in out.iter().enumerate() {
+                let run = &values[p * spp..(p + 1) * spp];
+                let plain: f64 = run.iter().map(|&v| f64::from(v)).sum();
+                // Halves add exactly in f64, so any order gives the plain sum.
+                assert_eq!(o, (plain / spp as f64) as f32, "spp {spp} point {p}");
+                assert_eq!(sum(run), plain);
             }
         }
     }

@@ -3,7 +3,7 @@
 //! the batch (its layout).
 //!
 //! Rays are always generated point-major (a point's samples consecutive, in sample order) and
-//! their results are always summed in that order, whatever the mode and layout; a layout is a
+//! their results are always summed in one fixed order, whatever the mode and layout; a layout is a
 //! permutation applied for tracing only. So every mode and layout gives the same bytes.
 
 use std::fmt;

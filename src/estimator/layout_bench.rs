@@ -20,11 +20,11 @@ use crate::sampling::{HemisphereSampler, SampleCount, SamplerConfig, SamplerKind
 use crate::scene::{Scene, TriangleMesh};
 use crate::with_sampler;
 
-const ROUNDS: usize = 7;
+const ROUNDS: usize = 9;
 
 /// A named, timed case.
 type Case<'a> = (&'static str, Box<dyn FnMut() + 'a>);
-const POINTS: usize = 20_000;
+const POINTS: usize = 100_000;
 
 fn pool(threads: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new()
@@ -74,11 +74,21 @@ fn run_sampler<S: HemisphereSampler + Sync>(cx: &Ctx<'_>, s: &S) {
     let mut raw16 = vec![0.0f32; rays.len()];
     let stream: RayStream = rays.iter().copied().collect();
     let mut raw16s = vec![0.0f32; rays.len()];
+    let mut raw16s_one = vec![0.0f32; rays.len()];
     let e = cx.embree;
     let engine = |pool: &rayon::ThreadPool, config: EstimatorConfig, order: PointOrder| {
         pool.install(|| estimate_points_in(order, e, cx.mesh, s, config, cx.points));
     };
     let c = cx.config;
+    // The bare packet loop over the stored columns, 4096 rays per work item, on `pool`.
+    let packets = |pool: &rayon::ThreadPool, out: &mut [f32]| {
+        pool.install(|| {
+            out.par_chunks_mut(4096).enumerate().for_each(|(k, o)| {
+                let start = k * 4096;
+                e.nearest_distance_stream(stream.as_slice().sub(start..start + o.len()), o)
+            })
+        })
+    };
     let mut cases: Vec<Case<'_>> = vec![
         (
             "raw rtcIntersect1",
@@ -146,21 +156,13 @@ fn run_sampler<S: HemisphereSampler + Sync>(cx: &Ctx<'_>, s: &S) {
         1,
         (
             "raw rtcIntersect16",
-            Box::new(|| {
-                two.install(|| {
-                    raw16s
-                        .par_chunks_mut(4096)
-                        .zip(
-                            (0..stream.len())
-                                .into_par_iter()
-                                .step_by(4096)
-                                .map(|s| stream.as_slice().sub(s..(s + 4096).min(stream.len()))),
-                        )
-                        .for_each(|(o, r)| e.nearest_distance_stream(r, o))
-                })
-            }),
+            Box::new(|| packets(&two, &mut raw16s)),
         ),
     );
+    cases.push((
+        "raw rtcIntersect16, 1 thread",
+        Box::new(|| packets(&one, &mut raw16s_one)),
+    ));
     cases.insert(
         2,
         (
@@ -197,7 +199,10 @@ fn run_sampler<S: HemisphereSampler + Sync>(cx: &Ctx<'_>, s: &S) {
         v[v.len() / 2]
     };
     let medians: Vec<f64> = times.iter_mut().map(median).collect();
+    // Sorted by `median`: the first is the fastest round.
+    let bests: Vec<f64> = times.iter().map(|v| v[0]).collect();
     let rate = |k: usize| rays.len() as f64 / medians[k] / 1e6;
+    let best_rate = |k: usize| rays.len() as f64 / bests[k] / 1e6;
     let find = |name: &str| cases.iter().position(|c| c.0 == name).expect("case");
     let (r1, r16) = (
         rate(find("raw rtcIntersect1")),
@@ -212,6 +217,32 @@ fn run_sampler<S: HemisphereSampler + Sync>(cx: &Ctx<'_>, s: &S) {
             rate(k) / r16
         );
     }
+    let targets = |label: &str, rate: &dyn Fn(usize) -> f64| {
+        let of = |name: &str| rate(find(name));
+        let best_stream = ["stream point-major", "stream sample-major", "stream octant"]
+            .map(of)
+            .into_iter()
+            .fold(0.0, f64::max);
+        #[cfg(feature = "obvhs")]
+        let obvhs = format!(
+            ", obvhs / default {:.2}",
+            of("obvhs default") / of("default")
+        );
+        #[cfg(not(feature = "obvhs"))]
+        let obvhs = String::new();
+        println!(
+            "  {:>10} targets ({label}): default / raw16 {:.2}, best stream layout / raw1 {:.2}, \
+             2 threads / 1 {:.2} (raw16: {:.2}), Morton / input order {:.2}{obvhs}",
+            s.name(),
+            of("default") / of("raw rtcIntersect16"),
+            best_stream / of("raw rtcIntersect1"),
+            of("default") / of("default, 1 thread"),
+            of("raw rtcIntersect16") / of("raw rtcIntersect16, 1 thread"),
+            of("default") / of("default, input order"),
+        );
+    };
+    targets("medians", &rate);
+    targets("best rounds", &best_rate);
 }
 
 #[test]
@@ -280,20 +311,91 @@ fn engine_alone() {
     };
     let one = pool(1);
     with_sampler!(sampler, |s| {
-        let start = Instant::now();
-        for _ in 0..60 {
-            one.install(|| {
-                estimate_points_in(
-                    PointOrder::Morton,
-                    &embree,
-                    &scene.mesh,
-                    &s,
-                    config,
-                    &points,
-                )
-            });
+        let order = morton_order(&points, scene.mesh.bounds());
+        let sorted: Vec<SurfacePoint> = order.iter().map(|&i| points[i as usize]).collect();
+        let stream: RayStream = rays_of(&s, &scene.mesh, &sorted, config.max_distance)
+            .into_iter()
+            .collect();
+        let mut out = vec![0.0f32; stream.len()];
+        let (mut engine, mut raw) = (f64::INFINITY, f64::INFINITY);
+        // OBSCURANCE_ONLY=engine or raw runs one side only (for `perf`).
+        let only = std::env::var("OBSCURANCE_ONLY").unwrap_or_default();
+        for _ in 0..5 {
+            let start = Instant::now();
+            for _ in 0..if only == "raw" { 0 } else { 6 } {
+                one.install(|| {
+                    estimate_points_in(
+                        PointOrder::Morton,
+                        &embree,
+                        &scene.mesh,
+                        &s,
+                        config,
+                        &points,
+                    )
+                });
+            }
+            engine = engine.min(start.elapsed().as_secs_f64() / 6.0);
+            let start = Instant::now();
+            for _ in 0..if only == "engine" { 0 } else { 6 } {
+                one.install(|| {
+                    out.par_chunks_mut(4096).enumerate().for_each(|(k, o)| {
+                        let r = stream.as_slice().sub(k * 4096..k * 4096 + o.len());
+                        embree.nearest_distance_stream(r, o)
+                    })
+                });
+            }
+            raw = raw.min(start.elapsed().as_secs_f64() / 6.0);
         }
-        let rate = 60.0 * (POINTS * 16) as f64 / start.elapsed().as_secs_f64() / 1e6;
-        println!("{kind}: {rate:.2} M samples/s, 1 thread");
+        let rate = |t: f64| stream.len() as f64 / t / 1e6;
+        println!(
+            "{kind}: engine {:.2}, raw rtcIntersect16 {:.2} M samples/s, 1 thread, best of 5: ratio {:.3}",
+            rate(engine),
+            rate(raw),
+            raw / engine
+        );
     });
+}
+
+/// The ray-generation pass alone (sampler, spawn rule, warp, frame), one thread: ns per point
+/// of 16 samples. `cargo test --release --lib generation_alone -- --ignored --nocapture`.
+#[test]
+#[ignore = "timing"]
+fn generation_alone() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let scene = Scene::load(&root.join("box.obj")).expect("box");
+    let points = crate::points::surface_points(&scene.mesh, 4096, 0);
+    for kind in SamplerKind::ALL {
+        let sampler = SamplerConfig {
+            kind,
+            count: SampleCount::grid(4, 4),
+            seed: 0,
+            cp: Default::default(),
+        };
+        with_sampler!(sampler, |s| {
+            let mut s = s;
+            let (mut us, mut rays) = (Vec::new(), RayStream::default());
+            rays.resize(256 * 16);
+            let mut best = f64::INFINITY;
+            for _ in 0..20 {
+                let start = Instant::now();
+                for chunk in points.chunks(256) {
+                    super::kernel::generate_rays(
+                        &mut s,
+                        chunk,
+                        0,
+                        16,
+                        scene.mesh.spawn_floor(),
+                        0.5,
+                        &mut us,
+                        &mut rays,
+                    );
+                }
+                best = best.min(start.elapsed().as_secs_f64());
+            }
+            println!(
+                "{kind}: {:.1} ns per point",
+                best / points.len() as f64 * 1e9
+            );
+        });
+    }
 }

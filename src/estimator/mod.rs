@@ -131,7 +131,7 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
     /// The obscurance of each point, written to `out` (same length). The points' rays are
     /// traced in batches of whole points, up to [`MAX_BATCH_RAYS`] rays (a point with more
     /// samples than that is traced alone, in several batches), submitted as the configured
-    /// [`QueryMode`]. Each point's ρ values are summed in sample order whatever the mode.
+    /// [`QueryMode`]. Each point's ρ values are summed in one fixed order whatever the mode.
     pub fn estimate_batch(&mut self, points: &[SurfacePoint], out: &mut [f32]) {
         debug_assert_eq!(points.len(), out.len());
         let spp = self.sampler.samples_per_point() as usize;
@@ -141,9 +141,7 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
             for (points, out) in points.chunks(group).zip(out.chunks_mut(group)) {
                 self.generate(points, 0, spp);
                 self.trace(points.len(), spp);
-                for (o, values) in out.iter_mut().zip(self.distances.chunks_exact(spp)) {
-                    *o = (values.iter().map(|&v| f64::from(v)).sum::<f64>() * inv) as f32;
-                }
+                kernel::point_means(&self.distances, spp, out);
             }
         } else {
             for (point, o) in points.iter().zip(out) {
@@ -152,7 +150,7 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
                     let take = (spp - first).min(MAX_BATCH_RAYS);
                     self.generate(std::slice::from_ref(point), first, take);
                     self.trace(1, take);
-                    sum += self.distances.iter().map(|&v| f64::from(v)).sum::<f64>();
+                    sum += kernel::sum(&self.distances);
                 }
                 *o = (sum * inv) as f32;
             }

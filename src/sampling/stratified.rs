@@ -64,8 +64,11 @@ impl HemisphereSampler for StratifiedSampler {
     fn fill_2d(&mut self, point: PointId, first_index: u32, out: &mut [Vec2]) {
         let key = self.cursor.point_key(point);
         let (n1, n2) = (self.n1 as f32, self.n2 as f32);
-        let cell = |k: u32, c: Vec2| {
-            let jitter = hash_to_unit2(hash_sample(key, k, 0));
+        // The jitters first, then the cells: two simple loops that vectorise.
+        for (k, u) in (first_index..).zip(out.iter_mut()) {
+            *u = hash_to_unit2(hash_sample(key, k, 0));
+        }
+        let place = |jitter: Vec2, c: Vec2| {
             Vec2::new(
                 ((jitter.x + c.x) / n1).min(ONE_MINUS_EPSILON),
                 ((jitter.y + c.y) / n2).min(ONE_MINUS_EPSILON),
@@ -73,12 +76,12 @@ impl HemisphereSampler for StratifiedSampler {
         };
         let range = first_index as usize..first_index as usize + out.len();
         if let Some(cells) = self.cells.get(range) {
-            for ((k, u), &c) in (first_index..).zip(out.iter_mut()).zip(cells) {
-                *u = cell(k, c);
+            for (u, &c) in out.iter_mut().zip(cells) {
+                *u = place(*u, c);
             }
         } else {
             for (k, u) in (first_index..).zip(out.iter_mut()) {
-                *u = cell(k, super::grid_cell(k, self.n1));
+                *u = place(*u, super::grid_cell(k, self.n1));
             }
         }
         self.cursor.start(point, first_index + out.len() as u32);
