@@ -176,6 +176,7 @@ pub fn run_study(args: &StudyArgs) -> Result<()> {
             |b| {
                 let key = ReferenceKey::default()
                     .with("version", env!("CARGO_PKG_VERSION"))
+                    .with("numerics", obscurance::estimator::NUMERICS_REVISION)
                     .with("scene_fnv1a64", format!("{:016x}", fnv1a64(&obj)))
                     .with("eye", format!("{:?}", spec.eye.to_array()))
                     .with("look_at", format!("{:?}", spec.look_at.to_array()))

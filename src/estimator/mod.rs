@@ -16,6 +16,11 @@ use crate::error::{Error, Result};
 use crate::geom::{Ray, RaySlice, RayStream};
 use crate::sampling::{HemisphereSampler, PointId, SamplerKind};
 
+/// The revision of the estimator's arithmetic: bumped whenever the bits an estimate gives for
+/// the same inputs change (warp, samplers, summation), so that cached results such as the
+/// study's references are recomputed. 2: the polynomial sin/cos warp and the fixed-order sum.
+pub const NUMERICS_REVISION: u32 = 2;
+
 /// Most rays one batch holds (2 MiB of rays): large enough to feed a backend whole tiles,
 /// small enough to stay in cache-friendly per-thread buffers whatever the sample count.
 pub const MAX_BATCH_RAYS: usize = 1 << 16;
