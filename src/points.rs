@@ -94,38 +94,62 @@ pub fn estimate_points_in<B: RayBackend, S: HemisphereSampler + Sync>(
         PointOrder::Input => estimate_chunks(backend, mesh, sampler, config, points),
         PointOrder::Morton => {
             let order = morton_order(points, mesh.bounds());
-            let mut values = vec![0.0; points.len()];
+            let mut out = vec![0.0; points.len()];
+            let dest = Scatter(out.as_mut_ptr());
             let spawn_floor = mesh.spawn_floor();
             // A work item is a run of chunks. Each chunk gathers its points into a small
-            // per-thread buffer, and asks for the next chunk's points to be fetched from
-            // memory while its own rays are traced.
-            order
-                .par_chunks(CHUNK_POINTS * CHUNKS_PER_TASK)
-                .zip(values.par_chunks_mut(CHUNK_POINTS * CHUNKS_PER_TASK))
-                .for_each_init(
-                    || {
-                        let e = Estimator::new(backend, sampler.clone(), config, spawn_floor);
-                        (e, Vec::with_capacity(CHUNK_POINTS))
-                    },
-                    |(estimator, chunk), (order, out)| {
-                        let mut chunks = order.chunks(CHUNK_POINTS).peekable();
-                        for out in out.chunks_mut(CHUNK_POINTS) {
-                            let this = chunks.next().expect("one order chunk per output chunk");
-                            chunk.clear();
-                            chunk.extend(this.iter().map(|&i| points[i as usize]));
-                            if let Some(next) = chunks.peek() {
-                                prefetch(points, next);
-                            }
-                            estimator.estimate_batch(chunk, out);
+            // per-thread buffer, asks for the next chunk's points to be fetched from memory
+            // while its own rays are traced, and writes its values straight to their places
+            // in the input order.
+            order.par_chunks(CHUNK_POINTS * CHUNKS_PER_TASK).for_each_init(
+                || {
+                    let e = Estimator::new(backend, sampler.clone(), config, spawn_floor);
+                    (e, Vec::with_capacity(CHUNK_POINTS), vec![0.0; CHUNK_POINTS])
+                },
+                |(estimator, chunk, values), order| {
+                    let mut chunks = order.chunks(CHUNK_POINTS).peekable();
+                    while let Some(this) = chunks.next() {
+                        chunk.clear();
+                        chunk.extend(this.iter().map(|&i| points[i as usize]));
+                        if let Some(next) = chunks.peek() {
+                            prefetch(points, next);
                         }
-                    },
-                );
-            let mut out = vec![0.0; points.len()];
-            for (&i, v) in order.iter().zip(values) {
-                out[i as usize] = v;
-            }
+                        let values = &mut values[..this.len()];
+                        estimator.estimate_batch(chunk, values);
+                        for (&i, &v) in this.iter().zip(values.iter()) {
+                            // SAFETY: `order` is a permutation of `0..out.len()` (see
+                            // `morton_order`), so every index is in bounds and written by
+                            // exactly one work item; `out` outlives the parallel loop and is
+                            // not read until it ends.
+                            unsafe { dest.write(i as usize, v) };
+                        }
+                    }
+                },
+            );
             out
         }
+    }
+}
+
+/// The output of the Morton-ordered path, written by many work items at disjoint indices.
+#[derive(Clone, Copy)]
+struct Scatter(*mut f32);
+
+// SAFETY: `Scatter` is only written through at indices that no other thread writes (see its
+// use), and the buffer it points to outlives every thread that holds it.
+unsafe impl Send for Scatter {}
+// SAFETY: as above.
+unsafe impl Sync for Scatter {}
+
+impl Scatter {
+    /// Writes `v` at index `i`.
+    ///
+    /// # Safety
+    /// `i` must be in bounds of the buffer, and no other thread may access index `i` while
+    /// the buffer is shared.
+    unsafe fn write(self, i: usize, v: f32) {
+        // SAFETY: the caller's contract.
+        unsafe { *self.0.add(i) = v };
     }
 }
 
