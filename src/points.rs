@@ -101,31 +101,33 @@ pub fn estimate_points_in<B: RayBackend, S: HemisphereSampler + Sync>(
             // per-thread buffer, asks for the next chunk's points to be fetched from memory
             // while its own rays are traced, and writes its values straight to their places
             // in the input order.
-            order.par_chunks(CHUNK_POINTS * CHUNKS_PER_TASK).for_each_init(
-                || {
-                    let e = Estimator::new(backend, sampler.clone(), config, spawn_floor);
-                    (e, Vec::with_capacity(CHUNK_POINTS), vec![0.0; CHUNK_POINTS])
-                },
-                |(estimator, chunk, values), order| {
-                    let mut chunks = order.chunks(CHUNK_POINTS).peekable();
-                    while let Some(this) = chunks.next() {
-                        chunk.clear();
-                        chunk.extend(this.iter().map(|&i| points[i as usize]));
-                        if let Some(next) = chunks.peek() {
-                            prefetch(points, next);
+            order
+                .par_chunks(CHUNK_POINTS * CHUNKS_PER_TASK)
+                .for_each_init(
+                    || {
+                        let e = Estimator::new(backend, sampler.clone(), config, spawn_floor);
+                        (e, Vec::with_capacity(CHUNK_POINTS), vec![0.0; CHUNK_POINTS])
+                    },
+                    |(estimator, chunk, values), order| {
+                        let mut chunks = order.chunks(CHUNK_POINTS).peekable();
+                        while let Some(this) = chunks.next() {
+                            chunk.clear();
+                            chunk.extend(this.iter().map(|&i| points[i as usize]));
+                            if let Some(next) = chunks.peek() {
+                                prefetch(points, next);
+                            }
+                            let values = &mut values[..this.len()];
+                            estimator.estimate_batch(chunk, values);
+                            for (&i, &v) in this.iter().zip(values.iter()) {
+                                // SAFETY: `order` is a permutation of `0..out.len()` (see
+                                // `morton_order`), so every index is in bounds and written by
+                                // exactly one work item; `out` outlives the parallel loop and is
+                                // not read until it ends.
+                                unsafe { dest.write(i as usize, v) };
+                            }
                         }
-                        let values = &mut values[..this.len()];
-                        estimator.estimate_batch(chunk, values);
-                        for (&i, &v) in this.iter().zip(values.iter()) {
-                            // SAFETY: `order` is a permutation of `0..out.len()` (see
-                            // `morton_order`), so every index is in bounds and written by
-                            // exactly one work item; `out` outlives the parallel loop and is
-                            // not read until it ends.
-                            unsafe { dest.write(i as usize, v) };
-                        }
-                    }
-                },
-            );
+                    },
+                );
             out
         }
     }
