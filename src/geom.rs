@@ -96,26 +96,6 @@ impl RayStream {
         }
     }
 
-    /// Sets rays `range` to start at `origin` with `t_max`, and returns their direction
-    /// columns for the caller to write.
-    #[inline(always)]
-    pub fn run_mut(
-        &mut self,
-        range: std::ops::Range<usize>,
-        origin: Vec3,
-        t_max: f32,
-    ) -> (&mut [f32], &mut [f32], &mut [f32]) {
-        self.ox[range.clone()].fill(origin.x);
-        self.oy[range.clone()].fill(origin.y);
-        self.oz[range.clone()].fill(origin.z);
-        self.t_max[range.clone()].fill(t_max);
-        (
-            &mut self.dx[range.clone()],
-            &mut self.dy[range.clone()],
-            &mut self.dz[range],
-        )
-    }
-
     /// The rays `order[0]`, `order[1]`, … of `from`, replacing this stream's contents.
     pub fn gather(&mut self, from: RaySlice<'_>, order: &[u32]) {
         let src = from.columns();

@@ -1,5 +1,6 @@
-//! The estimator's per-sample arithmetic over whole batches: warping unit-square samples to
-//! world directions, and turning hit distances into ρ values. Both are straight-line loops
+//! The estimator's per-sample arithmetic over whole batches: writing rays (samples warped to
+//! world directions), turning hit distances into ρ values and averaging them per point. All are
+//! straight-line loops
 //! over plain `f32` columns that the compiler vectorises; on x86-64 they are compiled a second
 //! and third time for AVX2 and AVX-512 and picked at run time, so a portable build still runs
 //! 8 or 16 lanes wide where the CPU has them. Every version does the same IEEE operations in
@@ -15,27 +16,35 @@ use crate::geom::{Frame, RayStream, spawn_origin};
 use crate::sampling::HemisphereSampler;
 use crate::sampling::warp::cosine_hemisphere_xyz;
 
-/// Compiles `$body` (an `#[inline(always)]` function) once per instruction set and calls the
-/// widest version the CPU runs.
+/// Compiles `$body` (an `#[inline(always)]` function, generic over `$g` where given) once per
+/// instruction set and calls the widest version the CPU runs; each version is only taken
+/// where every feature it is compiled for was detected.
 macro_rules! dispatch {
-    ($body:ident($($arg:ident: $ty:ty),*)) => {{
+    ($body:ident $(::<$($g:ident: $bound:path),+>)? ($($arg:ident: $ty:ty),*)) => {{
         #[cfg(target_arch = "x86_64")]
         {
-            #[target_feature(enable = "avx512f,avx512vl,avx2,fma,bmi2")]
-            fn avx512($($arg: $ty),*) {
+            #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma,bmi2")]
+            #[allow(clippy::too_many_arguments)]
+            fn avx512 $(<$($g: $bound),+>)? ($($arg: $ty),*) {
                 $body($($arg),*)
             }
             #[target_feature(enable = "avx2,fma,bmi2")]
-            fn avx2($($arg: $ty),*) {
+            #[allow(clippy::too_many_arguments)]
+            fn avx2 $(<$($g: $bound),+>)? ($($arg: $ty),*) {
                 $body($($arg),*)
             }
-            if std::is_x86_feature_detected!("avx512f")
+            let avx2_ok = std::is_x86_feature_detected!("avx2")
+                && std::is_x86_feature_detected!("fma")
+                && std::is_x86_feature_detected!("bmi2");
+            if avx2_ok
+                && std::is_x86_feature_detected!("avx512f")
                 && std::is_x86_feature_detected!("avx512vl")
+                && std::is_x86_feature_detected!("avx512dq")
             {
                 // SAFETY: the CPU was just found to have every feature `avx512` is compiled for.
                 return unsafe { avx512($($arg),*) };
             }
-            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            if avx2_ok {
                 // SAFETY: as above, for `avx2`.
                 return unsafe { avx2($($arg),*) };
             }
@@ -47,7 +56,7 @@ macro_rules! dispatch {
 /// Writes rays `first .. first + take` of each of `points` into `rays` (already holding
 /// `points.len() * take` rays), point-major: a point's origin (the spawn rule), `t_max`, and
 /// its samples from `sampler` warped around its normal. The whole pass, sampler included, is
-/// compiled for the widest instruction set the CPU has (as [`cosine_directions`] is).
+/// compiled for the widest instruction set the CPU has.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn generate_rays<S: HemisphereSampler>(
     sampler: &mut S,
@@ -59,49 +68,16 @@ pub(crate) fn generate_rays<S: HemisphereSampler>(
     us: &mut Vec<Vec2>,
     rays: &mut RayStream,
 ) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma,bmi2")]
-        #[allow(clippy::too_many_arguments)]
-        fn avx512<S: HemisphereSampler>(
-            sampler: &mut S,
-            points: &[SurfacePoint],
-            first: u32,
-            take: usize,
-            spawn_floor: f32,
-            t_max: f32,
-            us: &mut Vec<Vec2>,
-            rays: &mut RayStream,
-        ) {
-            generate_rays_body(sampler, points, first, take, spawn_floor, t_max, us, rays)
-        }
-        #[target_feature(enable = "avx2,fma,bmi2")]
-        #[allow(clippy::too_many_arguments)]
-        fn avx2<S: HemisphereSampler>(
-            sampler: &mut S,
-            points: &[SurfacePoint],
-            first: u32,
-            take: usize,
-            spawn_floor: f32,
-            t_max: f32,
-            us: &mut Vec<Vec2>,
-            rays: &mut RayStream,
-        ) {
-            generate_rays_body(sampler, points, first, take, spawn_floor, t_max, us, rays)
-        }
-        if std::is_x86_feature_detected!("avx512f")
-            && std::is_x86_feature_detected!("avx512vl")
-            && std::is_x86_feature_detected!("avx512dq")
-        {
-            // SAFETY: the CPU was just found to have every feature `avx512` is compiled for.
-            return unsafe { avx512(sampler, points, first, take, spawn_floor, t_max, us, rays) };
-        }
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            // SAFETY: as above, for `avx2`.
-            return unsafe { avx2(sampler, points, first, take, spawn_floor, t_max, us, rays) };
-        }
-    }
-    generate_rays_body(sampler, points, first, take, spawn_floor, t_max, us, rays)
+    dispatch!(generate_rays_body::<S: HemisphereSampler>(
+        sampler: &mut S,
+        points: &[SurfacePoint],
+        first: u32,
+        take: usize,
+        spawn_floor: f32,
+        t_max: f32,
+        us: &mut Vec<Vec2>,
+        rays: &mut RayStream
+    ))
 }
 
 #[inline(always)]
