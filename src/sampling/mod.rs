@@ -322,6 +322,38 @@ fn cell_table(count: SampleCount) -> Arc<[Vec2]> {
         .collect()
 }
 
+/// Places samples `first_index, first_index + 1, …` of an n1×n2 grid in their cells: each `u`
+/// of `out` becomes `((j + cell) / (n1, n2)).min(ONE_MINUS_EPSILON)` per axis, where `j` is
+/// `jitter(u)` (the systematic offset, or the stratified jitter already in `u`) and the cell
+/// is read from `cells` ([`cell_table`]) where it covers the samples, else computed.
+#[inline(always)]
+fn place_in_cells(
+    cells: &[Vec2],
+    (n1, n2): (u32, u32),
+    first_index: u32,
+    out: &mut [Vec2],
+    jitter: impl Fn(Vec2) -> Vec2,
+) {
+    let size = Vec2::new(n1 as f32, n2 as f32);
+    let place = |u: Vec2, c: Vec2| {
+        let j = jitter(u);
+        Vec2::new(
+            ((j.x + c.x) / size.x).min(ONE_MINUS_EPSILON),
+            ((j.y + c.y) / size.y).min(ONE_MINUS_EPSILON),
+        )
+    };
+    let range = first_index as usize..first_index as usize + out.len();
+    if let Some(cells) = cells.get(range) {
+        for (u, &c) in out.iter_mut().zip(cells) {
+            *u = place(*u, c);
+        }
+    } else {
+        for (k, u) in (first_index..).zip(out.iter_mut()) {
+            *u = place(*u, grid_cell(k, n1));
+        }
+    }
+}
+
 /// A 64-bit hash of (seed, point, sample index, dimension): the root of every random number.
 #[inline]
 pub fn hash4(seed: u64, point: PointId, index: u32, dim: u32) -> u64 {

@@ -6,7 +6,7 @@ use glam::Vec2;
 
 use super::{
     Cursor, HemisphereSampler, ONE_MINUS_EPSILON, PointId, SampleCount, cell_table, hash_sample,
-    hash_to_unit2,
+    hash_to_unit2, place_in_cells,
 };
 
 /// Sample `k` of a point lies in cell `(i, j) = (k mod n1, k div n1)`, jittered by a fresh
@@ -63,27 +63,11 @@ impl HemisphereSampler for StratifiedSampler {
     #[inline(always)]
     fn fill_2d(&mut self, point: PointId, first_index: u32, out: &mut [Vec2]) {
         let key = self.cursor.point_key(point);
-        let (n1, n2) = (self.n1 as f32, self.n2 as f32);
         // The jitters first, then the cells: two simple loops that vectorise.
         for (k, u) in (first_index..).zip(out.iter_mut()) {
             *u = hash_to_unit2(hash_sample(key, k, 0));
         }
-        let place = |jitter: Vec2, c: Vec2| {
-            Vec2::new(
-                ((jitter.x + c.x) / n1).min(ONE_MINUS_EPSILON),
-                ((jitter.y + c.y) / n2).min(ONE_MINUS_EPSILON),
-            )
-        };
-        let range = first_index as usize..first_index as usize + out.len();
-        if let Some(cells) = self.cells.get(range) {
-            for (u, &c) in out.iter_mut().zip(cells) {
-                *u = place(*u, c);
-            }
-        } else {
-            for (k, u) in (first_index..).zip(out.iter_mut()) {
-                *u = place(*u, super::grid_cell(k, self.n1));
-            }
-        }
+        place_in_cells(&self.cells, (self.n1, self.n2), first_index, out, |u| u);
         self.cursor.start(point, first_index + out.len() as u32);
         self.cursor.take(2);
     }

@@ -6,7 +6,7 @@ use glam::Vec2;
 
 use super::{
     Cursor, HemisphereSampler, ONE_MINUS_EPSILON, PointId, SampleCount, cell_table, hash_sample,
-    hash_to_unit2,
+    hash_to_unit2, place_in_cells,
 };
 
 /// Sample `k` of a point is cell `(i, j) = (k mod n1, k div n1)` of the n1×n2 grid, shifted by
@@ -73,23 +73,7 @@ impl HemisphereSampler for SystematicSampler {
     #[inline(always)]
     fn fill_2d(&mut self, point: PointId, first_index: u32, out: &mut [Vec2]) {
         let xi = self.offset(point);
-        let (n1, n2) = (self.n1 as f32, self.n2 as f32);
-        let cell = |c: Vec2| {
-            Vec2::new(
-                ((xi.x + c.x) / n1).min(ONE_MINUS_EPSILON),
-                ((xi.y + c.y) / n2).min(ONE_MINUS_EPSILON),
-            )
-        };
-        let range = first_index as usize..first_index as usize + out.len();
-        if let Some(cells) = self.cells.get(range) {
-            for (u, &c) in out.iter_mut().zip(cells) {
-                *u = cell(c);
-            }
-        } else {
-            for (k, u) in (first_index..).zip(out.iter_mut()) {
-                *u = cell(super::grid_cell(k, self.n1));
-            }
-        }
+        place_in_cells(&self.cells, (self.n1, self.n2), first_index, out, |_| xi);
         self.cursor.start(point, first_index + out.len() as u32);
         self.cursor.take(2);
     }
