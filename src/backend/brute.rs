@@ -174,14 +174,20 @@ pub(crate) mod tests {
         Arc::new(TriangleMesh::new(p, tris, None))
     }
 
-    #[test]
-    fn nearest_of_stacked_triangles_and_ties_go_to_the_lowest_id() {
-        let b = BruteForceBackend::new(stacked_triangles(), &BackendConfig::default()).unwrap();
+    /// On [`stacked_triangles`], the nearest hit from above is the upper triangle, and from
+    /// below the tie between the two coincident lower ones goes to the lower id.
+    pub(crate) fn assert_stacked_nearest_and_ties(b: &impl RayBackend) {
         let down = Ray::new(Vec3::new(0.2, 0.2, 3.0), -Vec3::Z, f32::INFINITY);
         assert_eq!(b.nearest_hit(&down).unwrap().prim_id, 1);
         let up = Ray::new(Vec3::new(0.2, 0.2, -3.0), Vec3::Z, f32::INFINITY);
         let hit = b.nearest_hit(&up).unwrap();
         assert_eq!((hit.t, hit.prim_id), (3.0, 0));
+    }
+
+    #[test]
+    fn nearest_of_stacked_triangles_and_ties_go_to_the_lowest_id() {
+        let b = BruteForceBackend::new(stacked_triangles(), &BackendConfig::default()).unwrap();
+        assert_stacked_nearest_and_ties(&b);
     }
 
     #[test]

@@ -213,7 +213,7 @@ mod tests {
     use super::*;
     use crate::backend::brute::BruteForceBackend;
     use crate::backend::brute::tests::{
-        random_rays, random_soup, stacked_triangles, unit_triangle,
+        assert_stacked_nearest_and_ties, random_rays, random_soup, stacked_triangles, unit_triangle,
     };
 
     #[test]
@@ -239,11 +239,7 @@ mod tests {
     #[test]
     fn nearest_of_stacked_triangles_and_ties_go_to_the_lowest_id() {
         let b = ObvhsBackend::new(stacked_triangles(), &BackendConfig::default()).unwrap();
-        let down = Ray::new(Vec3::new(0.2, 0.2, 3.0), -Vec3::Z, f32::INFINITY);
-        assert_eq!(b.nearest_hit(&down).unwrap().prim_id, 1);
-        let up = Ray::new(Vec3::new(0.2, 0.2, -3.0), Vec3::Z, f32::INFINITY);
-        let hit = b.nearest_hit(&up).unwrap();
-        assert_eq!((hit.t, hit.prim_id), (3.0, 0));
+        assert_stacked_nearest_and_ties(&b);
     }
 
     #[test]

@@ -164,6 +164,7 @@ mod tests {
     use glam::Vec3;
 
     use super::*;
+    use crate::geom::RayStream;
 
     /// A tiny deterministic generator for test rays.
     pub(super) struct Lcg(u64);
@@ -370,6 +371,29 @@ mod tests {
         }
         for (dist, occluded) in d.iter().zip(&occ) {
             assert_eq!(dist.is_finite(), *occluded);
+        }
+        // The structure-of-arrays stream loops, whose rays start at t = 0.
+        let rays: Vec<Ray> = rays.into_iter().map(|r| Ray { t_min: 0.0, ..r }).collect();
+        let stream: RayStream = rays.iter().copied().collect();
+        let scalar_occ: Vec<bool> = rays.iter().map(|r| b.occluded(r)).collect();
+        let scalar_hits: Vec<Option<Hit>> = rays.iter().map(|r| b.nearest_hit(r)).collect();
+        let scalar_d: Vec<f32> = scalar_hits
+            .iter()
+            .map(|h| h.map_or(f32::INFINITY, |h| h.t))
+            .collect();
+        let mut hits = vec![None; rays.len()];
+        for width in [
+            PacketWidth::W16,
+            PacketWidth::W8,
+            PacketWidth::W4,
+            PacketWidth::Scalar,
+        ] {
+            packet::occluded_stream(&b.scene, width, stream.as_slice(), &mut occ);
+            packet::nearest_distance_stream(&b.scene, width, stream.as_slice(), &mut d);
+            packet::nearest_hit_stream(&b.scene, width, stream.as_slice(), &mut hits);
+            assert_eq!(occ, scalar_occ, "stream occlusion at {width:?}");
+            assert_eq!(d, scalar_d, "stream distances at {width:?}");
+            assert_eq!(hits, scalar_hits, "stream hits at {width:?}");
         }
     }
 
