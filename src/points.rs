@@ -195,8 +195,8 @@ const MORTON_BITS: u32 = 10;
 /// The indices of `points` sorted by the Morton code of their positions, quantised to
 /// 2^[`MORTON_BITS`] cells per axis of `bounds` (positions outside are clamped); ties keep
 /// input order. A stable radix sort of 30-bit codes (three passes of 10 bits) over codes packed
-/// with their indices: about 20× faster than the comparison sort of 63-bit codes it replaced,
-/// which took 2.5% of the time of the `points` path on the box scene.
+/// with their indices. In a 1-thread profile of the `points` path on the box, the comparison
+/// sort of 63-bit codes it replaced took 2.5% of the samples, this sort 0.4%.
 pub fn morton_order(points: &[SurfacePoint], bounds: Bounds) -> Vec<u32> {
     let extent = (bounds.max - bounds.min).max(glam::Vec3::splat(f32::MIN_POSITIVE));
     let scale = ((1u32 << MORTON_BITS) - 1) as f32;
