@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# Whole-process `points` rate of two obscurance binaries on the same input, run alternately so
+# that both see the same machine load:
+#   benches/points_rate.sh OLD_BINARY NEW_BINARY [POINTS] [ROUNDS]
+# Input: POINTS (default 200,000) area-weighted kitchen surface points in a seeded random
+# order, 4x4 Halton samples, rho = sqrt, all cores. Prints each round's wall seconds, the
+# medians, and NEW / OLD as a rate ratio (above 1: NEW is faster). Both outputs must be
+# byte-identical, or the script fails.
+set -euo pipefail
+[ $# -ge 2 ] || { echo "usage: benches/points_rate.sh OLD NEW [POINTS] [ROUNDS]" >&2; exit 2; }
+old=$(realpath "$1")
+new=$(realpath "$2")
+points=${3:-200000}
+rounds=${4:-5}
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$root"
+[ -f scenes/kitchen.obj ] || python3 scenes/make_kitchen.py >/dev/null
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+python3 - "$work/in.csv" "$points" <<'PY'
+import random, sys
+vs, tris = [], []
+for line in open("scenes/kitchen.obj"):
+    if line.startswith("v "):
+        vs.append(tuple(map(float, line.split()[1:4])))
+    elif line.startswith("f "):
+        idx = [int(t.split("/")[0]) - 1 for t in line.split()[1:]]
+        tris.extend((idx[0], idx[k], idx[k + 1]) for k in range(1, len(idx) - 1))
+def area(t):
+    a, b, c = (vs[i] for i in t)
+    e1 = [b[k] - a[k] for k in range(3)]
+    e2 = [c[k] - a[k] for k in range(3)]
+    n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]]
+    return n, sum(x * x for x in n) ** 0.5
+normals = [area(t) for t in tris]
+rng = random.Random(11)
+picked = rng.choices(range(len(tris)), weights=[a for _, a in normals], k=int(sys.argv[2]))
+with open(sys.argv[1], "w") as f:
+    for i in picked:
+        a, b, c = (vs[j] for j in tris[i])
+        u, v = rng.random(), rng.random()
+        if u + v > 1:
+            u, v = 1 - u, 1 - v
+        p = [a[k] + u * (b[k] - a[k]) + v * (c[k] - a[k]) for k in range(3)]
+        f.write("%.7g,%.7g,%.7g,%.7g,%.7g,%.7g\n" % (*p, *normals[i][0]))
+PY
+
+run() {
+  local bin=$1 out=$2 t0 t1
+  t0=$(date +%s%N)
+  "$bin" points scenes/kitchen.obj --input "$work/in.csv" --output "$out" 2>/dev/null
+  t1=$(date +%s%N)
+  awk -v ns=$((t1 - t0)) 'BEGIN {printf "%.4f", ns / 1e9}'
+}
+old_times=()
+new_times=()
+for r in $(seq "$rounds"); do
+  o=$(run "$old" "$work/old.csv")
+  n=$(run "$new" "$work/new.csv")
+  printf 'round %d: old %.3f s, new %.3f s\n' "$r" "$o" "$n"
+  old_times+=("$o")
+  new_times+=("$n")
+done
+cmp -s "$work/old.csv" "$work/new.csv" || { echo "outputs differ" >&2; exit 1; }
+median() { printf '%s\n' "$@" | sort -g | awk '{a[NR] = $1} END {print (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2}'; }
+mo=$(median "${old_times[@]}")
+mn=$(median "${new_times[@]}")
+awk -v o="$mo" -v n="$mn" -v p="$points" 'BEGIN {
+  printf "median: old %.3f s (%.0f points/s), new %.3f s (%.0f points/s), new/old rate %.3f\n",
+    o, p / o, n, p / n, o / n }'
