@@ -14,8 +14,8 @@ use std::time::Duration;
 use criterion::{BenchmarkGroup, Criterion, Throughput, criterion_group, criterion_main};
 use obscurance::backend::{BackendConfig, RayBackend};
 use obscurance::estimator::{EstimatorConfig, QueryMode, RayLayout, Rho, SurfacePoint};
-use obscurance::points::{PointOrder, estimate_points_in};
-use obscurance::render::{Camera, render};
+use obscurance::jobs::points::{PointOrder, estimate_points_in};
+use obscurance::jobs::render::{Camera, render};
 use obscurance::sampling::{HemisphereSampler, SamplerKind};
 use obscurance::with_sampler;
 
@@ -167,7 +167,7 @@ fn bench_render<S: HemisphereSampler + Sync>(group: &mut Group<'_>, setup: &Setu
 #[cfg(feature = "embree")]
 fn bench_raw<S: HemisphereSampler + Sync>(group: &mut Group<'_>, setup: &Setup<'_>, s: &S) {
     use obscurance::geom::RayStream;
-    use obscurance::points::morton_order;
+    use obscurance::jobs::points::morton_order;
     use rayon::prelude::*;
 
     let mesh = &*setup.scene.mesh;
@@ -260,7 +260,7 @@ fn all(c: &mut Criterion) {
         };
         let setup = Setup {
             scene,
-            points: obscurance::points::surface_points(&scene.mesh, POINTS, 0),
+            points: obscurance::jobs::points::surface_points(&scene.mesh, POINTS, 0),
             camera: Camera::new(&scene.camera, IMAGE.0, IMAGE.1).expect("bench camera"),
             #[cfg(feature = "embree")]
             embree: pool

@@ -41,12 +41,58 @@ pub enum Error {
         /// Degenerate triangles skipped.
         skipped: usize,
     },
+    /// A mesh's texture coordinates cannot be used (missing for a lightmap).
+    #[error("{}: {message}", path.display())]
+    Uv {
+        /// The mesh file.
+        path: PathBuf,
+        /// What was wrong.
+        message: String,
+    },
+    /// Triangles with zero UV area, where the plan does not skip them
+    /// (`skip_degenerate_uvs`).
+    #[error(
+        "{}: {count} triangle(s) have degenerate texture coordinates (zero UV area), the first is triangle {first} of the loaded mesh; fix the UVs or set skip_degenerate_uvs",
+        path.display()
+    )]
+    DegenerateUvs {
+        /// The mesh file.
+        path: PathBuf,
+        /// Triangles with zero UV area.
+        count: usize,
+        /// The first of them, as an index into the loaded mesh.
+        first: usize,
+    },
     /// Writing an EXR failed.
     #[error("{}: {message}", path.display())]
     Exr {
         /// The file.
         path: PathBuf,
         /// What went wrong.
+        message: String,
+    },
+    /// Encoding or writing a PNG failed.
+    #[error("{}: {message}", path.display())]
+    Png {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// Drawing a chart failed.
+    #[error("{}: {message}", path.display())]
+    Chart {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// A shard file is malformed, or the shards of a bake do not fit together.
+    #[error("{}: {message}", path.display())]
+    Shard {
+        /// The shard file.
+        path: PathBuf,
+        /// What was wrong.
         message: String,
     },
     /// Embree reported an error.
@@ -57,9 +103,22 @@ pub enum Error {
         /// Embree's message.
         message: String,
     },
+    /// A configuration field holds a value it cannot take.
+    #[error("{field} {value}: {reason}")]
+    InvalidField {
+        /// The field, as the library names it (`max_distance`, `fov`, `size`, ...).
+        field: &'static str,
+        /// The value given, as text.
+        value: String,
+        /// What the field must be.
+        reason: String,
+    },
     /// A configuration value is invalid.
     #[error("{0}")]
     InvalidConfig(String),
+    /// A job was stopped by its cancellation flag before it finished; nothing was written.
+    #[error("interrupted: the job was stopped before it finished; nothing was written")]
+    Interrupted,
     /// The requested backend is not compiled in.
     #[error("backend {0} is not compiled in (enable cargo feature `{0}`)")]
     BackendUnavailable(&'static str),
@@ -74,6 +133,19 @@ impl Error {
         Error::Io {
             path: path.into(),
             source,
+        }
+    }
+
+    /// An [`Error::InvalidField`].
+    pub fn invalid_field(
+        field: &'static str,
+        value: impl std::fmt::Display,
+        reason: impl Into<String>,
+    ) -> Self {
+        Error::InvalidField {
+            field,
+            value: value.to_string(),
+            reason: reason.into(),
         }
     }
 }

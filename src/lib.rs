@@ -6,15 +6,14 @@
 //! cosine-weighted directions: W ≈ mean of ρ(d) over the samples.
 
 pub mod backend;
-pub mod bake;
 pub mod error;
 pub mod estimator;
+pub mod film;
 pub mod geom;
+pub mod hash;
+pub mod jobs;
 pub mod output;
-pub mod points;
-pub mod render;
 pub mod sampling;
 pub mod scene;
-pub mod study;
 
 pub use error::{Error, Result};

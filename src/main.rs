@@ -1,9 +1,6 @@
-//! The `obscurance` command line: parse, run, exit code.
+//! The `obscurance` command line: parse, run, print errors with their causes, exit 1.
 
 mod cli;
-mod cli_bake;
-mod cli_info;
-mod cli_merge;
 
 use clap::Parser;
 

@@ -140,7 +140,7 @@ fn plane_case(h: f32, dmax: f32, scale: f32) -> (TriangleMesh, SurfacePoint) {
         id: 0,
         p: Vec3::ZERO,
         n: Vec3::Z,
-        ng: Vec3::Z,
+        leave_dir: Vec3::Z,
     };
     (mesh, point)
 }
@@ -245,7 +245,7 @@ fn point_on_an_open_plane_sees_nothing() {
         id: 3,
         p: Vec3::new(0.1, -0.2, 0.0),
         n: Vec3::Z,
-        ng: Vec3::Z,
+        leave_dir: Vec3::Z,
     };
     each_backend!(mesh, |b| {
         for kind in SamplerKind::ALL {
@@ -282,7 +282,7 @@ fn centre_of_a_closed_sphere_sees_rho_of_r() {
         id: 0,
         p: Vec3::ZERO,
         n: Vec3::new(0.3, -0.5, 0.8).normalize(),
-        ng: Vec3::new(0.3, -0.5, 0.8).normalize(),
+        leave_dir: Vec3::new(0.3, -0.5, 0.8).normalize(),
     };
     each_backend!(mesh, |b| {
         for rho in [Rho::Linear, Rho::Sqrt, Rho::Exp { k: 3.0 }] {
@@ -322,7 +322,12 @@ fn inside_a_sphere_ambient_occlusion_is_one_minus_dmax_over_2r_squared() {
     let [a, b, c] = mesh.triangle(0);
     let p = (a + b + c) / 3.0;
     let n = -mesh.face_normal(0) * mesh.face_normal(0).dot(p).signum();
-    let point = SurfacePoint { id: 0, p, n, ng: n };
+    let point = SurfacePoint {
+        id: 0,
+        p,
+        n,
+        leave_dir: n,
+    };
     let mesh_copy = mesh.clone();
     each_backend!(mesh, |b| {
         if b.name() == "brute" {
@@ -366,7 +371,7 @@ fn a_wall_a_thousandth_away_is_seen() {
             id: 0,
             p: offset,
             n: Vec3::Z,
-            ng: Vec3::Z,
+            leave_dir: Vec3::Z,
         };
         each_backend!(mesh, |b| {
             let config = EstimatorConfig::new(Rho::Step, 1.0).expect("config");

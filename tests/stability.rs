@@ -11,10 +11,11 @@ use glam::Vec3;
 use obscurance::backend::brute::BruteForceBackend;
 use obscurance::backend::{BackendConfig, RayBackend};
 use obscurance::estimator::{Estimator, EstimatorConfig, Rho, SurfacePoint};
-use obscurance::render::{Camera, Film, render};
+use obscurance::film::Film;
+use obscurance::jobs::render::{Camera, render};
+use obscurance::jobs::study::metrics::lag1_autocorrelation;
 use obscurance::sampling::{CpMode, SampleCount, SamplerConfig, SamplerKind};
 use obscurance::scene::{CameraSpec, TriangleMesh};
-use obscurance::study::metrics::lag1_autocorrelation;
 use obscurance::with_sampler;
 
 use crate::shapes::quad;
@@ -53,7 +54,12 @@ pub(crate) fn estimate<B: RayBackend>(
 /// copies with ids `first..first + n` are independent replicates.
 pub(crate) fn replicates(p: Vec3, n: Vec3, first: u64, count: u64) -> Vec<SurfacePoint> {
     (first..first + count)
-        .map(|id| SurfacePoint { id, p, n, ng: n })
+        .map(|id| SurfacePoint {
+            id,
+            p,
+            n,
+            leave_dir: n,
+        })
         .collect()
 }
 
@@ -303,7 +309,7 @@ fn scaling_scene_and_dmax_together_leaves_w_unchanged() {
                 id: i,
                 p: Vec3::new(0.02 + 1.2 * u, 0.0, -1.0 + 1.5 * v),
                 n: Vec3::Y,
-                ng: Vec3::Y,
+                leave_dir: Vec3::Y,
             }
         })
         .collect();

@@ -69,7 +69,10 @@ fn grazing_normals_on_an_open_plane_see_the_tilted_horizon() {
                 let sc = sampler(kind, SampleCount::grid(4, 4), 5, CpMode::Point);
                 let ps: Vec<SurfacePoint> = pts
                     .iter()
-                    .map(|p| SurfacePoint { ng: Vec3::Z, ..*p })
+                    .map(|p| SurfacePoint {
+                        leave_dir: Vec3::Z,
+                        ..*p
+                    })
                     .collect();
                 let v = estimate(&b, &mesh_ref, sc, config, &ps);
                 let (mean, se) = mean_se(&v);

@@ -96,7 +96,7 @@ fn study_rejects_bad_input_without_writing_anything() {
     let (out, cache) = (dir.path().join("out"), dir.path().join("cache"));
     for (extra, code, needle) in [
         (&["--samplers", "random,bogus"][..], 2, "bogus"),
-        (&["--series", "2x2,5"][..], 1, "--samples 5"),
+        (&["--series", "2x2,5"][..], 1, "--series 5"),
         (&["--map-samples", "7x7"][..], 1, "--map-samples 7x7"),
         (&["--runs", "1"][..], 1, "--runs 1"),
         (&["--dmax", "-1"][..], 1, "--dmax"),

@@ -158,7 +158,7 @@ pub fn rays_of<S: HemisphereSampler>(
     let mut rays = Vec::with_capacity(points.len() * spp);
     for pt in points {
         let frame = Frame::from_normal(pt.n);
-        let origin = spawn_origin(pt.p, pt.ng, mesh.spawn_floor());
+        let origin = spawn_origin(pt.p, pt.leave_dir, mesh.spawn_floor());
         sampler.fill_2d(pt.id, 0, &mut us);
         rays.extend(us.iter().map(|&u| {
             Ray::new(

@@ -104,7 +104,7 @@ fn generate_rays_body<S: HemisphereSampler>(
     } = rays;
     for (k, point) in points.iter().enumerate() {
         let frame = Frame::from_normal(point.n);
-        let origin = spawn_origin(point.p, point.ng, spawn_floor);
+        let origin = spawn_origin(point.p, point.leave_dir, spawn_floor);
         sampler.fill_2d(point.id, first, us);
         let run = k * take..(k + 1) * take;
         let columns = [
@@ -257,7 +257,7 @@ mod tests {
                     id: k,
                     p: Vec3::new(k as f32, h.x * 100.0, -h.y),
                     n,
-                    ng: n,
+                    leave_dir: n,
                 }
             })
             .collect();
@@ -279,7 +279,7 @@ mod tests {
             for (k, pt) in points.iter().enumerate() {
                 sampler.fill_2d(pt.id, first, &mut u);
                 let frame = Frame::from_normal(pt.n);
-                let origin = spawn_origin(pt.p, pt.ng, 0.01);
+                let origin = spawn_origin(pt.p, pt.leave_dir, 0.01);
                 for (i, &u) in u.iter().enumerate() {
                     let want = Ray::new(origin, frame.to_world(sample_cosine_hemisphere(u)), 0.5);
                     let got = rays.as_slice().ray(k * take + i);

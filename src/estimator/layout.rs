@@ -249,7 +249,7 @@ mod tests {
                     id: i as u64,
                     p,
                     n: ng,
-                    ng,
+                    leave_dir: ng,
                 }
             })
             .collect();

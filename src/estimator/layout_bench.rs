@@ -14,7 +14,7 @@ use super::{EstimatorConfig, QueryMode, RayLayout, Rho, SurfacePoint};
 use crate::backend::embree::EmbreeBackend;
 use crate::backend::{BackendConfig, RayBackend};
 use crate::geom::{Frame, Ray, RayStream, spawn_origin};
-use crate::points::{PointOrder, estimate_points_in, morton_order};
+use crate::jobs::points::{PointOrder, estimate_points_in, morton_order};
 use crate::sampling::warp::sample_cosine_hemisphere;
 use crate::sampling::{HemisphereSampler, SampleCount, SamplerConfig, SamplerKind};
 use crate::scene::{Scene, TriangleMesh};
@@ -46,7 +46,7 @@ fn rays_of<S: HemisphereSampler>(
     let mut rays = Vec::new();
     for pt in points {
         let frame = Frame::from_normal(pt.n);
-        let origin = spawn_origin(pt.p, pt.ng, mesh.spawn_floor());
+        let origin = spawn_origin(pt.p, pt.leave_dir, mesh.spawn_floor());
         s.fill_2d(pt.id, 0, &mut us);
         rays.extend(
             us.iter()
@@ -263,7 +263,7 @@ fn modes_and_layouts_interleaved() {
         #[cfg(feature = "obvhs")]
         let obvhs =
             crate::backend::obvhs::ObvhsBackend::new(scene.mesh.clone(), &config).expect("obvhs");
-        let points = crate::points::surface_points(mesh, POINTS, 0);
+        let points = crate::jobs::points::surface_points(mesh, POINTS, 0);
         let cx = Ctx {
             mesh,
             points: &points,
@@ -297,7 +297,7 @@ fn engine_alone() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     let scene = Scene::load(&root.join("box.obj")).expect("box");
     let embree = EmbreeBackend::new(scene.mesh.clone(), &BackendConfig::default()).expect("embree");
-    let points = crate::points::surface_points(&scene.mesh, POINTS, 0);
+    let points = crate::jobs::points::surface_points(&scene.mesh, POINTS, 0);
     let config = EstimatorConfig::new(Rho::Sqrt, scene.default_max_distance()).expect("dmax");
     let kind = std::env::var("OBSCURANCE_SAMPLER")
         .ok()
@@ -363,7 +363,7 @@ fn engine_alone() {
 fn generation_alone() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
     let scene = Scene::load(&root.join("box.obj")).expect("box");
-    let points = crate::points::surface_points(&scene.mesh, 4096, 0);
+    let points = crate::jobs::points::surface_points(&scene.mesh, 4096, 0);
     for kind in SamplerKind::ALL {
         let sampler = SamplerConfig {
             kind,

@@ -36,7 +36,7 @@ pub struct SurfacePoint {
     pub n: Vec3,
     /// Unit normal of the side rays leave from (the geometric normal); the spawn offset goes
     /// along it.
-    pub ng: Vec3,
+    pub leave_dir: Vec3,
 }
 
 /// What is estimated: ρ and dmax.
@@ -56,9 +56,11 @@ impl EstimatorConfig {
     /// A checked configuration: `max_distance` must be finite and positive.
     pub fn new(rho: Rho, max_distance: f32) -> Result<Self> {
         if !(max_distance.is_finite() && max_distance > 0.0) {
-            return Err(Error::InvalidConfig(format!(
-                "--dmax {max_distance}: must be finite and greater than 0"
-            )));
+            return Err(Error::invalid_field(
+                "max_distance",
+                max_distance,
+                "must be finite and greater than 0",
+            ));
         }
         Ok(EstimatorConfig {
             rho,

@@ -7,13 +7,10 @@ use ::exr::prelude::{
     Encoding, Image, Layer, LayerAttributes, SpecificChannels, Vec2, WritableImage,
 };
 
-use super::{PendingFile, write_error};
+use super::png::{PngColor, to_u8, write_png};
+use super::{PendingFile, Provenance, write_error};
 use crate::error::{Error, Result};
-use crate::render::Film;
-
-/// What produced an output, recorded in it: (key, value) pairs such as the seed, sampler,
-/// backend and samples per point.
-pub type Provenance = Vec<(String, String)>;
+use crate::film::Film;
 
 /// Writes `film` to `path` as an EXR with float channels `Y` (obscurance) and `A` (coverage),
 /// and `provenance` as one string attribute `obscurance` of `key=value` lines. Returns the pending file for
@@ -75,26 +72,6 @@ pub fn write_png_preview(path: &Path, film: &Film, provenance: &Provenance) -> R
         data.push(to_u8(y));
         data.push(if a > 0.0 { 255 } else { 0 });
     }
-    PendingFile::write(path, |w| {
-        let png_error = |e: png::EncodingError| Error::Exr {
-            path: path.to_owned(),
-            message: e.to_string(),
-        };
-        let mut encoder = png::Encoder::new(w, film.width, film.height);
-        encoder.set_color(png::ColorType::GrayscaleAlpha);
-        encoder.set_depth(png::BitDepth::Eight);
-        for (key, value) in provenance {
-            encoder
-                .add_text_chunk(format!("obscurance:{key}"), value.clone())
-                .map_err(png_error)?;
-        }
-        let mut writer = encoder.write_header().map_err(png_error)?;
-        writer.write_image_data(&data).map_err(png_error)?;
-        writer.finish().map_err(png_error)
-    })
-}
-
-/// A value in [0, 1] to 8 bits, rounded.
-fn to_u8(v: f32) -> u8 {
-    (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
+    let size = (film.width, film.height);
+    write_png(path, size, PngColor::GreyAlpha, &data, provenance)
 }

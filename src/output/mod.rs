@@ -1,13 +1,18 @@
-//! Writing results: EXR and PNG images, CSV tables, always through a temporary file renamed
-//! into place, so a failed or interrupted write never leaves a partial output.
+//! Writing results: EXR and PNG images, PLY meshes, CSV tables, always through a temporary
+//! file renamed into place, so a failed or interrupted write never leaves a partial output.
+//! An [`OutputSet`] writes several files as one: every temporary first, then every rename.
 
 mod csv;
 mod exr;
 mod ply;
+mod png;
+mod provenance;
 
 pub use self::csv::{PointRow, read_points, write_points};
-pub use self::exr::{Provenance, write_exr, write_png_preview};
+pub use self::exr::{write_exr, write_png_preview};
 pub use self::ply::{write_ply, write_vertex_csv};
+pub use self::png::{PngColor, to_u8, write_png};
+pub use self::provenance::{Provenance, provenance, push};
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -65,6 +70,43 @@ impl Drop for PendingFile {
         if !self.committed {
             let _ = std::fs::remove_file(&self.tmp);
         }
+    }
+}
+
+/// Files written to temporaries, renamed into place together by [`OutputSet::commit`];
+/// dropping the set uncommitted removes every temporary.
+#[derive(Debug, Default)]
+pub struct OutputSet {
+    files: Vec<PendingFile>,
+}
+
+impl OutputSet {
+    /// An empty set.
+    pub fn new() -> Self {
+        OutputSet::default()
+    }
+
+    /// Adds a written file.
+    pub fn push(&mut self, file: PendingFile) {
+        self.files.push(file);
+    }
+
+    /// The destinations, in the order the files were added.
+    pub fn paths(&self) -> Vec<PathBuf> {
+        self.files.iter().map(|f| f.dest.clone()).collect()
+    }
+
+    /// Renames every temporary into place, unless `cancel` is set: then nothing is renamed,
+    /// every temporary is removed and the result is [`Error::Interrupted`].
+    pub fn commit(self, cancel: &std::sync::atomic::AtomicBool) -> Result<Vec<PathBuf>> {
+        if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+            return Err(Error::Interrupted);
+        }
+        let paths = self.paths();
+        for f in self.files {
+            f.commit()?;
+        }
+        Ok(paths)
     }
 }
 

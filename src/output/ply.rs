@@ -6,6 +6,7 @@ use std::path::Path;
 
 use glam::Vec3;
 
+use super::png::to_u8;
 use super::{PendingFile, Provenance, write_error};
 use crate::error::{Error, Result};
 use crate::scene::TriangleMesh;
@@ -92,11 +93,6 @@ pub fn write_vertex_csv(
         }
         Ok(())
     })
-}
-
-/// A value in [0, 1] to 8 bits, rounded.
-fn to_u8(v: f32) -> u8 {
-    (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
 }
 
 #[cfg(test)]

@@ -163,7 +163,7 @@ impl SampleCount {
         let r = (n as f64).sqrt().round() as u32;
         if r * r != n {
             return Err(format!(
-                "--samples {n}: {kind} sampling needs a grid; {n} is not a perfect square (give N1xN2, e.g. 4x4)"
+                "samples {n}: {kind} sampling needs a grid; {n} is not a perfect square (give N1xN2, e.g. 4x4)"
             ));
         }
         Ok(SampleCount::grid(r, r))

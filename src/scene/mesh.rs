@@ -4,10 +4,6 @@ use glam::{Vec2, Vec3};
 
 use crate::geom::Bounds;
 
-/// Fraction of the scene's coordinate magnitude used as the spawn-offset floor (see
-/// [`crate::geom::spawn_origin`]).
-const SPAWN_FLOOR_FRACTION: f32 = 1.0 / 1024.0;
-
 /// An indexed triangle mesh: positions (padded by one float so SIMD loads of the last vertex
 /// stay in bounds, as Embree requires of shared buffers), triangles, unit geometric normals,
 /// optional per-vertex shading normals, and bounds. Degenerate triangles never get in.
@@ -165,9 +161,9 @@ impl TriangleMesh {
         self.bounds
     }
 
-    /// Smallest coordinate magnitude used by the spawn-offset rule for this scene.
+    /// The scene's spawn-offset floor, [`crate::geom::spawn::offset_floor`] of its bounds.
     pub fn spawn_floor(&self) -> f32 {
-        self.bounds.magnitude() * SPAWN_FLOOR_FRACTION
+        crate::geom::spawn::offset_floor(self.bounds)
     }
 
     /// Bytes held by the mesh's buffers.

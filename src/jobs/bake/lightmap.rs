@@ -27,11 +27,15 @@ use glam::{Vec2, Vec3};
 use super::WorkList;
 use crate::error::{Error, Result};
 use crate::estimator::SurfacePoint;
-use crate::render::Film;
+use crate::film::Film;
+use crate::geom::spawn;
 use crate::scene::TriangleMesh;
 
 /// Largest lightmap edge accepted.
 pub const MAX_LIGHTMAP_SIZE: u32 = 16384;
+
+/// Most sub-texel points per axis.
+pub const MAX_SUPERSAMPLE: u32 = 16;
 
 /// Fraction of the way towards the centroid that points outside their triangle are moved.
 const INSET: f32 = 1.0 / 1024.0;
@@ -124,14 +128,16 @@ pub fn rasterise(
     size: u32,
     skip_degenerate: bool,
 ) -> Result<Coverage> {
-    let error = |message: String| Error::ObjLoad {
+    let error = |message: String| Error::Uv {
         path: path.to_owned(),
         message,
     };
     if size == 0 || size > MAX_LIGHTMAP_SIZE {
-        return Err(Error::InvalidConfig(format!(
-            "--lightmap {size}: must be between 1 and {MAX_LIGHTMAP_SIZE}"
-        )));
+        return Err(Error::invalid_field(
+            "size",
+            size,
+            format!("must be between 1 and {MAX_LIGHTMAP_SIZE}"),
+        ));
     }
     let uvs = mesh.uvs().ok_or_else(|| {
         error(
@@ -182,10 +188,11 @@ pub fn rasterise(
         }
     }
     if degenerate > 0 && !skip_degenerate {
-        return Err(error(format!(
-            "{degenerate} triangle(s) have degenerate texture coordinates (zero UV area), the first is triangle {} of the loaded mesh; fix the UVs or pass --skip-degenerate-uvs",
-            first_degenerate.unwrap_or(0)
-        )));
+        return Err(Error::DegenerateUvs {
+            path: path.to_owned(),
+            count: degenerate,
+            first: first_degenerate.unwrap_or(0),
+        });
     }
     let texels: Vec<u32> = (0..n as u32)
         .filter(|&i| best_tri[i as usize] != u32::MAX)
@@ -204,7 +211,7 @@ pub fn rasterise(
 /// The lightmap bake's work: one item per covered texel, with `supersample²` points at the
 /// centres of an N×N grid over the texel, point `k` of texel `i` keyed by `i·N² + k`.
 pub fn lightmap_work(mesh: &TriangleMesh, coverage: &Coverage, supersample: u32) -> WorkList {
-    let welded = super::vertex::vertex_normals(mesh).ng;
+    let welded = super::vertex::vertex_normals(mesh).leave_dir;
     let uvs = mesh.uvs().unwrap_or(&[]);
     let s = coverage.size as f32;
     let ss = supersample.max(1);
@@ -243,7 +250,7 @@ pub fn lightmap_work(mesh: &TriangleMesh, coverage: &Coverage, supersample: u32)
                     id: u64::from(texel) * k as u64 + u64::from(j * ss + i),
                     p,
                     n: mesh.shading_normal(t, b1, b2),
-                    ng: spawn_normal(face, corner_ng, b1, b2),
+                    leave_dir: leave_dir(face, corner_ng, b1, b2),
                 });
             }
         }
@@ -251,7 +258,7 @@ pub fn lightmap_work(mesh: &TriangleMesh, coverage: &Coverage, supersample: u32)
     work
 }
 
-/// Least cosine between the spawn direction and the face normal.
+/// Least cosine between the leave direction and the face normal.
 const MIN_SPAWN_COS: f32 = 0.25;
 
 /// The direction rays leave a point of a triangle along: its corners' welded geometric normals
@@ -259,14 +266,9 @@ const MIN_SPAWN_COS: f32 = 0.25;
 /// leans away from a face meeting it at a concave edge (towards it at a convex one), so that
 /// origins near an edge are in front of both faces; the face normal where the interpolation
 /// strays too far from it.
-fn spawn_normal(face: Vec3, corners: [Vec3; 3], b1: f32, b2: f32) -> Vec3 {
+fn leave_dir(face: Vec3, corners: [Vec3; 3], b1: f32, b2: f32) -> Vec3 {
     let n = (1.0 - b1 - b2) * corners[0] + b1 * corners[1] + b2 * corners[2];
-    let n = n.normalize_or_zero();
-    if n.dot(face) >= MIN_SPAWN_COS {
-        n
-    } else {
-        face
-    }
+    spawn::leave_dir(n.normalize_or_zero(), face, MIN_SPAWN_COS)
 }
 
 /// The lightmap film: each baked texel's value with coverage A = 1, then `padding` rounds of

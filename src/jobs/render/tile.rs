@@ -3,10 +3,11 @@
 
 use rayon::prelude::*;
 
-use super::{Camera, Film};
+use super::Camera;
 use crate::backend::{Hit, RayBackend};
 use crate::estimator::{Estimator, EstimatorConfig, SurfacePoint};
-use crate::geom::RayStream;
+use crate::film::Film;
+use crate::geom::{RayStream, spawn};
 use crate::sampling::HemisphereSampler;
 use crate::scene::TriangleMesh;
 
@@ -118,19 +119,16 @@ fn render_tile<B: RayBackend, S: HemisphereSampler>(
         let dir = camera_rays.as_slice().ray(k).dir;
         let [a, b, c] = mesh.triangle(hit.prim_id);
         let p = (1.0 - hit.b1 - hit.b2) * a + hit.b1 * b + hit.b2 * c;
-        let mut ng = mesh.face_normal(hit.prim_id);
-        if ng.dot(dir) > 0.0 {
-            ng = -ng;
-        }
+        let leave_dir = spawn::facing(mesh.face_normal(hit.prim_id), dir);
         let mut n = mesh.shading_normal(hit.prim_id, hit.b1, hit.b2);
-        if n.dot(ng) < 0.0 {
+        if n.dot(leave_dir) < 0.0 {
             n = -n;
         }
         points.push(SurfacePoint {
             id: u64::from(y) * u64::from(width) + u64::from(x),
             p,
             n,
-            ng,
+            leave_dir,
         });
     }
     values.resize(points.len(), 0.0);

@@ -6,10 +6,10 @@ use anyhow::Result;
 use clap::Args;
 
 use obscurance::backend::{BackendInfo, RayBackend};
+use obscurance::jobs::{BackendJob, with_backend_job};
 use obscurance::scene::Scene;
-use obscurance::with_backend;
 
-use crate::cli::BackendArgs;
+use super::BackendArgs;
 
 /// `info` options.
 #[derive(Debug, Args)]
@@ -41,19 +41,25 @@ struct SceneInfo {
     backend: BackendInfo,
 }
 
+/// Builds the backend and nothing else.
+struct Build;
+
+impl BackendJob for Build {
+    type Output = ();
+
+    fn run<B: RayBackend>(self, _: &B) -> obscurance::Result<()> {
+        Ok(())
+    }
+}
+
 /// Loads the scene, builds the backend and prints what `info` reports.
-pub fn run_info(args: &InfoArgs) -> Result<()> {
+pub fn run(args: &InfoArgs) -> Result<()> {
     let pool = args.backend.pool()?;
     let scene = Scene::load(&args.scene)?;
     let mesh = scene.mesh.clone();
-    let backend = pool.install(|| -> Result<_> {
-        with_backend!(
-            args.backend.kind(),
-            mesh.clone(),
-            &args.backend.config(),
-            |b| Ok(b.info())
-        )
-    })?;
+    let tracing = args.backend.tracing();
+    let ((), backend) =
+        pool.install(|| with_backend_job(tracing.kind, mesh.clone(), &tracing.config, Build))?;
     let b = mesh.bounds();
     let info = SceneInfo {
         scene: args.scene.display().to_string(),

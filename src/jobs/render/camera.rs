@@ -24,20 +24,21 @@ impl Camera {
         let forward = (spec.look_at - spec.eye).normalize_or_zero();
         if forward == Vec3::ZERO {
             return Err(Error::InvalidConfig(
-                "camera: --eye and --look-at must differ".into(),
+                "camera: eye and look_at must differ".into(),
             ));
         }
         let right = forward.cross(spec.up).normalize_or_zero();
         if right == Vec3::ZERO || !right.is_finite() {
             return Err(Error::InvalidConfig(
-                "camera: --up must not be parallel to the view direction".into(),
+                "camera: up must not be parallel to the view direction".into(),
             ));
         }
         if !(spec.fov > 0.0 && spec.fov < 180.0) {
-            return Err(Error::InvalidConfig(format!(
-                "--fov {}: must be in (0, 180) degrees",
-                spec.fov
-            )));
+            return Err(Error::invalid_field(
+                "fov",
+                spec.fov,
+                "must be in (0, 180) degrees",
+            ));
         }
         let up = right.cross(forward);
         let tan_half = (0.5 * spec.fov).to_radians().tan();

@@ -9,17 +9,11 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
+use crate::film::Film;
+use crate::hash::fnv1a64;
 use crate::output::write_atomically;
-use crate::render::Film;
 
 const MAGIC: &[u8] = b"obscurance-reference-v1\n";
-
-/// FNV-1a, 64 bits: a stable content hash (std's hashers are not stable across releases).
-pub fn fnv1a64(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-    })
-}
 
 /// The cache key: `key=value` lines, one per parameter.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]

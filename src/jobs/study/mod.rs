@@ -1,25 +1,34 @@
 //! The sampler study: for every sampler × sample count × run, the wall time of one image and
 //! its MSE against a high-sample reference, as in Méndez-Feliu & Sbert's comparison.
 //!
-//! [`run_sweep`] renders; [`report`] writes and reads the CSVs, which stay the source of truth:
-//! the summary, the chart and the report are computed from the rows read back from `runs.csv`.
+//! [`run_study`] is the whole job; [`run_sweep`] renders; [`report`] writes and reads the
+//! CSVs, which stay the source of truth: the summary, the chart and the report are computed
+//! from the rows read back from `runs.csv`.
 
 pub mod chart;
+mod job;
+pub mod maps;
 pub mod markdown;
 pub mod metrics;
 pub mod reference;
 pub mod report;
+
+pub use job::{
+    REFERENCE_SAMPLER, REFERENCE_SEED, StudyEvent, StudyPlan, StudyResult, reference_key, run_study,
+};
 
 use std::fmt;
 use std::str::FromStr;
 use std::time::Instant;
 
 use crate::backend::RayBackend;
+use crate::error::{Error, Result as LibResult};
 use crate::estimator::EstimatorConfig;
-use crate::render::{Camera, Film, render};
-use crate::sampling::{CpMode, SampleCount, SamplerConfig, SamplerKind};
+use crate::film::Film;
+use crate::jobs::render::{Camera, render};
+use crate::jobs::{SamplerJob, with_sampler_job};
+use crate::sampling::{CpMode, HemisphereSampler, SampleCount, SamplerConfig, SamplerKind};
 use crate::scene::TriangleMesh;
-use crate::with_sampler;
 
 use metrics::PixelStats;
 
@@ -161,7 +170,7 @@ pub fn run_sweep<B: RayBackend>(
     reference: &Film,
     config: &SweepConfig,
     mut progress: impl FnMut(&RunRow),
-) -> Result<Sweep, String> {
+) -> LibResult<Sweep> {
     let pixels = config.width as usize * config.height as usize;
     let mut sweep = Sweep {
         rows: Vec::new(),
@@ -172,20 +181,19 @@ pub fn run_sweep<B: RayBackend>(
         let seed = config.first_seed + u64::from(run);
         for (ci, &count) in config.series.iter().enumerate() {
             for (si, &sampler) in config.samplers.iter().enumerate() {
-                let sc = sampler.config(count, seed)?;
-                let start = Instant::now();
-                let film = with_sampler!(sc, |s| render(
-                    backend,
+                let sc = sampler.config(count, seed).map_err(Error::InvalidConfig)?;
+                let mut body = RenderBody {
                     mesh,
-                    &s,
-                    estimator,
                     camera,
-                    config.width,
-                    config.height
-                ));
+                    estimator,
+                    size: (config.width, config.height),
+                };
+                let start = Instant::now();
+                let film = with_sampler_job(backend, sc, &mut body)?;
                 let seconds = start.elapsed().as_secs_f64();
-                let mse = metrics::mse(&film, reference)
-                    .ok_or_else(|| "the camera sees no surface: nothing to compare".to_owned())?;
+                let mse = metrics::mse(&film, reference).ok_or_else(|| {
+                    Error::InvalidConfig("the camera sees no surface: nothing to compare".into())
+                })?;
                 if ci == config.map_count {
                     sweep.map_stats[si].add(&film, reference);
                     if run == 0 {
@@ -219,11 +227,44 @@ pub fn render_reference<B: RayBackend>(
     count: SampleCount,
     seed: u64,
     (width, height): (u32, u32),
-) -> Result<Film, String> {
-    let sc = sampler.config(count, seed)?;
-    Ok(with_sampler!(sc, |s| render(
-        backend, mesh, &s, estimator, camera, width, height
-    )))
+) -> LibResult<Film> {
+    let sc = sampler.config(count, seed).map_err(Error::InvalidConfig)?;
+    let mut body = RenderBody {
+        mesh,
+        camera,
+        estimator,
+        size: (width, height),
+    };
+    with_sampler_job(backend, sc, &mut body)
+}
+
+/// One image through `camera`, generic over the sampler.
+struct RenderBody<'a> {
+    mesh: &'a TriangleMesh,
+    camera: &'a Camera,
+    estimator: EstimatorConfig,
+    size: (u32, u32),
+}
+
+impl SamplerJob for RenderBody<'_> {
+    type Output = Film;
+
+    fn run<B: RayBackend, S: HemisphereSampler + Sync>(
+        &mut self,
+        backend: &B,
+        sampler: &S,
+    ) -> LibResult<Film> {
+        let (w, h) = self.size;
+        Ok(render(
+            backend,
+            self.mesh,
+            sampler,
+            self.estimator,
+            self.camera,
+            w,
+            h,
+        ))
+    }
 }
 
 #[cfg(test)]

@@ -1,7 +1,7 @@
 //! Error measures of the study: MSE against a reference, per-pixel statistics over runs, and
 //! the lag-1 spatial autocorrelation of an error map.
 
-use crate::render::Film;
+use crate::film::Film;
 
 /// Mean squared difference between `film` and `reference` over the reference's covered
 /// pixels (`None` if it covers none).

@@ -12,7 +12,7 @@
 //!   cancel (a two-sided sheet welded back to back) the vertex's own triangles are used.
 //! - The **hemisphere axis** is the OBJ's normal where the OBJ has them, else the geometric
 //!   normal.
-//! - **Rays leave** along the geometric normal (offset by [`crate::geom::spawn_origin`]): at a
+//! - **Rays leave** along the geometric normal (offset by [`spawn::spawn_origin`]): at a
 //!   concave corner it points into the corner, so the origin lies in front of every adjacent
 //!   face and no ray can pass through one of them; offsetting along one face's normal instead
 //!   would put the origin on the plane of the neighbouring faces. Where the OBJ's normal faces
@@ -23,6 +23,7 @@ use glam::Vec3;
 
 use super::WorkList;
 use crate::estimator::SurfacePoint;
+use crate::geom::spawn;
 use crate::scene::TriangleMesh;
 
 /// The normals of a per-vertex bake.
@@ -31,7 +32,7 @@ pub struct VertexNormals {
     /// The hemisphere axis of each vertex (zero for unused vertices).
     pub n: Vec<Vec3>,
     /// The direction rays leave each vertex along (zero for unused vertices).
-    pub ng: Vec<Vec3>,
+    pub leave_dir: Vec<Vec3>,
     /// Vertices that no triangle uses.
     pub unused: usize,
 }
@@ -89,14 +90,16 @@ pub fn vertex_normals(mesh: &TriangleMesh) -> VertexNormals {
             let len = g.length();
             if *ng != Vec3::ZERO && len > 0.0 && len.is_finite() {
                 *n = *g / len;
-                if n.dot(*ng) <= 0.0 {
-                    *ng = *n;
-                }
+                *ng = spawn::leave_dir(*ng, *n, spawn::ANY_FRONT);
             }
         }
     }
     let unused = ng.iter().filter(|&&g| g == Vec3::ZERO).count();
-    VertexNormals { n, ng, unused }
+    VertexNormals {
+        n,
+        leave_dir: ng,
+        unused,
+    }
 }
 
 /// The per-vertex bake's work: one item per used vertex, stored under the vertex index, its
@@ -106,7 +109,7 @@ pub fn vertex_work(mesh: &TriangleMesh, normals: &VertexNormals) -> WorkList {
         points_per_item: 1,
         ..WorkList::default()
     };
-    for (i, (&n, &ng)) in normals.n.iter().zip(&normals.ng).enumerate() {
+    for (i, (&n, &ng)) in normals.n.iter().zip(&normals.leave_dir).enumerate() {
         if ng == Vec3::ZERO {
             continue;
         }
@@ -115,7 +118,7 @@ pub fn vertex_work(mesh: &TriangleMesh, normals: &VertexNormals) -> WorkList {
             id: i as u64,
             p: mesh.vertex(i as u32),
             n,
-            ng,
+            leave_dir: ng,
         });
     }
     work
@@ -149,8 +152,8 @@ mod tests {
         let mesh = TriangleMesh::new(p, vec![[0, 1, 2], [3, 4, 5]], None);
         let normals = vertex_normals(&mesh);
         let expected = Vec3::new(0.5, 0.0, 2.0).normalize();
-        assert!((normals.ng[0] - expected).length() < 1e-6);
-        assert_eq!(normals.ng[0], normals.ng[3]);
+        assert!((normals.leave_dir[0] - expected).length() < 1e-6);
+        assert_eq!(normals.leave_dir[0], normals.leave_dir[3]);
         assert_eq!(normals.n[1], Vec3::Z);
         assert_eq!(normals.unused, 0);
     }
@@ -168,7 +171,7 @@ mod tests {
         let normals = vertex_normals(&mesh);
         assert_eq!(normals.n[0], Vec3::Z);
         assert_eq!(normals.n[1], Vec3::new(0.0, 0.6, 0.8));
-        assert_eq!(normals.ng[1], Vec3::Z);
+        assert_eq!(normals.leave_dir[1], Vec3::Z);
         assert_eq!(normals.unused, 1);
         let work = vertex_work(&mesh, &normals);
         assert_eq!(work.indices, vec![0, 1, 2]);

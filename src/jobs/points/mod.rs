@@ -1,5 +1,9 @@
-//! The `points` driver: obscurance at given positions and normals, traced in spatial (Morton)
+//! The `points` job: obscurance at given positions and normals, traced in spatial (Morton)
 //! order in parallel chunks and returned in input order.
+
+mod job;
+
+pub use job::{PointsPlan, PointsResult, points_of_rows, run_points};
 
 use glam::Vec2;
 use rayon::prelude::*;
@@ -54,7 +58,7 @@ pub fn surface_points(mesh: &TriangleMesh, n: usize, seed: u64) -> Vec<SurfacePo
                 id: i as u64,
                 p: a + uv.x * (b - a) + uv.y * (c - a),
                 n: ng,
-                ng,
+                leave_dir: ng,
             }
         })
         .collect()
@@ -195,8 +199,7 @@ const MORTON_BITS: u32 = 10;
 /// The indices of `points` sorted by the Morton code of their positions, quantised to
 /// 2^[`MORTON_BITS`] cells per axis of `bounds` (positions outside are clamped); ties keep
 /// input order. A stable radix sort of 30-bit codes (three passes of 10 bits) over codes packed
-/// with their indices. In a 1-thread profile of the `points` path on the box, the comparison
-/// sort of 63-bit codes it replaced took 2.5% of the samples, this sort 0.4%.
+/// with their indices.
 pub fn morton_order(points: &[SurfacePoint], bounds: Bounds) -> Vec<u32> {
     let extent = (bounds.max - bounds.min).max(glam::Vec3::splat(f32::MIN_POSITIVE));
     let scale = ((1u32 << MORTON_BITS) - 1) as f32;
@@ -343,7 +346,7 @@ mod tests {
                     // Coarse positions, so that many points share a cell.
                     p: Vec3::new((u.x * 9.0).floor() / 8.0, (u.y * 5.0).floor() / 4.0, 0.5),
                     n: Vec3::Z,
-                    ng: Vec3::Z,
+                    leave_dir: Vec3::Z,
                 }
             })
             .collect();
@@ -368,7 +371,7 @@ mod tests {
             id,
             p: Vec3::new(x, y, z),
             n: Vec3::Z,
-            ng: Vec3::Z,
+            leave_dir: Vec3::Z,
         };
         let points = [
             corner(1.0, 1.0, 1.0, 0),

@@ -8,8 +8,8 @@ use plotters::prelude::*;
 
 use super::report::SummaryRow;
 use crate::error::{Error, Result};
-use crate::output::write_atomically;
-use crate::render::Film;
+use crate::film::Film;
+use crate::output::{PngColor, write_atomically, write_png};
 
 /// Chart size in pixels (and SVG units).
 const CHART_SIZE: (u32, u32) = (900, 640);
@@ -25,7 +25,7 @@ const PALETTE: [RGBColor; 6] = [
 ];
 
 fn chart_error(path: &Path) -> impl Fn(String) -> Error + '_ {
-    move |message| Error::Exr {
+    move |message| Error::Chart {
         path: path.to_owned(),
         message,
     }
@@ -138,18 +138,7 @@ pub fn mse_vs_time(svg: &Path, png: &Path, title: &str, summary: &[SummaryRow]) 
 
 /// Writes an 8-bit RGB PNG.
 pub fn write_png_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<()> {
-    write_atomically(path, |w| {
-        let png_error = |e: png::EncodingError| Error::Exr {
-            path: path.to_owned(),
-            message: e.to_string(),
-        };
-        let mut encoder = png::Encoder::new(w, width, height);
-        encoder.set_color(png::ColorType::Rgb);
-        encoder.set_depth(png::BitDepth::Eight);
-        let mut writer = encoder.write_header().map_err(png_error)?;
-        writer.write_image_data(rgb).map_err(png_error)?;
-        writer.finish().map_err(png_error)
-    })
+    write_png(path, (width, height), PngColor::Rgb, rgb, &Vec::new())?.commit()
 }
 
 /// Viridis at `t ∈ [0, 1]`, interpolated between nine of its stops.

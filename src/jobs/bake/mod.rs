@@ -1,20 +1,30 @@
-//! Production bakes: obscurance per vertex ([`vertex`]) and per lightmap texel ([`lightmap`]),
+//! The bake jobs: obscurance per vertex ([`vertex`]) and per lightmap texel ([`lightmap`]),
 //! traced in parallel chunks with progress and cancellation, split into deterministic shards
-//! ([`shard`]) that merge into exactly the bytes of a single run.
+//! ([`shard`]) that [`merge`] joins into exactly the bytes of a single run. [`run_bake`] and
+//! [`run_merge`] are the whole pipelines.
 //!
 //! Every bake is a list of work items (a vertex or a texel), each a surface point whose random
 //! numbers are keyed by its stable index (the vertex index, or the texel index `y·size + x`),
 //! so the values do not depend on the thread count, the chunking or the sharding.
 
+mod job;
 pub mod lightmap;
+mod merge;
 pub mod shard;
 pub mod vertex;
+mod write;
+
+pub use job::{
+    BakePlan, BakeResult, BakeTarget, BakeWarning, PreparedBake, prepare_bake, run_bake,
+};
+pub use merge::{MergePlan, MergeResult, run_merge};
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 
 use crate::backend::RayBackend;
+use crate::error::{Error, Result};
 use crate::estimator::{Estimator, EstimatorConfig, SurfacePoint};
 use crate::sampling::HemisphereSampler;
 use crate::scene::TriangleMesh;
@@ -61,11 +71,6 @@ impl WorkList {
     }
 }
 
-/// The bake was stopped by its cancellation flag (Ctrl-C) before it finished.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("interrupted: the bake was stopped before it finished; nothing was written")]
-pub struct Interrupted;
-
 /// The part `[start, end)` of `len` work items that shard `k` of `n` bakes: contiguous,
 /// balanced (sizes differ by at most one) and a pure function of `(k, n, len)`.
 pub fn shard_range(k: u32, n: u32, len: usize) -> std::ops::Range<usize> {
@@ -76,16 +81,17 @@ pub fn shard_range(k: u32, n: u32, len: usize) -> std::ops::Range<usize> {
 
 /// The value of each work item, in order: the mean obscurance of its points. `progress` is
 /// called with the number of items finished by each chunk, from worker threads; when `cancel`
-/// becomes true the remaining chunks are skipped and the bake returns [`Interrupted`].
+/// becomes true the remaining chunks are skipped and the bake returns
+/// [`Error::Interrupted`].
 pub fn bake_items<B: RayBackend, S: HemisphereSampler + Sync>(
     backend: &B,
     mesh: &TriangleMesh,
     sampler: &S,
     config: EstimatorConfig,
     work: &WorkList,
-    progress: &(dyn Fn(usize) + Sync),
+    progress: crate::jobs::Progress<'_>,
     cancel: &AtomicBool,
-) -> Result<Vec<f32>, Interrupted> {
+) -> Result<Vec<f32>> {
     let k = work.points_per_item.max(1);
     debug_assert_eq!(work.points.len(), work.len() * k);
     let mut out = vec![0.0; work.len()];
@@ -112,53 +118,13 @@ pub fn bake_items<B: RayBackend, S: HemisphereSampler + Sync>(
                     let sum: f64 = v.iter().map(|&v| f64::from(v)).sum();
                     *o = (sum / k as f64) as f32;
                 }
-                progress(out.len());
+                progress(out.len() as u64);
             },
         );
     if cancel.load(Ordering::Relaxed) {
-        return Err(Interrupted);
+        return Err(Error::Interrupted);
     }
     Ok(out)
-}
-
-/// A 64-bit FNV-1a hash of a byte stream: the mesh fingerprint that shards carry, so that
-/// merge refuses parts baked from another mesh.
-#[derive(Clone, Copy, Debug)]
-pub struct Fnv64(u64);
-
-impl Default for Fnv64 {
-    fn default() -> Self {
-        Fnv64(0xcbf2_9ce4_8422_2325)
-    }
-}
-
-impl Fnv64 {
-    /// Adds `bytes` to the hash.
-    pub fn update(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-
-    /// The hash so far.
-    pub fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
-/// The FNV-1a hash of a file's bytes, read in 1 MiB blocks.
-pub fn hash_file(path: &std::path::Path) -> crate::Result<u64> {
-    use std::io::Read;
-    let mut file = std::fs::File::open(path).map_err(|e| crate::Error::io(path, e))?;
-    let mut hash = Fnv64::default();
-    let mut buf = vec![0u8; 1 << 20];
-    loop {
-        let n = file.read(&mut buf).map_err(|e| crate::Error::io(path, e))?;
-        if n == 0 {
-            return Ok(hash.finish());
-        }
-        hash.update(&buf[..n]);
-    }
 }
 
 #[cfg(test)]
@@ -187,7 +153,7 @@ mod tests {
             id,
             p: glam::Vec3::ZERO,
             n: glam::Vec3::Z,
-            ng: glam::Vec3::Z,
+            leave_dir: glam::Vec3::Z,
         };
         let work = WorkList {
             indices: vec![3, 5, 8],
@@ -197,12 +163,5 @@ mod tests {
         let part = work.into_part(1..2);
         assert_eq!(part.indices, vec![5]);
         assert_eq!(part.points, vec![point(2), point(3)]);
-    }
-
-    #[test]
-    fn fnv_matches_the_reference_values() {
-        let mut h = Fnv64::default();
-        h.update(b"a");
-        assert_eq!(h.finish(), 0xaf63_dc4c_8601_ec8c);
     }
 }

@@ -20,8 +20,8 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use super::Fnv64;
 use crate::error::{Error, Result};
+use crate::hash::Fnv64;
 use crate::output::{PendingFile, write_error};
 
 /// The first line of every shard file.
@@ -85,8 +85,10 @@ impl Shard {
     /// Reads and checks a shard file.
     pub fn read(path: &Path) -> Result<Shard> {
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-        Shard::from_bytes(&bytes)
-            .map_err(|m| Error::InvalidConfig(format!("{}: {m}", path.display())))
+        Shard::from_bytes(&bytes).map_err(|message| Error::Shard {
+            path: path.to_owned(),
+            message,
+        })
     }
 
     fn from_bytes(bytes: &[u8]) -> std::result::Result<Shard, String> {
@@ -148,6 +150,13 @@ impl Shard {
             .find(|(k, _)| k == key)
             .map(|(_, v)| v.as_str())
     }
+}
+
+/// The file shard `k` of `n` of a bake into `out` writes: `OUT.shard-K-of-N`.
+pub fn shard_path(out: &Path, k: u32, n: u32) -> PathBuf {
+    let mut name = out.as_os_str().to_owned();
+    name.push(format!(".shard-{k}-of-{n}"));
+    PathBuf::from(name)
 }
 
 /// Merges shards read from the given files into one bake's parameters, indices and values,

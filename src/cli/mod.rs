@@ -1,0 +1,254 @@
+//! The command line: clap types, their conversion to library plans, progress on stderr, and
+//! one file per command. Each command builds a plan and calls one library job.
+
+mod bake;
+mod info;
+mod merge;
+mod points;
+mod render;
+mod study;
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use glam::Vec3;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
+
+use obscurance::Error;
+use obscurance::backend::{BackendConfig, BackendKind};
+use obscurance::estimator::{EstimatorConfig, QueryMode, Rho};
+use obscurance::jobs::{Sampling, Tracing};
+use obscurance::sampling::{CpMode, SampleCount, SamplerConfig, SamplerKind};
+use obscurance::scene::Scene;
+
+/// Largest image edge accepted.
+const MAX_IMAGE_EDGE: u32 = 32768;
+
+/// Obscurances (generalised ambient occlusion) on Embree 4 or pure Rust.
+#[derive(Debug, Parser)]
+#[command(name = "obscurance", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render an obscurance image: an EXR (channels Y, A) and a PNG preview.
+    Render(render::RenderArgs),
+    /// Obscurance at the positions and normals of a CSV file.
+    Points(points::PointsArgs),
+    /// Describe a scene and the backend built over it.
+    Info(info::InfoArgs),
+    /// Compare samplers: MSE against time over runs, error and variance maps, a report.
+    Study(study::StudyArgs),
+    /// Bake obscurance per vertex (PLY, CSV) or into a lightmap (EXR, PNG), whole or as a shard.
+    Bake(bake::BakeArgs),
+    /// Merge the shards of a bake into exactly the output a single run writes.
+    Merge(merge::MergeArgs),
+}
+
+/// Runs the parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Render(args) => render::run(&args),
+        Command::Points(args) => points::run(&args),
+        Command::Info(args) => info::run(&args),
+        Command::Study(args) => study::run(&args),
+        Command::Bake(args) => bake::run(&args),
+        Command::Merge(args) => merge::run(&args),
+    }
+}
+
+/// Options every estimating command shares.
+#[derive(Debug, Args)]
+pub struct SamplingArgs {
+    /// Hemisphere sampler: random, halton, systematic or stratified.
+    #[arg(long, default_value = "halton")]
+    pub sampler: SamplerKind,
+    /// Samples per point: N or N1xN2 (systematic and stratified need a grid).
+    #[arg(long, default_value = "4x4")]
+    pub samples: SampleCount,
+    /// ρ(d): step (ambient occlusion), linear, sqrt or exp[:K].
+    #[arg(long, default_value = "sqrt")]
+    pub rho: Rho,
+    /// Distance beyond which hits count as misses [default: the sidecar's, else 1/4 of the
+    /// bounding-box diagonal].
+    #[arg(long, allow_negative_numbers = true)]
+    pub dmax: Option<f32>,
+    /// Seed of every random number.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Halton's Cranley–Patterson offset: one per point, or one for all.
+    #[arg(long, value_enum, default_value_t = CpArg::Point)]
+    pub cp: CpArg,
+    /// How rays reach the backend: one at a time (single), one point's samples as packets
+    /// (packet), or whole tiles/chunks in the sampler's layout (stream).
+    #[arg(long, default_value = "stream")]
+    pub queries: QueryMode,
+}
+
+/// Backend selection.
+#[derive(Debug, Args)]
+pub struct BackendArgs {
+    /// Ray-casting backend [default: embree where compiled in, else obvhs].
+    #[arg(long, value_enum)]
+    pub backend: Option<BackendArg>,
+    /// Worker threads [default: all cores].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Embree: robust (watertight) traversal, RTC_SCENE_FLAG_ROBUST — no ray slips through
+    /// shared edges; costs 25–35% of the trace rate.
+    #[arg(long)]
+    pub robust: bool,
+}
+
+/// `--backend` values.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum BackendArg {
+    /// Intel Embree 4 (cargo feature `embree`).
+    Embree,
+    /// Pure-Rust obvhs BVH (cargo feature `obvhs`).
+    Obvhs,
+}
+
+/// `--cp` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum CpArg {
+    /// One offset per pixel or point.
+    Point,
+    /// One offset for the whole image or point set.
+    Global,
+}
+
+/// Parses `x,y,z` into a vector of three finite numbers.
+fn parse_vec3(s: &str) -> std::result::Result<Vec3, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f32>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| format!("`{s}` is not x,y,z"))?;
+    match v[..] {
+        [x, y, z] if x.is_finite() && y.is_finite() && z.is_finite() => Ok(Vec3::new(x, y, z)),
+        _ => Err(format!("`{s}` is not three finite numbers x,y,z")),
+    }
+}
+
+/// A library error with the flag that set the field named in it: an
+/// [`Error::InvalidField`] for one of `flags`' fields reads `FLAG VALUE: REASON`.
+fn flag_error(e: Error, flags: &[(&str, &str)]) -> anyhow::Error {
+    if let Error::InvalidField {
+        field,
+        value,
+        reason,
+    } = &e
+        && let Some((_, flag)) = flags.iter().find(|(f, _)| f == field)
+    {
+        return anyhow!("{flag} {value}: {reason}");
+    }
+    e.into()
+}
+
+/// A library message `FIELD VALUE: REASON` with the field replaced by `flag`.
+fn flag_message(flag: &str, message: &str) -> anyhow::Error {
+    match message.split_once(' ') {
+        Some((_, rest)) => anyhow!("{flag} {rest}"),
+        None => anyhow!("{flag}: {message}"),
+    }
+}
+
+impl BackendArgs {
+    /// The backend the flags choose.
+    fn tracing(&self) -> Tracing {
+        let kind = match self.backend {
+            Some(BackendArg::Embree) => BackendKind::Embree,
+            Some(BackendArg::Obvhs) => BackendKind::Obvhs,
+            None => BackendKind::DEFAULT,
+        };
+        let config = BackendConfig {
+            threads: self.threads,
+            robust: self.robust,
+        };
+        Tracing { kind, config }
+    }
+
+    /// A thread pool of `--threads` workers, each prepared for tracing.
+    fn pool(&self) -> Result<rayon::ThreadPool> {
+        if self.threads == Some(0) {
+            bail!("--threads 0: must be at least 1");
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(self.threads.unwrap_or(0))
+            .start_handler(|_| obscurance::backend::prepare_worker_thread())
+            .build()
+            .context("cannot start worker threads")
+    }
+}
+
+impl SamplingArgs {
+    /// The sampler the flags choose.
+    fn sampler(&self) -> Result<SamplerConfig> {
+        let count = self
+            .samples
+            .for_sampler(self.sampler)
+            .map_err(|m| flag_message("--samples", &m))?;
+        Ok(SamplerConfig {
+            kind: self.sampler,
+            count,
+            seed: self.seed,
+            cp: match self.cp {
+                CpArg::Point => CpMode::Point,
+                CpArg::Global => CpMode::Global,
+            },
+        })
+    }
+
+    /// The sampler and estimator for `scene` (whose sidecar or size gives the default dmax).
+    fn sampling(&self, sampler: SamplerConfig, scene: &Scene) -> Result<Sampling> {
+        let estimator = estimator(self.rho, self.dmax, scene)?.with_queries(self.queries);
+        Ok(Sampling { sampler, estimator })
+    }
+}
+
+/// The estimator for `--rho` and `--dmax` (default: the scene's).
+fn estimator(rho: Rho, dmax: Option<f32>, scene: &Scene) -> Result<EstimatorConfig> {
+    let dmax = dmax.unwrap_or_else(|| scene.default_max_distance());
+    EstimatorConfig::new(rho, dmax).map_err(|e| flag_error(e, &[("max_distance", "--dmax")]))
+}
+
+/// Checks an image edge given by `--{flag}`.
+fn check_size(flag: &str, v: u32) -> Result<u32> {
+    if v == 0 || v > MAX_IMAGE_EDGE {
+        bail!("--{flag} {v}: must be between 1 and {MAX_IMAGE_EDGE}");
+    }
+    Ok(v)
+}
+
+/// A progress bar over `len` items of `unit` on stderr (hidden when `quiet`), showing the
+/// trace rate from `rays_per_item`.
+fn progress_bar(len: u64, unit: &str, rays_per_item: f64, quiet: bool) -> ProgressBar {
+    let target = if quiet {
+        ProgressDrawTarget::hidden()
+    } else {
+        ProgressDrawTarget::stderr()
+    };
+    let bar = ProgressBar::with_draw_target(Some(len), target);
+    let template =
+        format!("{{wide_bar}} {{human_pos}}/{{human_len}} {unit}, {{rays}}, ETA {{eta}}");
+    if let Ok(style) = ProgressStyle::with_template(&template) {
+        bar.set_style(style.with_key(
+            "rays",
+            move |s: &ProgressState, w: &mut dyn std::fmt::Write| {
+                let _ = write!(w, "{:.1} Mrays/s", s.per_sec() * rays_per_item / 1e6);
+            },
+        ));
+    }
+    bar
+}
+
+/// `A` or `A and B and …`: the files a command wrote.
+fn joined(paths: &[std::path::PathBuf]) -> String {
+    let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+    names.join(" and ")
+}

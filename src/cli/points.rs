@@ -1,0 +1,65 @@
+//! `obscurance points`: obscurance at the rows of a CSV file.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+
+use obscurance::jobs::points::{PointsPlan, run_points};
+use obscurance::scene::Scene;
+
+use super::{BackendArgs, SamplingArgs};
+
+/// `points` options.
+#[derive(Debug, Args)]
+pub struct PointsArgs {
+    /// The scene (an OBJ).
+    pub scene: PathBuf,
+    /// Input CSV with rows x,y,z,nx,ny,nz.
+    #[arg(long)]
+    pub input: PathBuf,
+    /// Output CSV with columns x,y,z,nx,ny,nz,obscurance.
+    #[arg(long, visible_alias = "output")]
+    pub out: PathBuf,
+    /// No summary line.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Sampling options.
+    #[command(flatten)]
+    pub sampling: SamplingArgs,
+    /// Backend options.
+    #[command(flatten)]
+    pub backend: BackendArgs,
+}
+
+/// Runs `obscurance points`.
+pub fn run(args: &PointsArgs) -> Result<()> {
+    let sampler = args.sampling.sampler()?;
+    let pool = args.backend.pool()?;
+    let scene = Scene::load(&args.scene)?;
+    let sampling = args.sampling.sampling(sampler, &scene)?;
+    let plan = PointsPlan {
+        scene: &scene,
+        input: args.input.clone(),
+        out: args.out.clone(),
+        sampling,
+        tracing: args.backend.tracing(),
+    };
+    let r = pool.install(|| run_points(&plan))?;
+    if args.quiet {
+        return Ok(());
+    }
+    let prov: Vec<String> = r
+        .provenance
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect();
+    eprintln!(
+        "wrote {} ({} points; {}); trace {:.3} s",
+        args.out.display(),
+        r.values.len(),
+        prov.join(" "),
+        r.trace_secs
+    );
+    Ok(())
+}

@@ -1,0 +1,113 @@
+//! `obscurance render`: an obscurance image through the scene's camera.
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::Args;
+use glam::Vec3;
+
+use obscurance::jobs::render::{RenderPlan, run_render};
+use obscurance::scene::{CameraSpec, Scene};
+
+use super::{BackendArgs, SamplingArgs, check_size, flag_error, joined, parse_vec3};
+
+/// Default image size without a sidecar or flags.
+const DEFAULT_SIZE: (u32, u32) = (640, 480);
+
+/// `render` options.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// The scene (an OBJ; SCENE.toml beside it supplies defaults).
+    pub scene: PathBuf,
+    /// Output EXR; the preview goes to the same name with .png.
+    #[arg(long, visible_alias = "output")]
+    pub out: PathBuf,
+    /// Do not write the PNG preview.
+    #[arg(long)]
+    pub no_preview: bool,
+    /// Image width in pixels [default: the sidecar's, else 640].
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height in pixels [default: the sidecar's, else 480].
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Camera position x,y,z.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub eye: Option<Vec3>,
+    /// Point the camera looks at, x,y,z.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub look_at: Option<Vec3>,
+    /// Camera up direction x,y,z.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub up: Option<Vec3>,
+    /// Vertical field of view in degrees.
+    #[arg(long)]
+    pub fov: Option<f32>,
+    /// No summary line.
+    #[arg(long, short)]
+    pub quiet: bool,
+    /// Sampling options.
+    #[command(flatten)]
+    pub sampling: SamplingArgs,
+    /// Backend options.
+    #[command(flatten)]
+    pub backend: BackendArgs,
+}
+
+/// Runs `obscurance render`.
+pub fn run(args: &RenderArgs) -> Result<()> {
+    if args.out.extension().and_then(|e| e.to_str()) != Some("exr") {
+        bail!(
+            "--out {}: the output must be a .exr file",
+            args.out.display()
+        );
+    }
+    let sampler = args.sampling.sampler()?;
+    let pool = args.backend.pool()?;
+    let scene = Scene::load(&args.scene)?;
+    let sampling = args.sampling.sampling(sampler, &scene)?;
+    let size = scene
+        .defaults
+        .image
+        .map_or(DEFAULT_SIZE, |s| (s.width, s.height));
+    let width = check_size("width", args.width.unwrap_or(size.0))?;
+    let height = check_size("height", args.height.unwrap_or(size.1))?;
+    let default = scene.default_camera();
+    let camera = CameraSpec {
+        eye: args.eye.unwrap_or(default.eye),
+        look_at: args.look_at.unwrap_or(default.look_at),
+        up: args.up.unwrap_or(default.up),
+        fov: args.fov.unwrap_or(default.fov),
+    };
+    let plan = RenderPlan {
+        scene: &scene,
+        camera,
+        width,
+        height,
+        sampling,
+        tracing: args.backend.tracing(),
+        out: Some(args.out.clone()),
+        preview: !args.no_preview,
+    };
+    let r = pool
+        .install(|| run_render(&plan))
+        .map_err(|e| flag_error(e, &[("fov", "--fov")]))?;
+    if args.quiet {
+        return Ok(());
+    }
+    let (sampler, estimator) = (&sampling.sampler, &sampling.estimator);
+    eprintln!(
+        "wrote {}: {width}x{height}, {} {} (seed {}), rho {}, dmax {}, {}; build {:.3} s, trace {:.3} s, {:.1} Mrays/s",
+        joined(&r.written),
+        sampler.kind,
+        sampler.count,
+        sampler.seed,
+        estimator.rho,
+        estimator.max_distance,
+        r.backend.name,
+        r.backend.build_secs,
+        r.trace_secs,
+        r.rays / r.trace_secs.max(1e-9) / 1e6,
+    );
+    Ok(())
+}

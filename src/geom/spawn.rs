@@ -1,0 +1,90 @@
+//! Where rays leave a surface: the one rule every job and backend shares, so that they agree
+//! by construction.
+//!
+//! - **The offset**: an origin is the surface point moved along its leave direction by
+//!   [`SPAWN_OFFSET_REL`] times the magnitude of its coordinates ([`spawn_origin`]).
+//! - **The floor**: that magnitude is at least [`offset_floor`] of the scene, so points near
+//!   the coordinate origin are still offset past the rounding error of the triangles there.
+//! - **The side**: which way the leave direction points. [`facing`] turns a face normal to
+//!   the side a ray came from (render, points); [`leave_dir`] keeps a preferred direction
+//!   where it lies on the front of a fallback one (vertex and lightmap bakes).
+
+use glam::Vec3;
+
+use super::Bounds;
+
+/// Fraction of the scene's coordinate magnitude used as the offset floor.
+pub const SPAWN_FLOOR_REL: f32 = 1.0 / 1024.0;
+
+/// The least cosine that counts as "in front" for [`leave_dir`] when any positive cosine
+/// should: the smallest positive `f32`, so `cos >= ANY_FRONT` is exactly `cos > 0`.
+pub const ANY_FRONT: f32 = f32::from_bits(1);
+
+/// The offset floor of a scene with `bounds`: the smallest coordinate magnitude
+/// [`spawn_origin`] scales the offset by.
+pub fn offset_floor(bounds: Bounds) -> f32 {
+    bounds.magnitude() * SPAWN_FLOOR_REL
+}
+
+/// Relative size of the spawn offset: 2^-16 ≈ 1.5e-5 of the coordinate magnitude, about 128 f32
+/// ulps, well above the rounding error of a point on a triangle and of Embree's and obvhs's
+/// intersection tests, and far below any feature a scene models (at unit scale a wall 1e-3 away
+/// is 65 offsets away).
+pub const SPAWN_OFFSET_REL: f32 = 1.0 / 65536.0;
+
+/// The one ray-offset rule, shared by every backend and driver: the origin of a ray leaving the
+/// surface point `p` with unit normal `n` (the side the ray leaves on) is `p` moved along `n` by
+/// [`SPAWN_OFFSET_REL`] times the magnitude of `p`'s coordinates. `scene_floor` is the smallest
+/// magnitude to use ([`offset_floor`]), so that points near
+/// the origin are still offset by more than the rounding error of the triangles around them.
+/// Because the offset is relative, scaling a scene by any power of two moves every origin by
+/// exactly the same fraction.
+pub fn spawn_origin(p: Vec3, n: Vec3, scene_floor: f32) -> Vec3 {
+    let magnitude = p.abs().max_element().max(scene_floor);
+    p + n * (SPAWN_OFFSET_REL * magnitude)
+}
+
+/// `face_normal` turned to the side that `incoming` (a ray's direction) arrives from: the side
+/// rays leave a surface seen along `incoming`.
+pub fn facing(face_normal: Vec3, incoming: Vec3) -> Vec3 {
+    if face_normal.dot(incoming) > 0.0 {
+        -face_normal
+    } else {
+        face_normal
+    }
+}
+
+/// The direction rays leave along: `preferred` where its cosine with `fallback` is at least
+/// `min_cos`, else `fallback`.
+pub fn leave_dir(preferred: Vec3, fallback: Vec3, min_cos: f32) -> Vec3 {
+    if preferred.dot(fallback) >= min_cos {
+        preferred
+    } else {
+        fallback
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spawn_offset_scales_with_coordinates() {
+        let n = Vec3::Z;
+        let near = spawn_origin(Vec3::new(1.0, 0.0, 0.0), n, 0.0);
+        let far = spawn_origin(Vec3::new(1024.0, 0.0, 0.0), n, 0.0);
+        assert_eq!(far.z, near.z * 1024.0);
+        let floored = spawn_origin(Vec3::ZERO, n, 2.0);
+        assert_eq!(floored.z, 2.0 * SPAWN_OFFSET_REL);
+    }
+
+    #[test]
+    fn sides() {
+        assert_eq!(facing(Vec3::Z, -Vec3::Z), Vec3::Z);
+        assert_eq!(facing(Vec3::Z, Vec3::new(0.0, 0.6, 0.8)), -Vec3::Z);
+        assert_eq!(leave_dir(Vec3::X, Vec3::Z, ANY_FRONT), Vec3::Z);
+        let lean = Vec3::new(0.6, 0.0, 0.8);
+        assert_eq!(leave_dir(lean, Vec3::Z, ANY_FRONT), lean);
+        assert_eq!(leave_dir(lean, Vec3::Z, 0.9), Vec3::Z);
+    }
+}

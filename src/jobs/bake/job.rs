@@ -1,0 +1,384 @@
+//! The bake pipeline: the work list (rasterised texels or used vertices), the part a shard
+//! bakes, the values, the provenance and the output set.
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use super::lightmap::{MAX_SUPERSAMPLE, lightmap_work, rasterise};
+use super::shard::{Shard, shard_path};
+use super::vertex::{VertexNormals, scatter, vertex_normals, vertex_work};
+use super::write::{check_extension, write_lightmap, write_vertex};
+use super::{WorkList, bake_items, shard_range};
+use crate::backend::{BackendInfo, RayBackend};
+use crate::error::{Error, Result};
+use crate::hash::hash_file;
+use crate::jobs::dispatch::{Sampled, with_backend_job};
+use crate::jobs::{Progress, SamplerJob, Sampling, Tracing};
+use crate::output::{self, OutputSet, Provenance};
+use crate::sampling::HemisphereSampler;
+use crate::scene::{Scene, TriangleMesh};
+
+/// What a bake produces.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BakeTarget {
+    /// One value per vertex: a binary PLY and, optionally, a CSV.
+    Vertex {
+        /// The PLY to write.
+        ply: PathBuf,
+        /// The CSV to write (not for a shard).
+        csv: Option<PathBuf>,
+    },
+    /// A `size × size` lightmap over the mesh's texture coordinates: an EXR (Y, A) and,
+    /// optionally, a PNG preview beside it.
+    Lightmap {
+        /// The EXR to write.
+        out: PathBuf,
+        /// Texels per edge.
+        size: u32,
+        /// Texels of padding dilated into the gutter around the UV charts.
+        padding: u32,
+        /// Points per texel edge (N×N points averaged per texel).
+        supersample: u32,
+        /// Skip triangles whose texture coordinates have zero area (an error otherwise).
+        skip_degenerate_uvs: bool,
+        /// Write the PNG preview.
+        preview: bool,
+    },
+}
+
+/// A bake: the mesh, the target, and whether it is one shard of several.
+#[derive(Clone, Debug)]
+pub struct BakePlan<'a> {
+    /// The mesh, loaded with its sidecar.
+    pub scene: &'a Scene,
+    /// What to write.
+    pub target: BakeTarget,
+    /// `Some((k, n))`: bake only part `k` of `n` into `OUT.shard-K-of-N`.
+    pub shard: Option<(u32, u32)>,
+    /// Sampler and estimator.
+    pub sampling: Sampling,
+    /// Backend.
+    pub tracing: Tracing,
+}
+
+/// Something about the mesh a bake works around rather than fails on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BakeWarning {
+    /// Texels inside more than one UV triangle; each takes the lowest-numbered one.
+    OverlappingTexels(usize),
+    /// Triangles reaching outside the unit UV square; their parts outside are not baked.
+    OutsideTriangles(usize),
+    /// Triangles with zero UV area, skipped as the plan asked.
+    SkippedDegenerateUvs(usize),
+    /// Vertices used by no triangle; they are not baked (value 0).
+    UnusedVertices(usize),
+}
+
+impl fmt::Display for BakeWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            BakeWarning::OverlappingTexels(n) => write!(
+                f,
+                "{n} texels lie inside more than one UV triangle (overlapping UVs); each takes the lowest-numbered triangle"
+            ),
+            BakeWarning::OutsideTriangles(n) => write!(
+                f,
+                "{n} triangles reach outside the unit UV square; their parts outside are not baked"
+            ),
+            BakeWarning::SkippedDegenerateUvs(n) => write!(
+                f,
+                "{n} triangles with degenerate texture coordinates skipped"
+            ),
+            BakeWarning::UnusedVertices(n) => write!(
+                f,
+                "{n} vertices used by no triangle are not baked (value 0)"
+            ),
+        }
+    }
+}
+
+/// A bake with its work prepared: what it will trace, before any ray is cast.
+#[derive(Debug)]
+pub struct PreparedBake<'a> {
+    plan: BakePlan<'a>,
+    part: WorkList,
+    total: usize,
+    normals: Option<VertexNormals>,
+    mesh_hash: u64,
+    prepare_secs: f64,
+    warnings: Vec<BakeWarning>,
+}
+
+/// A finished bake.
+#[derive(Clone, Debug)]
+pub struct BakeResult {
+    /// The files written.
+    pub written: Vec<PathBuf>,
+    /// Items (vertices or texels) baked by this run.
+    pub items: usize,
+    /// Items of the whole bake.
+    pub total: usize,
+    /// Seconds spent preparing the work (normals or rasterisation).
+    pub prepare_secs: f64,
+    /// Seconds spent tracing, the backend's build excluded.
+    pub bake_secs: f64,
+    /// Obscurance rays traced.
+    pub rays: f64,
+    /// The backend it was traced with.
+    pub backend: BackendInfo,
+    /// What the outputs record.
+    pub provenance: Provenance,
+}
+
+/// Checks `plan` and prepares its work: hashes the mesh, rasterises the lightmap or computes
+/// the vertex normals, and keeps the part the shard bakes.
+pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
+    let mesh_path = &plan.scene.path;
+    match &plan.target {
+        BakeTarget::Vertex { ply, csv } => {
+            check_extension("out", ply, "ply")?;
+            if let (Some(_), Some(csv)) = (plan.shard, csv) {
+                let reason = "a shard writes no CSV; give the CSV to the merge";
+                return Err(Error::invalid_field("csv", csv.display(), reason));
+            }
+        }
+        BakeTarget::Lightmap {
+            out, supersample, ..
+        } => {
+            check_extension("out", out, "exr")?;
+            if *supersample == 0 || *supersample > MAX_SUPERSAMPLE {
+                let reason = format!("must be between 1 and {MAX_SUPERSAMPLE}");
+                return Err(Error::invalid_field("supersample", supersample, reason));
+            }
+        }
+    }
+    let mesh_hash = hash_file(mesh_path)?;
+    let mesh = &plan.scene.mesh;
+    let prepare = Instant::now();
+    let mut warnings = Vec::new();
+    let (work, normals) = match &plan.target {
+        BakeTarget::Lightmap {
+            size,
+            supersample,
+            skip_degenerate_uvs,
+            ..
+        } => {
+            let cov = rasterise(mesh, mesh_path, *size, *skip_degenerate_uvs)?;
+            warnings.extend(
+                [
+                    BakeWarning::OverlappingTexels(cov.overlapping_texels),
+                    BakeWarning::OutsideTriangles(cov.outside_triangles),
+                    BakeWarning::SkippedDegenerateUvs(cov.skipped_degenerate_uvs),
+                ]
+                .into_iter()
+                .filter(|w| w.count() > 0),
+            );
+            (lightmap_work(mesh, &cov, *supersample), None)
+        }
+        BakeTarget::Vertex { .. } => {
+            let normals = vertex_normals(mesh);
+            if normals.unused > 0 {
+                warnings.push(BakeWarning::UnusedVertices(normals.unused));
+            }
+            (vertex_work(mesh, &normals), Some(normals))
+        }
+    };
+    let total = work.len();
+    let prepare_secs = prepare.elapsed().as_secs_f64();
+    let range = plan
+        .shard
+        .map_or(0..total, |(k, n)| shard_range(k, n, total));
+    Ok(PreparedBake {
+        part: work.into_part(range),
+        plan,
+        total,
+        normals,
+        mesh_hash,
+        prepare_secs,
+        warnings,
+    })
+}
+
+impl BakeWarning {
+    /// How many vertices, texels or triangles it concerns.
+    pub fn count(&self) -> usize {
+        match *self {
+            BakeWarning::OverlappingTexels(n)
+            | BakeWarning::OutsideTriangles(n)
+            | BakeWarning::SkippedDegenerateUvs(n)
+            | BakeWarning::UnusedVertices(n) => n,
+        }
+    }
+}
+
+struct BakeBody<'a> {
+    mesh: &'a TriangleMesh,
+    sampling: Sampling,
+    part: &'a WorkList,
+    progress: Progress<'a>,
+    cancel: &'a AtomicBool,
+}
+
+impl SamplerJob for BakeBody<'_> {
+    type Output = (Vec<f32>, f64);
+
+    fn run<B: RayBackend, S: HemisphereSampler + Sync>(
+        &mut self,
+        backend: &B,
+        sampler: &S,
+    ) -> Result<(Vec<f32>, f64)> {
+        let start = Instant::now();
+        let estimator = self.sampling.estimator;
+        let values = bake_items(
+            backend,
+            self.mesh,
+            sampler,
+            estimator,
+            self.part,
+            self.progress,
+            self.cancel,
+        )?;
+        Ok((values, start.elapsed().as_secs_f64()))
+    }
+}
+
+impl PreparedBake<'_> {
+    /// Items (vertices or texels) this run bakes.
+    pub fn items(&self) -> usize {
+        self.part.len()
+    }
+
+    /// Items of the whole bake.
+    pub fn total(&self) -> usize {
+        self.total
+    }
+
+    /// Rays per item: points per item times samples per point.
+    pub fn rays_per_item(&self) -> f64 {
+        let spp = u64::from(self.plan.sampling.sampler.count.total());
+        (self.part.points_per_item as u64 * spp) as f64
+    }
+
+    /// What the preparation found to warn about.
+    pub fn warnings(&self) -> &[BakeWarning] {
+        &self.warnings
+    }
+
+    /// Bakes the prepared part and writes the outputs (all or none). `progress` sees the
+    /// items finished; when `cancel` becomes true the bake stops, writes nothing and returns
+    /// [`Error::Interrupted`].
+    pub fn run(self, progress: Progress<'_>, cancel: &AtomicBool) -> Result<BakeResult> {
+        let plan = &self.plan;
+        let mesh = plan.scene.mesh.clone();
+        let body = BakeBody {
+            mesh: &mesh,
+            sampling: plan.sampling,
+            part: &self.part,
+            progress,
+            cancel,
+        };
+        let sampler = plan.sampling.sampler;
+        let job = Sampled { sampler, job: body };
+        let ((values, bake_secs), backend) =
+            with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, job)?;
+        let estimator = &plan.sampling.estimator;
+        let mut prov = output::provenance(&plan.scene.path, &sampler, estimator, &backend);
+        let out = match &plan.target {
+            BakeTarget::Lightmap {
+                out,
+                size,
+                padding,
+                supersample,
+                skip_degenerate_uvs,
+                ..
+            } => {
+                output::push(&mut prov, "bake", "lightmap");
+                output::push(&mut prov, "size", size);
+                output::push(&mut prov, "padding", padding);
+                output::push(&mut prov, "supersample", supersample);
+                output::push(&mut prov, "skip_degenerate_uvs", skip_degenerate_uvs);
+                out
+            }
+            BakeTarget::Vertex { ply, .. } => {
+                output::push(&mut prov, "bake", "vertex");
+                ply
+            }
+        };
+        let written = self.write(out, values, &prov, cancel)?;
+        Ok(BakeResult {
+            written,
+            items: self.part.len(),
+            total: self.total,
+            prepare_secs: self.prepare_secs,
+            bake_secs,
+            rays: self.part.len() as f64 * self.rays_per_item(),
+            backend,
+            provenance: prov,
+        })
+    }
+
+    fn write(
+        &self,
+        out: &Path,
+        values: Vec<f32>,
+        prov: &Provenance,
+        cancel: &AtomicBool,
+    ) -> Result<Vec<PathBuf>> {
+        let mesh = &self.plan.scene.mesh;
+        let indices = &self.part.indices;
+        if let Some((k, n)) = self.plan.shard {
+            let mut params = vec![("mesh_hash".to_owned(), format!("{:016x}", self.mesh_hash))];
+            params.extend(prov.iter().cloned());
+            let path = shard_path(out, k, n);
+            let shard = Shard {
+                shard: k,
+                shards: n,
+                items: self.total as u64,
+                params,
+                indices: indices.clone(),
+                values,
+            };
+            let mut set = OutputSet::new();
+            set.push(shard.write(&path)?);
+            return set.commit(cancel);
+        }
+        match (&self.plan.target, &self.normals) {
+            (BakeTarget::Vertex { ply, csv }, Some(normals)) => {
+                let all = scatter(mesh.num_vertices(), indices, &values);
+                let paths = (ply.as_path(), csv.as_deref());
+                write_vertex(paths, mesh, &normals.n, &all, prov, cancel)
+            }
+            (
+                BakeTarget::Lightmap {
+                    size,
+                    padding,
+                    preview,
+                    ..
+                },
+                _,
+            ) => write_lightmap(
+                (out, *preview),
+                (*size, *padding),
+                (indices, &values),
+                prov,
+                cancel,
+            ),
+            (BakeTarget::Vertex { .. }, None) => Err(Error::InvalidConfig(
+                "a vertex bake prepared without normals".into(),
+            )),
+        }
+    }
+}
+
+/// Prepares and runs `plan` in one call; see [`prepare_bake`] and [`PreparedBake::run`].
+pub fn run_bake(
+    plan: BakePlan<'_>,
+    progress: Progress<'_>,
+    cancel: &AtomicBool,
+) -> Result<(BakeResult, Vec<BakeWarning>)> {
+    let prepared = prepare_bake(plan)?;
+    let warnings = prepared.warnings.clone();
+    Ok((prepared.run(progress, cancel)?, warnings))
+}

@@ -1,0 +1,137 @@
+//! The merge job: the shards of a bake joined into exactly the output one run writes, after
+//! checking that they fit together and, where the mesh is read, that it is the one they were
+//! baked from.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+use super::lightmap::MAX_LIGHTMAP_SIZE;
+use super::shard::{Shard, merge};
+use super::vertex::{scatter, vertex_normals};
+use super::write::{check_extension, write_lightmap, write_vertex};
+use crate::error::{Error, Result};
+use crate::hash::hash_file;
+use crate::output::Provenance;
+
+/// The shards to merge and the outputs to write.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MergePlan {
+    /// The shard files of one bake, every part once, in any order.
+    pub parts: Vec<PathBuf>,
+    /// The output: a `.ply` for a per-vertex bake, an `.exr` for a lightmap.
+    pub out: PathBuf,
+    /// Per-vertex bakes: also write the values as CSV.
+    pub csv: Option<PathBuf>,
+    /// The mesh, where it is not at the path recorded in the shards (its bytes must match).
+    pub mesh: Option<PathBuf>,
+    /// Lightmaps: also write the PNG preview.
+    pub preview: bool,
+}
+
+/// A finished merge.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MergeResult {
+    /// The files written.
+    pub written: Vec<PathBuf>,
+    /// Shards merged.
+    pub shards: usize,
+    /// Items (vertices or texels) of the bake.
+    pub items: u64,
+}
+
+/// Reads, checks and merges `plan.parts` and writes the bake's outputs (all or none).
+pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
+    let parts = plan
+        .parts
+        .iter()
+        .map(|p| Ok((p.clone(), Shard::read(p)?)))
+        .collect::<Result<Vec<_>>>()?;
+    let merged = merge(parts)?;
+    let first = plan.parts.first().map_or(Path::new(""), PathBuf::as_path);
+    let shard_error = |message: String| Error::Shard {
+        path: first.to_owned(),
+        message,
+    };
+    let param = |key: &str| {
+        merged
+            .param(key)
+            .ok_or_else(|| shard_error(format!("the shards lack `{key}`")))
+    };
+    let prov: Provenance = merged
+        .params
+        .iter()
+        .filter(|(k, _)| k != "mesh_hash")
+        .cloned()
+        .collect();
+    let hash = param("mesh_hash")?;
+    let scene = PathBuf::from(param("scene")?);
+    let mesh_path = plan.mesh.clone().unwrap_or(scene);
+    let check_mesh = || -> Result<()> {
+        let actual = format!("{:016x}", hash_file(&mesh_path)?);
+        if actual != hash {
+            return Err(Error::Shard {
+                path: mesh_path.clone(),
+                message: format!(
+                    "not the mesh the shards were baked from (hash {actual}, shards {hash})"
+                ),
+            });
+        }
+        Ok(())
+    };
+    let never = AtomicBool::new(false);
+    let written = match param("bake")? {
+        "vertex" => {
+            check_extension("out", &plan.out, "ply")?;
+            check_mesh()?;
+            let mesh = crate::scene::load_obj(&mesh_path)?;
+            let nv = mesh.num_vertices();
+            if merged.indices.last().is_some_and(|&i| i as usize >= nv) {
+                return Err(Error::Shard {
+                    path: mesh_path.clone(),
+                    message: "the shards index past its vertices".into(),
+                });
+            }
+            let normals = vertex_normals(&mesh);
+            let all = scatter(nv, &merged.indices, &merged.values);
+            let paths = (plan.out.as_path(), plan.csv.as_deref());
+            write_vertex(paths, &mesh, &normals.n, &all, &prov, &never)?
+        }
+        "lightmap" => {
+            check_extension("out", &plan.out, "exr")?;
+            if let Some(csv) = &plan.csv {
+                let reason = "only per-vertex bakes have a CSV";
+                return Err(Error::invalid_field("csv", csv.display(), reason));
+            }
+            if plan.mesh.is_some() {
+                check_mesh()?;
+            }
+            let number = |key: &str| -> Result<u32> {
+                param(key)?
+                    .parse()
+                    .map_err(|_| shard_error(format!("bad `{key}`")))
+            };
+            let size = number("size")?.min(MAX_LIGHTMAP_SIZE);
+            let texels = u64::from(size).pow(2);
+            if merged
+                .indices
+                .last()
+                .is_some_and(|&i| u64::from(i) >= texels)
+            {
+                return Err(shard_error("texel index past the map".into()));
+            }
+            write_lightmap(
+                (&plan.out, plan.preview),
+                (size, number("padding")?),
+                (&merged.indices, &merged.values),
+                &prov,
+                &never,
+            )?
+        }
+        other => return Err(shard_error(format!("unknown bake kind `{other}`"))),
+    };
+    Ok(MergeResult {
+        written,
+        shards: plan.parts.len(),
+        items: merged.items,
+    })
+}

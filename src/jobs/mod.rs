@@ -1,0 +1,50 @@
+//! The library's jobs: render, points, bake (vertex or lightmap, whole or one shard), merge
+//! and the sampler study. Each takes a plan (the scene, how to sample, which backend, the
+//! job's options) and returns its result with what a caller reports (timings, counts, the
+//! backend, warnings, provenance). Jobs print nothing; progress and cancellation reach them
+//! as a callback and a flag. Files are written through [`crate::output`].
+//!
+//! Jobs run on the current rayon pool; build it with
+//! [`crate::backend::prepare_worker_thread`] as the start handler, as the command line does.
+
+pub mod bake;
+mod dispatch;
+pub mod points;
+pub mod render;
+pub mod study;
+
+pub use dispatch::{BackendJob, SamplerJob, with_backend_job, with_sampler_job};
+
+use crate::backend::{BackendConfig, BackendKind};
+use crate::estimator::EstimatorConfig;
+use crate::sampling::SamplerConfig;
+
+/// How a job samples: the hemisphere sampler and the estimator (ρ, dmax, query mode).
+#[derive(Clone, Copy, Debug)]
+pub struct Sampling {
+    /// The sampler, its sample count and seed.
+    pub sampler: SamplerConfig,
+    /// ρ, dmax and how rays reach the backend.
+    pub estimator: EstimatorConfig,
+}
+
+/// Which backend a job traces with, and how it is built.
+#[derive(Clone, Debug)]
+pub struct Tracing {
+    /// The backend.
+    pub kind: BackendKind,
+    /// Its build options.
+    pub config: BackendConfig,
+}
+
+/// Progress: called from worker threads with the number of items just finished.
+pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
+
+impl Default for Tracing {
+    fn default() -> Self {
+        Tracing {
+            kind: BackendKind::DEFAULT,
+            config: BackendConfig::default(),
+        }
+    }
+}

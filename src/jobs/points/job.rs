@@ -1,0 +1,102 @@
+//! The `points` job: a CSV of positions and normals in, the same rows with their obscurance
+//! out.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use super::estimate_points;
+use crate::backend::{BackendInfo, RayBackend};
+use crate::error::Result;
+use crate::estimator::SurfacePoint;
+use crate::jobs::dispatch::{Sampled, with_backend_job};
+use crate::jobs::{SamplerJob, Sampling, Tracing};
+use crate::output::{self, PointRow, Provenance};
+use crate::sampling::HemisphereSampler;
+use crate::scene::{Scene, TriangleMesh};
+
+/// Which points to estimate and where to write them.
+#[derive(Clone, Debug)]
+pub struct PointsPlan<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// The input CSV: rows `x,y,z,nx,ny,nz`.
+    pub input: PathBuf,
+    /// The output CSV: the input's columns and `obscurance`.
+    pub out: PathBuf,
+    /// Sampler and estimator.
+    pub sampling: Sampling,
+    /// Backend.
+    pub tracing: Tracing,
+}
+
+/// A finished points job.
+#[derive(Clone, Debug)]
+pub struct PointsResult {
+    /// The obscurance of each input row, in input order.
+    pub values: Vec<f32>,
+    /// The backend it was traced with.
+    pub backend: BackendInfo,
+    /// Seconds spent estimating, the backend's build excluded.
+    pub trace_secs: f64,
+    /// What produced the values.
+    pub provenance: Provenance,
+}
+
+/// The surface points of CSV rows: rays leave along the given normal, which is also the
+/// hemisphere axis; row `i` is point `i`.
+pub fn points_of_rows(rows: &[PointRow]) -> Vec<SurfacePoint> {
+    rows.iter()
+        .enumerate()
+        .map(|(i, r)| SurfacePoint {
+            id: i as u64,
+            p: r.p,
+            n: r.n,
+            leave_dir: r.n,
+        })
+        .collect()
+}
+
+struct PointsBody<'a> {
+    mesh: &'a TriangleMesh,
+    sampling: Sampling,
+    points: Vec<SurfacePoint>,
+}
+
+impl SamplerJob for PointsBody<'_> {
+    type Output = (Vec<f32>, f64);
+
+    fn run<B: RayBackend, S: HemisphereSampler + Sync>(
+        &mut self,
+        backend: &B,
+        sampler: &S,
+    ) -> Result<(Vec<f32>, f64)> {
+        let start = Instant::now();
+        let estimator = self.sampling.estimator;
+        let values = estimate_points(backend, self.mesh, sampler, estimator, &self.points);
+        Ok((values, start.elapsed().as_secs_f64()))
+    }
+}
+
+/// Reads `plan.input`, estimates every row and writes `plan.out`.
+pub fn run_points(plan: &PointsPlan<'_>) -> Result<PointsResult> {
+    let rows = output::read_points(&plan.input)?;
+    let mesh = plan.scene.mesh.clone();
+    let body = PointsBody {
+        mesh: &mesh,
+        sampling: plan.sampling,
+        points: points_of_rows(&rows),
+    };
+    let sampler = plan.sampling.sampler;
+    let job = Sampled { sampler, job: body };
+    let ((values, trace_secs), backend) =
+        with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, job)?;
+    output::write_points(&plan.out, &rows, &values)?;
+    let estimator = &plan.sampling.estimator;
+    let provenance = output::provenance(&plan.scene.path, &sampler, estimator, &backend);
+    Ok(PointsResult {
+        values,
+        backend,
+        trace_secs,
+        provenance,
+    })
+}

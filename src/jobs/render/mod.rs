@@ -1,0 +1,127 @@
+//! The `render` job: a camera, 16×16 tiles in parallel, a film, written as an EXR and a PNG
+//! preview.
+
+mod camera;
+mod tile;
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+pub use camera::Camera;
+pub use tile::{TILE_SIZE, render};
+
+use super::dispatch::{Sampled, with_backend_job};
+use super::{SamplerJob, Sampling, Tracing};
+use crate::backend::{BackendInfo, RayBackend};
+use crate::error::Result;
+use crate::film::Film;
+use crate::output::{self, OutputSet, Provenance};
+use crate::sampling::HemisphereSampler;
+use crate::scene::{CameraSpec, Scene, TriangleMesh};
+
+/// What to render and where to write it.
+#[derive(Clone, Debug)]
+pub struct RenderPlan<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// The camera.
+    pub camera: CameraSpec,
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Sampler and estimator.
+    pub sampling: Sampling,
+    /// Backend.
+    pub tracing: Tracing,
+    /// The EXR to write (channels Y, A); `None` writes nothing.
+    pub out: Option<PathBuf>,
+    /// Also write the PNG preview beside the EXR (same name, `.png`).
+    pub preview: bool,
+}
+
+/// A finished render.
+#[derive(Clone, Debug)]
+pub struct RenderResult {
+    /// The image.
+    pub film: Film,
+    /// The backend it was traced with.
+    pub backend: BackendInfo,
+    /// Seconds spent rendering, the backend's build excluded.
+    pub trace_secs: f64,
+    /// Obscurance rays traced: covered pixels times samples per pixel.
+    pub rays: f64,
+    /// What the outputs record.
+    pub provenance: Provenance,
+    /// The files written, EXR first.
+    pub written: Vec<PathBuf>,
+}
+
+struct RenderBody<'a> {
+    mesh: &'a TriangleMesh,
+    sampling: Sampling,
+    camera: Camera,
+    size: (u32, u32),
+}
+
+impl SamplerJob for RenderBody<'_> {
+    type Output = (Film, f64);
+
+    fn run<B: RayBackend, S: HemisphereSampler + Sync>(
+        &mut self,
+        backend: &B,
+        sampler: &S,
+    ) -> Result<(Film, f64)> {
+        let start = Instant::now();
+        let (w, h) = self.size;
+        let film = render(
+            backend,
+            self.mesh,
+            sampler,
+            self.sampling.estimator,
+            &self.camera,
+            w,
+            h,
+        );
+        Ok((film, start.elapsed().as_secs_f64()))
+    }
+}
+
+/// Renders `plan` and writes its outputs (all or none).
+pub fn run_render(plan: &RenderPlan<'_>) -> Result<RenderResult> {
+    let camera = Camera::new(&plan.camera, plan.width, plan.height)?;
+    let mesh = plan.scene.mesh.clone();
+    let body = RenderBody {
+        mesh: &mesh,
+        sampling: plan.sampling,
+        camera,
+        size: (plan.width, plan.height),
+    };
+    let sampler = plan.sampling.sampler;
+    let job = Sampled { sampler, job: body };
+    let ((film, trace_secs), backend) =
+        with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, job)?;
+    let estimator = &plan.sampling.estimator;
+    let mut provenance = output::provenance(&plan.scene.path, &sampler, estimator, &backend);
+    output::push(&mut provenance, "width", plan.width);
+    output::push(&mut provenance, "height", plan.height);
+    let mut set = OutputSet::new();
+    if let Some(out) = &plan.out {
+        set.push(output::write_exr(out, &film, &provenance)?);
+        if plan.preview {
+            let png = out.with_extension("png");
+            set.push(output::write_png_preview(&png, &film, &provenance)?);
+        }
+    }
+    let written = set.commit(&std::sync::atomic::AtomicBool::new(false))?;
+    let covered = film.a.iter().filter(|&&a| a > 0.0).count();
+    let rays = covered as f64 * f64::from(sampler.count.total());
+    Ok(RenderResult {
+        film,
+        backend,
+        trace_secs,
+        rays,
+        provenance,
+        written,
+    })
+}

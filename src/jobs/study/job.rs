@@ -1,0 +1,294 @@
+//! The study job: the cached reference, the sweep, and the files of `out` (runs.csv,
+//! summary.csv, the chart, the maps, the crops and report.md).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use super::chart::{self, Crop};
+use super::maps::write_maps;
+use super::markdown::{ReportMeta, report_md};
+use super::reference::{self, ReferenceKey};
+use super::report::{self, RunContext};
+use super::{RunRow, StudySampler, Sweep, SweepConfig, render_reference, run_sweep};
+use crate::backend::RayBackend;
+use crate::error::{Error, Result};
+use crate::estimator::EstimatorConfig;
+use crate::film::Film;
+use crate::hash::fnv1a64;
+use crate::jobs::Tracing;
+use crate::jobs::dispatch::{BackendJob, with_backend_job};
+use crate::jobs::render::Camera;
+use crate::sampling::{SampleCount, SamplerKind};
+use crate::scene::{CameraSpec, Scene, TriangleMesh};
+
+/// Seed of the reference image: far from the runs' seeds 1, 2, …
+pub const REFERENCE_SEED: u64 = 0x5eed_0000_0000_0001;
+
+/// The reference's sampler: unbiased, low variance, independent of the compared samplers.
+pub const REFERENCE_SAMPLER: StudySampler = StudySampler::of(SamplerKind::Stratified);
+
+/// A study: what to compare, at what size, and where the files go.
+#[derive(Clone, Debug)]
+pub struct StudyPlan {
+    /// Output folder (created if missing).
+    pub out: PathBuf,
+    /// Folder of cached references.
+    pub cache: PathBuf,
+    /// The sweep: samplers, counts, runs, seeds, size and the count the maps show.
+    pub sweep: SweepConfig,
+    /// Samples per pixel of the reference.
+    pub reference_samples: SampleCount,
+    /// The crop `crops.png` shows.
+    pub crop: Crop,
+    /// ρ and dmax.
+    pub estimator: EstimatorConfig,
+    /// Backend.
+    pub tracing: Tracing,
+    /// The command that reproduces the study, quoted in the report.
+    pub command: String,
+}
+
+/// What a study reports while it runs.
+#[derive(Clone, Copy, Debug)]
+pub enum StudyEvent<'a> {
+    /// The reference is not cached and is being rendered.
+    Reference {
+        /// Its sampler.
+        sampler: StudySampler,
+        /// Its samples per pixel.
+        samples: SampleCount,
+    },
+    /// The sweep starts: this many images.
+    Sweep {
+        /// Images to render.
+        images: u64,
+    },
+    /// One image of the sweep is done.
+    Image(&'a RunRow),
+}
+
+/// A finished study.
+#[derive(Clone, Debug)]
+pub struct StudyResult {
+    /// Images rendered in the sweep.
+    pub images: usize,
+    /// Seconds from the backend's build to the sweep's end.
+    pub wall_secs: f64,
+    /// Where the reference came from: rendered (and how long it took) or cached, and where.
+    pub reference_note: String,
+    /// The backend's name.
+    pub backend: &'static str,
+    /// Worker threads.
+    pub threads: usize,
+}
+
+impl StudyPlan {
+    /// Checks the plan's fields; errors name them (`runs`, `series`, `map_count`, ...).
+    pub fn check(&self) -> Result<()> {
+        let s = &self.sweep;
+        if s.runs < 2 {
+            let reason = "the variance maps need at least 2 runs";
+            return Err(Error::invalid_field("runs", s.runs, reason));
+        }
+        if s.samplers.is_empty() || s.series.is_empty() {
+            let reason = "the study needs at least one sampler and one count";
+            return Err(Error::invalid_field("series", s.series.len(), reason));
+        }
+        for sampler in &s.samplers {
+            for &c in &s.series {
+                sampler
+                    .config(c, 0)
+                    .map_err(|e| count_error("series", c, e))?;
+            }
+        }
+        if s.map_count >= s.series.len() {
+            let reason = "not one of the series";
+            return Err(Error::invalid_field("map_count", s.map_count, reason));
+        }
+        let c = self.crop;
+        if c.width == 0 || c.height == 0 || c.x + c.width > s.width || c.y + c.height > s.height {
+            let value = format!("{},{},{},{}", c.x, c.y, c.width, c.height);
+            let reason = "x,y,w,h must give a non-empty rectangle inside the image";
+            return Err(Error::invalid_field("crop", value, reason));
+        }
+        let reference = self.reference_samples;
+        REFERENCE_SAMPLER
+            .config(reference, REFERENCE_SEED)
+            .map_err(|e| count_error("reference_samples", reference, e))?;
+        Ok(())
+    }
+}
+
+/// A sample count in `field` that does not suit a sampler: the sampler's message without its
+/// own `samples N:` prefix.
+fn count_error(field: &'static str, count: SampleCount, message: String) -> Error {
+    let reason = message
+        .split_once(": ")
+        .map_or(message.clone(), |(_, r)| r.to_owned());
+    Error::invalid_field(field, count, reason)
+}
+
+/// The reference cache key: every parameter that changes the reference image.
+pub fn reference_key(
+    plan: &StudyPlan,
+    scene_bytes: &[u8],
+    camera: &CameraSpec,
+    backend: &str,
+) -> ReferenceKey {
+    ReferenceKey::default()
+        .with("version", env!("CARGO_PKG_VERSION"))
+        .with("numerics", crate::estimator::NUMERICS_REVISION)
+        .with("scene_fnv1a64", format!("{:016x}", fnv1a64(scene_bytes)))
+        .with("eye", format!("{:?}", camera.eye.to_array()))
+        .with("look_at", format!("{:?}", camera.look_at.to_array()))
+        .with("up", format!("{:?}", camera.up.to_array()))
+        .with("fov", camera.fov)
+        .with("width", plan.sweep.width)
+        .with("height", plan.sweep.height)
+        .with("rho", plan.estimator.rho)
+        .with("dmax", plan.estimator.max_distance)
+        .with("sampler", REFERENCE_SAMPLER)
+        .with("samples", plan.reference_samples)
+        .with("seed", REFERENCE_SEED)
+        .with("backend", backend)
+}
+
+struct StudyBody<'a> {
+    plan: &'a StudyPlan,
+    mesh: &'a TriangleMesh,
+    spec: CameraSpec,
+    camera: Camera,
+    scene_bytes: &'a [u8],
+    events: &'a mut dyn FnMut(StudyEvent<'_>),
+}
+
+impl BackendJob for StudyBody<'_> {
+    type Output = (Sweep, Film, String, usize);
+
+    fn run<B: RayBackend>(self, b: &B) -> Result<Self::Output> {
+        let plan = self.plan;
+        let (estimator, config) = (plan.estimator, &plan.sweep);
+        let key = reference_key(plan, self.scene_bytes, &self.spec, b.name());
+        let cached = key.path_in(&plan.cache);
+        let (reference, note) = match reference::load(&plan.cache, &key) {
+            Some(f) => (f, format!("cached in {}", cached.display())),
+            None => {
+                (self.events)(StudyEvent::Reference {
+                    sampler: REFERENCE_SAMPLER,
+                    samples: plan.reference_samples,
+                });
+                let t = Instant::now();
+                let f = render_reference(
+                    b,
+                    self.mesh,
+                    &self.camera,
+                    estimator,
+                    REFERENCE_SAMPLER,
+                    plan.reference_samples,
+                    REFERENCE_SEED,
+                    (config.width, config.height),
+                )?;
+                reference::store(&plan.cache, &key, &f)?;
+                let secs = t.elapsed().as_secs_f64();
+                let note = format!("rendered in {secs:.1} s, cached in {}", cached.display());
+                (f, note)
+            }
+        };
+        // One untimed render, so the first timed image does not pay for page faults and
+        // thread start-up.
+        let first = (config.samplers[0], config.series[0]);
+        render_reference(
+            b,
+            self.mesh,
+            &self.camera,
+            estimator,
+            first.0,
+            first.1,
+            0,
+            (config.width, config.height),
+        )?;
+        let images = u64::from(config.runs) * (config.series.len() * config.samplers.len()) as u64;
+        (self.events)(StudyEvent::Sweep { images });
+        let events = self.events;
+        let sweep = run_sweep(
+            b,
+            self.mesh,
+            &self.camera,
+            estimator,
+            &reference,
+            config,
+            |r| events(StudyEvent::Image(r)),
+        )?;
+        Ok((sweep, reference, note, rayon::current_num_threads()))
+    }
+}
+
+/// Runs the study of `plan` on `scene` from its default camera and writes its files.
+pub fn run_study(
+    plan: &StudyPlan,
+    scene: &Scene,
+    events: &mut dyn FnMut(StudyEvent<'_>),
+) -> Result<StudyResult> {
+    plan.check()?;
+    let config = &plan.sweep;
+    let (width, height) = (config.width, config.height);
+    let spec = scene.default_camera();
+    let camera = Camera::new(&spec, width, height)?;
+    let scene_bytes = std::fs::read(&scene.path).map_err(|e| Error::io(&scene.path, e))?;
+    std::fs::create_dir_all(&plan.out).map_err(|e| Error::io(&plan.out, e))?;
+    let scene_name = scene
+        .path
+        .file_stem()
+        .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
+    let mesh = scene.mesh.clone();
+    let started = Instant::now();
+    let body = StudyBody {
+        plan,
+        mesh: &mesh,
+        spec,
+        camera,
+        scene_bytes: &scene_bytes,
+        events,
+    };
+    let ((sweep, ref_film, note, threads), info) =
+        with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, body)?;
+    let wall_secs = started.elapsed().as_secs_f64();
+    let ctx = RunContext {
+        scene: scene_name.clone(),
+        backend: info.name.to_owned(),
+        threads,
+    };
+    let out = |name: &str| plan.out.join(name);
+    report::write_runs(&out("runs.csv"), &ctx, &sweep.rows)?;
+    let (_, rows) = report::read_runs(&out("runs.csv"))?;
+    let summary = report::summarise(&rows);
+    report::write_summary(&out("summary.csv"), &scene_name, &summary)?;
+    let runs = config.runs;
+    let title = format!("{scene_name}: MSE against time, {width}x{height}, {runs} runs");
+    let (svg, png) = (out("mse_vs_time.svg"), out("mse_vs_time.png"));
+    chart::mse_vs_time(&svg, &png, &title, &summary)?;
+    let maps = write_maps(&plan.out, &config.samplers, &sweep, &ref_film, plan.crop)?;
+    let meta = ReportMeta {
+        title: scene_name,
+        command: plan.command.clone(),
+        setup: format!(
+            "{width} × {height} pixels, ρ = {}, backend {}, {threads} threads; reference: {REFERENCE_SAMPLER} {} ({note}). Wall time of the whole command: {wall_secs:.1} s.",
+            plan.estimator.rho, info.name, plan.reference_samples
+        ),
+        map_count: config.series[config.map_count].to_string(),
+        scales: maps.scales,
+        crop: plan.crop,
+    };
+    let md = report_md(&meta, &summary, &maps.structure);
+    let report = out("report.md");
+    crate::output::write_atomically(&report, |w| {
+        std::io::Write::write_all(w, md.as_bytes()).map_err(|e| Error::io(&report, e))
+    })?;
+    Ok(StudyResult {
+        images: sweep.rows.len(),
+        wall_secs,
+        reference_note: note,
+        backend: info.name,
+        threads,
+    })
+}
