@@ -1,6 +1,6 @@
 //! The bake jobs: obscurance per vertex ([`vertex`]) and per lightmap texel ([`lightmap`]),
 //! traced in parallel chunks with progress and cancellation, split into deterministic shards
-//! ([`shard`]) that [`merge`] joins into exactly the bytes of a single run. [`run_bake`] and
+//! ([`shard`]) that [`run_merge`] joins into exactly the bytes of a single run. [`run_bake`] and
 //! [`run_merge`] are the whole pipelines.
 //!
 //! Every bake is a list of work items (a vertex or a texel), each a surface point whose random

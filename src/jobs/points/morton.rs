@@ -11,7 +11,7 @@ use crate::geom::Bounds;
 const MORTON_BITS: u32 = 10;
 
 /// The indices of `points` sorted by the Morton code of their positions, quantised to
-/// 2^[`MORTON_BITS`] cells per axis of `bounds` (positions outside are clamped); ties keep
+/// 2^10 cells per axis of `bounds` (positions outside are clamped); ties keep
 /// input order. A stable radix sort of 30-bit codes (three passes of 10 bits) over codes packed
 /// with their indices.
 pub fn morton_order(points: &[SurfacePoint], bounds: Bounds) -> Vec<u32> {
