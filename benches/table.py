@@ -59,8 +59,7 @@ table("Points path, 20,000 surface points in random order, 4x4 samples, ρ = sqr
       "(M samples/s):",
       lambda sc: f"points/{sc}",
       [(f"embree {l}", cell(f"embree/{l}")) for l in
-       ["single", "packet", "stream", "stream-point-major", "stream-sample-major",
-        "stream-octant", "stream-input-order"]]
+       ["single", "packet", "stream", "stream-input-order"]]
       + [(f"obvhs {l}", cell(f"obvhs/{l}")) for l in ["single", "packet", "stream"]])
 
 table("Raw Embree baseline on the same rays, points in Morton order (M rays/s):",
@@ -73,16 +72,15 @@ table("Render path, 160x120 (M samples/s over covered pixels):",
        for l in ["single", "packet", "stream"]])
 
 print("\nRatios (targets in benches/README.md):\n")
-print("| scene | sampler | engine default / raw rtcIntersect16 | best Embree layout / raw "
+print("| scene | sampler | engine default / raw rtcIntersect16 | best Embree mode / raw "
       "rtcIntersect1 | obvhs / Embree (points, stream) | obvhs / Embree (render, stream) |")
 print("|---|---|---|---|---|---|")
 for scene in scenes:
     for s in SAMPLERS:
         p, r = f"points/{scene}", f"raw/{scene}"
         default = rates.get((p, f"{s}/embree/stream"))
-        layouts = [rates.get((p, f"{s}/embree/{l}")) for l in
-                   ["stream-point-major", "stream-sample-major", "stream-octant", "packet"]]
-        best = max((x for x in layouts if x), default=None)
+        modes = [rates.get((p, f"{s}/embree/{l}")) for l in ["stream", "packet"]]
+        best = max((x for x in modes if x), default=None)
         print(f"| {scene} | {s} | {ratio(default, rates.get((r, f'{s}/rtcIntersect16')))} | "
               f"{ratio(best, rates.get((r, f'{s}/rtcIntersect1')))} | "
               f"{ratio(rates.get((p, f'{s}/obvhs/stream')), default)} | "

@@ -1,5 +1,5 @@
 //! Samples per second of the `points` and `render` paths for every sampler × backend × query
-//! mode (and stream layout), against a raw Embree baseline on the same rays, at 1 and 2
+//! mode, against a raw Embree baseline on the same rays, at 1 and 2
 //! threads, on the box scene and a heavy scene. Before timing, each configuration's obvhs
 //! result is cross-checked against Embree's. See benches/README.md.
 //!
@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use criterion::{BenchmarkGroup, Criterion, Throughput, criterion_group, criterion_main};
 use obscurance::backend::{BackendConfig, RayBackend};
-use obscurance::estimator::{EstimatorConfig, QueryMode, RayLayout, Rho, SurfacePoint};
+use obscurance::estimator::{EstimatorConfig, QueryMode, Rho, SurfacePoint};
 use obscurance::points::{PointOrder, estimate_points_in};
 use obscurance::render::{Camera, render};
 use obscurance::sampling::{HemisphereSampler, SamplerKind};
@@ -39,19 +39,13 @@ fn estimator(scene: &BenchScene) -> EstimatorConfig {
     EstimatorConfig::new(Rho::Sqrt, scene.max_distance).expect("bench dmax")
 }
 
-/// The modes (and layouts) timed for a backend: every stream layout where `layouts` is set.
-fn configs(layouts: bool) -> Vec<(String, EstimatorConfig)> {
+/// The query modes timed for a backend.
+fn configs() -> Vec<(String, EstimatorConfig)> {
     let base = EstimatorConfig::new(Rho::Sqrt, 1.0).expect("dmax");
-    let mut out: Vec<(String, EstimatorConfig)> = QueryMode::ALL
+    QueryMode::ALL
         .into_iter()
         .map(|m| (m.name().to_owned(), base.with_queries(m)))
-        .collect();
-    if layouts {
-        for layout in RayLayout::ALL {
-            out.push((format!("stream-{layout}"), base.with_layout(Some(layout))));
-        }
-    }
-    out
+        .collect()
 }
 
 fn with_dmax(config: EstimatorConfig, scene: &BenchScene) -> EstimatorConfig {
@@ -68,7 +62,6 @@ fn time_points<B: RayBackend, S: HemisphereSampler + Sync>(
     setup: &Setup<'_>,
     backend: &B,
     sampler: &S,
-    layouts: bool,
 ) -> Vec<f32> {
     let (mesh, points) = (&*setup.scene.mesh, &setup.points);
     let run = |config: EstimatorConfig, order: PointOrder| {
@@ -84,7 +77,7 @@ fn time_points<B: RayBackend, S: HemisphereSampler + Sync>(
         })
     };
     let want = run(estimator(setup.scene), PointOrder::Morton);
-    let mut timed = configs(layouts);
+    let mut timed = configs();
     timed.push(("stream-input-order".to_owned(), estimator(setup.scene)));
     for (label, config) in timed {
         let order = if label == "stream-input-order" {
@@ -123,7 +116,7 @@ fn time_render<B: RayBackend, S: HemisphereSampler + Sync>(
         })
     };
     let want = run(estimator(setup.scene));
-    for (label, config) in configs(false) {
+    for (label, config) in configs() {
         assert_eq!(run(config), want, "{label} changes the image");
         let id = format!("{}/{}/{label}", sampler.name(), backend.name());
         group.bench_function(id, |b| b.iter(|| run(config)));
@@ -134,9 +127,9 @@ fn time_render<B: RayBackend, S: HemisphereSampler + Sync>(
 fn bench_points<S: HemisphereSampler + Sync>(group: &mut Group<'_>, setup: &Setup<'_>, s: &S) {
     let mut values = Vec::new();
     #[cfg(feature = "embree")]
-    values.push(time_points(group, setup, &setup.embree, s, true));
+    values.push(time_points(group, setup, &setup.embree, s));
     #[cfg(feature = "obvhs")]
-    values.push(time_points(group, setup, &setup.obvhs, s, false));
+    values.push(time_points(group, setup, &setup.obvhs, s));
     if let [embree, obvhs] = &values[..] {
         common::cross_check(
             &format!("points/{}/{}", setup.scene.name, s.name()),

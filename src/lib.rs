@@ -10,6 +10,9 @@ pub mod bake;
 pub mod error;
 pub mod estimator;
 pub mod geom;
+#[cfg(feature = "internals")]
+#[doc(hidden)]
+pub mod internals;
 pub mod output;
 pub mod points;
 pub mod render;

@@ -105,7 +105,7 @@ pub fn estimate_points_in<B: RayBackend, S: HemisphereSampler + Sync>(
                 .par_chunks(CHUNK_POINTS * CHUNKS_PER_TASK)
                 .for_each_init(
                     || {
-                        let e = Estimator::new(backend, sampler.clone(), config, spawn_floor);
+                        let e = Estimator::new(backend, sampler, config, spawn_floor);
                         (e, Vec::with_capacity(CHUNK_POINTS), vec![0.0; CHUNK_POINTS])
                     },
                     |(estimator, chunk, values), order| {
@@ -168,7 +168,7 @@ fn estimate_chunks<B: RayBackend, S: HemisphereSampler + Sync>(
         .par_chunks(CHUNK_POINTS)
         .zip(out.par_chunks_mut(CHUNK_POINTS))
         .for_each_init(
-            || Estimator::new(backend, sampler.clone(), config, spawn_floor),
+            || Estimator::new(backend, sampler, config, spawn_floor),
             |estimator, (points, out)| estimator.estimate_batch(points, out),
         );
     out

@@ -152,14 +152,13 @@ pub fn rays_of<S: HemisphereSampler>(
     points: &[SurfacePoint],
     max_distance: f32,
 ) -> Vec<Ray> {
-    let mut sampler = sampler.clone();
     let spp = sampler.samples_per_point() as usize;
     let mut us = vec![glam::Vec2::ZERO; spp];
     let mut rays = Vec::with_capacity(points.len() * spp);
     for pt in points {
         let frame = Frame::from_normal(pt.n);
         let origin = spawn_origin(pt.p, pt.ng, mesh.spawn_floor());
-        sampler.fill_2d(pt.id, 0, &mut us);
+        sampler.fill(pt.id, 0, &mut us);
         rays.extend(us.iter().map(|&u| {
             Ray::new(
                 origin,

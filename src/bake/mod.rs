@@ -98,7 +98,7 @@ pub fn bake_items<B: RayBackend, S: HemisphereSampler + Sync>(
         .for_each_init(
             || {
                 (
-                    Estimator::new(backend, sampler.clone(), config, spawn_floor),
+                    Estimator::new(backend, sampler, config, spawn_floor),
                     Vec::new(),
                 )
             },

@@ -1,9 +1,8 @@
 //! The estimator's per-sample arithmetic over whole batches: writing rays (samples warped to
 //! world directions), turning hit distances into ρ values and averaging them per point. All are
-//! straight-line loops
-//! over plain `f32` columns that the compiler vectorises; on x86-64 they are compiled a second
-//! and third time for AVX2 and AVX-512 and picked at run time, so a portable build still runs
-//! 8 or 16 lanes wide where the CPU has them. Every version does the same IEEE operations in
+//! straight-line loops over plain `f32` columns that the compiler vectorises; on x86-64 they
+//! are compiled a second and third time for AVX2 and AVX-512 and picked at run time, so a
+//! portable build still runs 8 or 16 lanes wide where the CPU has them. Every version does the same IEEE operations in
 //! the same order (Rust never fuses a multiply and an add on its own), so they give the same
 //! bits as each other and as the scalar warp [`sample_cosine_hemisphere`].
 //!
@@ -58,8 +57,8 @@ macro_rules! dispatch {
 /// its samples from `sampler` warped around its normal. The whole pass, sampler included, is
 /// compiled for the widest instruction set the CPU has.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn generate_rays<S: HemisphereSampler>(
-    sampler: &mut S,
+pub fn generate_rays<S: HemisphereSampler>(
+    sampler: &S,
     points: &[SurfacePoint],
     first: u32,
     take: usize,
@@ -69,7 +68,7 @@ pub(crate) fn generate_rays<S: HemisphereSampler>(
     rays: &mut RayStream,
 ) {
     dispatch!(generate_rays_body::<S: HemisphereSampler>(
-        sampler: &mut S,
+        sampler: &S,
         points: &[SurfacePoint],
         first: u32,
         take: usize,
@@ -83,7 +82,7 @@ pub(crate) fn generate_rays<S: HemisphereSampler>(
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn generate_rays_body<S: HemisphereSampler>(
-    sampler: &mut S,
+    sampler: &S,
     points: &[SurfacePoint],
     first: u32,
     take: usize,
@@ -105,7 +104,7 @@ fn generate_rays_body<S: HemisphereSampler>(
     for (k, point) in points.iter().enumerate() {
         let frame = Frame::from_normal(point.n);
         let origin = spawn_origin(point.p, point.ng, spawn_floor);
-        sampler.fill_2d(point.id, first, us);
+        sampler.fill(point.id, first, us);
         let run = k * take..(k + 1) * take;
         let columns = [
             &mut ox[run.clone()],
@@ -185,8 +184,8 @@ fn point_means_body(values: &[f32], spp: usize, out: &mut [f32]) {
 }
 
 /// The sum of `v` in f64, in a fixed order that vectorises: eight partial sums (element `k`
-/// goes to sum `k mod 8`, in order), added pairwise. Every query mode and layout sums a
-/// point's values this way, so they give the same bits.
+/// goes to sum `k mod 8`, in order), added pairwise. Every query mode sums a point's values
+/// this way, so they give the same bits.
 #[inline(always)]
 pub(crate) fn sum(v: &[f32]) -> f64 {
     let mut acc = [0.0f64; 8];
@@ -262,22 +261,15 @@ mod tests {
             })
             .collect();
         for (first, take) in [(0, 16), (3, 37), (100, 1), (0, 9)] {
-            let mut sampler = HaltonSampler::new(256, 5, CpMode::Point);
+            let sampler = HaltonSampler::new(256, 5, CpMode::Point);
             let (mut us, mut rays) = (Vec::new(), RayStream::default());
             rays.resize(points.len() * take);
             generate_rays(
-                &mut sampler,
-                &points,
-                first,
-                take,
-                0.01,
-                0.5,
-                &mut us,
-                &mut rays,
+                &sampler, &points, first, take, 0.01, 0.5, &mut us, &mut rays,
             );
             let mut u = vec![Vec2::ZERO; take];
             for (k, pt) in points.iter().enumerate() {
-                sampler.fill_2d(pt.id, first, &mut u);
+                sampler.fill(pt.id, first, &mut u);
                 let frame = Frame::from_normal(pt.n);
                 let origin = spawn_origin(pt.p, pt.ng, 0.01);
                 for (i, &u) in u.iter().enumerate() {

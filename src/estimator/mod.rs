@@ -1,20 +1,18 @@
 //! The obscurance estimator: W(P) ≈ mean of ρ(d) over cosine-weighted directions around n.
 
 mod falloff;
-mod kernel;
-mod layout;
-#[cfg(all(test, feature = "embree"))]
-mod layout_bench;
+pub(crate) mod kernel;
+mod query;
 
 pub use falloff::Rho;
-pub use layout::{QueryMode, RayLayout};
+pub use query::QueryMode;
 
 use glam::{Vec2, Vec3};
 
 use crate::backend::RayBackend;
 use crate::error::{Error, Result};
 use crate::geom::{Ray, RaySlice, RayStream};
-use crate::sampling::{HemisphereSampler, PointId, SamplerKind};
+use crate::sampling::{HemisphereSampler, PointId};
 
 /// The revision of the estimator's arithmetic: bumped whenever the bits an estimate gives for
 /// the same inputs change (warp, samplers, summation), so that cached results such as the
@@ -48,8 +46,6 @@ pub struct EstimatorConfig {
     pub max_distance: f32,
     /// How rays are submitted to the backend ([`QueryMode::Stream`] by default).
     pub queries: QueryMode,
-    /// The layout of a stream; `None` takes [`RayLayout::default_for`] the sampler.
-    pub layout: Option<RayLayout>,
 }
 
 impl EstimatorConfig {
@@ -64,7 +60,6 @@ impl EstimatorConfig {
             rho,
             max_distance,
             queries: QueryMode::default(),
-            layout: None,
         })
     }
 
@@ -72,55 +67,31 @@ impl EstimatorConfig {
     pub fn with_queries(self, queries: QueryMode) -> Self {
         EstimatorConfig { queries, ..self }
     }
-
-    /// The same configuration with streams traced in `layout` (`None`: the sampler's default).
-    pub fn with_layout(self, layout: Option<RayLayout>) -> Self {
-        EstimatorConfig { layout, ..self }
-    }
 }
 
-/// Per-thread estimator state: a sampler copy and reusable ray buffers, over a shared backend.
-pub struct Estimator<'b, B, S> {
-    backend: &'b B,
-    sampler: S,
+/// Per-thread estimator state: reusable ray buffers, over a shared backend and sampler.
+pub struct Estimator<'a, B, S> {
+    backend: &'a B,
+    sampler: &'a S,
     config: EstimatorConfig,
     spawn_floor: f32,
-    layout: RayLayout,
     us: Vec<Vec2>,
     rays: RayStream,
-    scratch: Scratch,
     distances: Vec<f32>,
     occluded: Vec<bool>,
 }
 
-/// Buffers for tracing a batch in another order than it was generated in.
-#[derive(Default)]
-struct Scratch {
-    order: Vec<u32>,
-    rays: RayStream,
-    distances: Vec<f32>,
-    occluded: Vec<bool>,
-}
-
-impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
+impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
     /// An estimator tracing with `backend`, drawing directions from `sampler`; `spawn_floor` is
     /// the scene's spawn-offset floor ([`crate::scene::TriangleMesh::spawn_floor`]).
-    pub fn new(backend: &'b B, sampler: S, config: EstimatorConfig, spawn_floor: f32) -> Self {
-        let layout = config.layout.unwrap_or_else(|| {
-            sampler
-                .name()
-                .parse::<SamplerKind>()
-                .map_or(RayLayout::PointMajor, RayLayout::default_for)
-        });
+    pub fn new(backend: &'a B, sampler: &'a S, config: EstimatorConfig, spawn_floor: f32) -> Self {
         Estimator {
             backend,
             sampler,
             config,
             spawn_floor,
-            layout,
             us: Vec::new(),
             rays: RayStream::default(),
-            scratch: Scratch::default(),
             distances: Vec::new(),
             occluded: Vec::new(),
         }
@@ -145,7 +116,7 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
             let group = MAX_BATCH_RAYS / spp;
             for (points, out) in points.chunks(group).zip(out.chunks_mut(group)) {
                 self.generate(points, 0, spp);
-                self.trace(points.len(), spp);
+                self.trace(spp);
                 kernel::point_means(&self.distances, spp, out);
             }
         } else {
@@ -154,7 +125,7 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
                 for first in (0..spp).step_by(MAX_BATCH_RAYS) {
                     let take = (spp - first).min(MAX_BATCH_RAYS);
                     self.generate(std::slice::from_ref(point), first, take);
-                    self.trace(1, take);
+                    self.trace(take);
                     sum += kernel::sum(&self.distances);
                 }
                 *o = (sum * inv) as f32;
@@ -166,7 +137,7 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
     fn generate(&mut self, points: &[SurfacePoint], first: usize, take: usize) {
         self.rays.resize(points.len() * take);
         kernel::generate_rays(
-            &mut self.sampler,
+            self.sampler,
             points,
             first as u32,
             take,
@@ -177,17 +148,16 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
         );
     }
 
-    /// Traces the pending rays (`points` points of `spp` rays each, point-major) and leaves
-    /// their ρ values in `self.distances`, in the same order.
-    fn trace(&mut self, points: usize, spp: usize) {
-        let (mode, layout, b) = (self.config.queries, self.layout, self.backend);
+    /// Traces the pending rays (whole points of `spp` rays each, point-major) and leaves their
+    /// ρ values in `self.distances`, in the same order.
+    fn trace(&mut self, spp: usize) {
+        let (mode, b) = (self.config.queries, self.backend);
+        let rays = self.rays.as_slice();
         if self.config.rho.is_binary() {
             run_queries(
-                (mode, layout, points, spp),
-                self.rays.as_slice(),
-                &mut self.scratch.order,
-                &mut self.scratch.rays,
-                &mut self.scratch.occluded,
+                mode,
+                spp,
+                rays,
                 &mut self.occluded,
                 |r| b.occluded(r),
                 |r, o| b.occluded_stream(r, o),
@@ -197,11 +167,9 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
                 .extend(self.occluded.iter().map(|&hit| if hit { 0.0 } else { 1.0 }));
         } else {
             run_queries(
-                (mode, layout, points, spp),
-                self.rays.as_slice(),
-                &mut self.scratch.order,
-                &mut self.scratch.rays,
-                &mut self.scratch.distances,
+                mode,
+                spp,
+                rays,
                 &mut self.distances,
                 |r| b.nearest_hit(r).map_or(f32::INFINITY, |h| h.t),
                 |r, o| b.nearest_distance_stream(r, o),
@@ -215,16 +183,13 @@ impl<'b, B: RayBackend, S: HemisphereSampler> Estimator<'b, B, S> {
     }
 }
 
-/// Answers one query per ray of the point-major `rays` into `out` (same order), submitting
-/// them as `mode` says: one by one with `single`, or in batches with `batch` (per point, or
-/// the whole batch permuted into `layout` through the scratch buffers).
-#[allow(clippy::too_many_arguments)]
+/// Answers one query per ray of `rays` (whole points of `spp` rays each) into `out`, in the
+/// same order, submitting them as `mode` says: one by one with `single`, or with `batch` per
+/// point or for the whole slice.
 fn run_queries<T: Copy + Default>(
-    (mode, layout, points, spp): (QueryMode, RayLayout, usize, usize),
+    mode: QueryMode,
+    spp: usize,
     rays: RaySlice<'_>,
-    order: &mut Vec<u32>,
-    traced: &mut RayStream,
-    traced_out: &mut Vec<T>,
     out: &mut Vec<T>,
     single: impl Fn(&Ray) -> T,
     batch: impl Fn(RaySlice<'_>, &mut [T]),
@@ -242,17 +207,6 @@ fn run_queries<T: Copy + Default>(
                 batch(r, o);
             }
         }
-        QueryMode::Stream => {
-            if layout::trace_order(layout, rays, points, spp, order) {
-                traced.gather(rays, order);
-                traced_out.resize(rays.len(), T::default());
-                batch(traced.as_slice(), traced_out);
-                for (&i, &v) in order.iter().zip(traced_out.iter()) {
-                    out[i as usize] = v;
-                }
-            } else {
-                batch(rays, out);
-            }
-        }
+        QueryMode::Stream => batch(rays, out),
     }
 }

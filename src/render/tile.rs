@@ -56,7 +56,7 @@ pub fn render<B: RayBackend, S: HemisphereSampler + Sync>(
         .map_init(
             || {
                 (
-                    Estimator::new(backend, sampler.clone(), config, spawn_floor),
+                    Estimator::new(backend, sampler, config, spawn_floor),
                     TileBuffers::default(),
                 )
             },

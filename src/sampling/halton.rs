@@ -2,24 +2,29 @@
 
 use glam::Vec2;
 
-use super::{CpMode, Cursor, HemisphereSampler, PointId, hash_sample, hash_to_unit};
-
-/// The first primes: the bases of Halton's dimensions.
-const PRIMES: [u32; 16] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53];
+use super::{CpMode, HemisphereSampler, PointId, SeedKey, hash_sample, hash_to_unit};
 
 /// The point id whose hash gives the single offset of [`CpMode::Global`].
 const GLOBAL_POINT: PointId = u64::MAX;
 
-/// Sample `k`, dimension `d` is the radical inverse of `k` in base `PRIMES[d]` plus a
-/// Cranley–Patterson offset modulo 1. The offset is hashed from (seed, point, dimension) —
+/// Samples whose unrotated point a [`HaltonSampler`] tables: 2^14 (128 KiB), every sample of
+/// a point up to 128×128 samples.
+pub(super) const TABLED: u32 = 1 << 14;
+
+/// Sample `k` is `(radical_inverse(2, k), radical_inverse(3, k))` plus a Cranley–Patterson
+/// offset modulo 1 in each dimension. The offset is hashed from (seed, point, dimension) —
 /// one per point by default, one for the whole image with [`CpMode::Global`]. Without the
 /// offset every point would get the same directions and images would show patterns.
-/// Dimensions past the sixteenth are independent uniform values.
 #[derive(Clone, Debug)]
 pub struct HaltonSampler {
     samples: u32,
     cp: CpMode,
-    cursor: Cursor,
+    seed: SeedKey,
+    /// The unrotated points of the first samples (all of them, up to [`TABLED`]), computed by
+    /// [`radical_inverse`] (so the same bits). Without rotation every point has the same
+    /// Halton points, so a fill is a table read and a rotation, which vectorise, instead of a
+    /// base-3 digit loop with its divisions per sample.
+    table: Box<[Vec2]>,
 }
 
 impl HaltonSampler {
@@ -28,7 +33,8 @@ impl HaltonSampler {
         HaltonSampler {
             samples,
             cp,
-            cursor: Cursor::new(seed),
+            seed: SeedKey::new(seed),
+            table: (0..samples.min(TABLED)).map(unrotated).collect(),
         }
     }
 
@@ -45,37 +51,16 @@ impl HaltonSampler {
             CpMode::Global => GLOBAL_POINT,
             CpMode::None => return [0.0; N],
         };
-        let key = self.cursor.point_key(key);
+        let key = self.seed.point_key(key);
         dims.map(|dim| hash_to_unit(hash_sample(key, u32::MAX, dim)))
-    }
-
-    /// Dimension `dim` of the current sample; past the tabled primes, independent uniform.
-    fn value(&mut self) -> f32 {
-        let dim = self.cursor.dim;
-        let Some(&base) = PRIMES.get(dim as usize) else {
-            return self.cursor.random_1d();
-        };
-        self.cursor.take(1);
-        rotate(
-            radical_inverse(base, self.cursor.index),
-            self.offset(self.cursor.point, dim),
-        )
     }
 }
 
-/// Samples whose unrotated 2D Halton point [`HALTON_2D`] tables: 2^14 (128 KiB, of which a
-/// point with n samples touches the first n), every sample of a point up to 128x128 samples.
-const TABLED: usize = 1 << 14;
-
-/// `(radical_inverse(2, k), radical_inverse(3, k))` for `k < TABLED`, computed by it (so the
-/// same bits). Without rotation every point has the same Halton points, so a fill is a table
-/// read and a rotation, which vectorise; the base-3 digit loop with its divisions was most of
-/// the sampler's cost.
-static HALTON_2D: std::sync::LazyLock<Vec<Vec2>> = std::sync::LazyLock::new(|| {
-    (0..TABLED as u32)
-        .map(|k| Vec2::new(radical_inverse(2, k), radical_inverse(3, k)))
-        .collect()
-});
+/// Sample `k` of every point before its rotation.
+#[inline]
+fn unrotated(k: u32) -> Vec2 {
+    Vec2::new(radical_inverse(2, k), radical_inverse(3, k))
+}
 
 /// `v + offset` modulo 1, kept in `[0, 1)`.
 #[inline]
@@ -108,43 +93,26 @@ pub fn radical_inverse(base: u32, mut index: u32) -> f32 {
 }
 
 impl HemisphereSampler for HaltonSampler {
-    fn samples_per_point(&self) -> u32 {
-        self.samples
-    }
-
-    fn start_point(&mut self, point: PointId, sample_index: u32) {
-        self.cursor.start(point, sample_index);
-    }
-
-    fn next_1d(&mut self) -> f32 {
-        self.value()
-    }
-
-    fn next_2d(&mut self) -> Vec2 {
-        let x = self.value();
-        Vec2::new(x, self.value())
-    }
-
-    /// The same values as [`HemisphereSampler::next_2d`] per sample, with the point's two
-    /// offsets hashed once rather than once per sample.
+    /// Hashes the point's two offsets once, then rotates the tabled points, or computes them
+    /// past the table.
     #[inline(always)]
-    fn fill_2d(&mut self, point: PointId, first_index: u32, out: &mut [Vec2]) {
+    fn fill(&self, point: PointId, first: u32, out: &mut [Vec2]) {
         let [o1, o2] = self.offsets(point, [0, 1]);
-        let (first, end) = (first_index as usize, first_index as usize + out.len());
-        if let Some(table) = HALTON_2D.get(first..end) {
-            for (u, h) in out.iter_mut().zip(table) {
-                *u = Vec2::new(rotate(h.x, o1), rotate(h.y, o2));
+        let rotated = |h: Vec2| Vec2::new(rotate(h.x, o1), rotate(h.y, o2));
+        let range = first as usize..first as usize + out.len();
+        if let Some(table) = self.table.get(range) {
+            for (u, &h) in out.iter_mut().zip(table) {
+                *u = rotated(h);
             }
         } else {
-            for (k, u) in (first_index..).zip(out.iter_mut()) {
-                *u = Vec2::new(
-                    rotate(radical_inverse(2, k), o1),
-                    rotate(radical_inverse(3, k), o2),
-                );
+            for (k, u) in (first..).zip(out.iter_mut()) {
+                *u = rotated(unrotated(k));
             }
         }
-        self.cursor.start(point, first_index + out.len() as u32);
-        self.cursor.take(2);
+    }
+
+    fn samples_per_point(&self) -> u32 {
+        self.samples
     }
 
     fn name(&self) -> &'static str {

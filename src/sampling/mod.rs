@@ -4,6 +4,7 @@
 //! [`warp`]), so point sets and warps are tested separately. Every value is a pure function of
 //! (seed, point, sample index, dimension): results never depend on threads or tile order.
 
+mod grid;
 mod halton;
 mod random;
 mod stratified;
@@ -12,7 +13,6 @@ pub mod warp;
 
 use std::fmt;
 use std::str::FromStr;
-use std::sync::Arc;
 
 use glam::Vec2;
 
@@ -31,27 +31,17 @@ pub const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
 pub const MAX_SAMPLES_PER_POINT: u32 = 1 << 20;
 
 /// A source of unit-square sample points for hemisphere sampling.
-pub trait HemisphereSampler: Clone + Send {
+///
+/// A sampler is immutable: [`HemisphereSampler::fill`] is a pure function of (seed, point,
+/// sample index, dimension), so one sampler is shared by reference between every thread, and
+/// any sample of any point can be asked for in any order.
+pub trait HemisphereSampler: Send + Sync {
+    /// Dimensions 0 and 1 of samples `first, first + 1, …` of `point`, one per element of
+    /// `out`.
+    fn fill(&self, point: PointId, first: u32, out: &mut [Vec2]);
+
     /// Samples each point takes.
     fn samples_per_point(&self) -> u32;
-
-    /// Moves to sample `sample_index` of `point` and resets the dimension to 0.
-    fn start_point(&mut self, point: PointId, sample_index: u32);
-
-    /// The next dimension's value in `[0, 1)`.
-    fn next_1d(&mut self) -> f32;
-
-    /// The next two dimensions' values in `[0, 1)²`.
-    fn next_2d(&mut self) -> Vec2;
-
-    /// The first two dimensions of samples `first_index, first_index + 1, …` of `point`, one
-    /// per element of `out`.
-    fn fill_2d(&mut self, point: PointId, first_index: u32, out: &mut [Vec2]) {
-        for (k, u) in (first_index..).zip(out.iter_mut()) {
-            self.start_point(point, k);
-            *u = self.next_2d();
-        }
-    }
 
     /// The sampler's name, as the CLI spells it.
     fn name(&self) -> &'static str;
@@ -254,106 +244,6 @@ macro_rules! with_sampler {
     }};
 }
 
-/// Where a sampler is: (seed, point, sample index, dimension), and the independent uniform
-/// values every sampler falls back to past the dimensions it structures.
-#[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct Cursor {
-    /// [`seed_key`] of the seed, hashed once.
-    seed_key: u64,
-    point: PointId,
-    index: u32,
-    dim: u32,
-}
-
-impl Cursor {
-    fn new(seed: u64) -> Self {
-        Cursor {
-            seed_key: seed_key(seed),
-            ..Cursor::default()
-        }
-    }
-
-    /// [`point_key`] of (seed, `point`), one mix from the cached seed key.
-    #[inline]
-    fn point_key(&self, point: PointId) -> u64 {
-        mix64(self.seed_key ^ point)
-    }
-
-    fn start(&mut self, point: PointId, index: u32) {
-        self.point = point;
-        self.index = index;
-        self.dim = 0;
-    }
-
-    /// Takes `n` dimensions and returns the first of them.
-    fn take(&mut self, n: u32) -> u32 {
-        let dim = self.dim;
-        self.dim += n;
-        dim
-    }
-
-    /// An independent uniform value for the next dimension.
-    fn random_1d(&mut self) -> f32 {
-        let dim = self.take(1);
-        hash_to_unit(hash_sample(self.point_key(self.point), self.index, dim))
-    }
-
-    /// Independent uniform values for the next two dimensions.
-    fn random_2d(&mut self) -> Vec2 {
-        let dim = self.take(2);
-        hash_to_unit2(hash_sample(self.point_key(self.point), self.index, dim))
-    }
-}
-
-/// Samples of a grid whose cells [`cell_table`] tables: 2^14 (128 KiB).
-const CELLS_TABLED: u32 = 1 << 14;
-
-/// Cell `(i, j) = (k mod n1, k div n1)` of sample `k`, as floats.
-#[inline]
-fn grid_cell(k: u32, n1: u32) -> Vec2 {
-    Vec2::new((k % n1) as f32, (k / n1) as f32)
-}
-
-/// The cells of the first samples of an n1×n2 grid (all of them, up to [`CELLS_TABLED`]), so
-/// that the grid samplers' fills read them instead of dividing per sample, and vectorise.
-fn cell_table(count: SampleCount) -> Arc<[Vec2]> {
-    (0..count.total().min(CELLS_TABLED))
-        .map(|k| grid_cell(k, count.n1))
-        .collect()
-}
-
-/// Places samples `first_index, first_index + 1, …` of an n1×n2 grid in their cells: each `u`
-/// of `out` becomes `((j + cell) / (n1, n2)).min(ONE_MINUS_EPSILON)` per axis, where `j` is
-/// `jitter(u)` (the systematic offset, or the stratified jitter already in `u`) and the cell
-/// is read from `cells` ([`cell_table`]) where it covers the samples, else computed.
-#[inline(always)]
-fn place_in_cells(
-    cells: &[Vec2],
-    (n1, n2): (u32, u32),
-    first_index: u32,
-    out: &mut [Vec2],
-    jitter: impl Fn(Vec2) -> Vec2,
-) {
-    let size = Vec2::new(n1 as f32, n2 as f32);
-    let place = |u: Vec2, c: Vec2| {
-        let j = jitter(u);
-        Vec2::new(
-            ((j.x + c.x) / size.x).min(ONE_MINUS_EPSILON),
-            ((j.y + c.y) / size.y).min(ONE_MINUS_EPSILON),
-        )
-    };
-    let range = first_index as usize..first_index as usize + out.len();
-    if let Some(cells) = cells.get(range) {
-        for (u, &c) in out.iter_mut().zip(cells) {
-            *u = place(*u, c);
-        }
-    } else {
-        for (k, u) in (first_index..).zip(out.iter_mut()) {
-            *u = place(*u, grid_cell(k, n1));
-        }
-    }
-}
-
 /// A 64-bit hash of (seed, point, sample index, dimension): the root of every random number.
 #[inline]
 pub fn hash4(seed: u64, point: PointId, index: u32, dim: u32) -> u64 {
@@ -371,6 +261,23 @@ pub fn point_key(seed: u64, point: PointId) -> u64 {
 #[inline]
 fn seed_key(seed: u64) -> u64 {
     mix64(seed ^ 0x9e37_79b9_7f4a_7c15)
+}
+
+/// A seed hashed once, for samplers that key many points on it:
+/// `SeedKey::new(s).point_key(p) == point_key(s, p)`.
+#[derive(Clone, Copy, Debug)]
+struct SeedKey(u64);
+
+impl SeedKey {
+    fn new(seed: u64) -> Self {
+        SeedKey(seed_key(seed))
+    }
+
+    /// [`point_key`] of (seed, `point`), one mix from the hashed seed.
+    #[inline]
+    fn point_key(self, point: PointId) -> u64 {
+        mix64(self.0 ^ point)
+    }
 }
 
 /// [`hash4`] from a [`point_key`]: `hash_sample(point_key(s, p), i, d) == hash4(s, p, i, d)`.
