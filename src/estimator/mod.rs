@@ -1,11 +1,11 @@
 //! The obscurance estimator: W(P) ≈ mean of ρ(d) over cosine-weighted directions around n.
 
-mod falloff;
 pub(crate) mod kernel;
 mod query;
+mod rho;
 
-pub use falloff::Rho;
 pub use query::QueryMode;
+pub use rho::Rho;
 
 use glam::{Vec2, Vec3};
 
