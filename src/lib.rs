@@ -12,6 +12,9 @@ pub mod film;
 pub mod geom;
 pub mod hash;
 pub mod jobs;
+#[cfg(feature = "internals")]
+#[doc(hidden)]
+pub mod internals;
 pub mod output;
 pub mod sampling;
 pub mod scene;
