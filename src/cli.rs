@@ -211,11 +211,7 @@ impl BackendArgs {
         if self.threads == Some(0) {
             bail!("--threads 0: must be at least 1");
         }
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(self.threads.unwrap_or(0))
-            .start_handler(|_| obscurance::backend::prepare_worker_thread())
-            .build()
-            .context("cannot start worker threads")
+        obscurance::backend::worker_pool(self.threads).context("cannot start worker threads")
     }
 }
 

@@ -7,9 +7,13 @@
 
 pub mod backend;
 pub mod bake;
+mod cpu;
 pub mod error;
 pub mod estimator;
 pub mod geom;
+#[cfg(feature = "internals")]
+#[doc(hidden)]
+pub mod internals;
 pub mod output;
 pub mod points;
 pub mod render;

@@ -15,11 +15,11 @@ use rand::{RngExt, SeedableRng};
 
 use obscurance::backend::brute::BruteForceBackend;
 use obscurance::backend::{BackendConfig, Hit, RayBackend};
-use obscurance::geom::{Frame, Ray, spawn_origin};
+use obscurance::geom::{Frame, Ray, RayStream, spawn_origin};
 use obscurance::scene::TriangleMesh;
 
 use crate::shapes::icosphere;
-use crate::util::{boxes, random_dir, random_point, random_soup};
+use crate::util::{self, boxes, random_dir, random_point, random_soup};
 
 const SCALES: [f32; 3] = [1.0, 1e-3, 1e3];
 
@@ -108,21 +108,36 @@ fn grazes(ray: &Ray, hit: Option<Hit>) -> bool {
     })
 }
 
-/// The batch results of `backend` for `rays`, traced in batches of varying sizes (so that
-/// packet backends see partial packets).
-fn batches<B: RayBackend>(backend: &B, rays: &[Ray]) -> (Vec<f32>, Vec<bool>) {
-    let (mut dist, mut occ) = (vec![0.0; rays.len()], vec![false; rays.len()]);
+/// Checks that `backend`'s stream queries equal its scalar ones bit for bit on `rays` moved to
+/// start at `t = 0` (as stream rays do), traced in streams of varying lengths so that packet
+/// backends see partial packets.
+fn assert_streams_match_scalar<B: RayBackend>(backend: &B, rays: &[Ray], label: &str) {
+    let rays: Vec<Ray> = rays.iter().map(|&r| Ray { t_min: 0.0, ..r }).collect();
+    let stream: RayStream = rays.iter().copied().collect();
+    let n = rays.len();
+    let (mut dist, mut occ, mut hits) = (vec![0.0; n], vec![false; n], vec![None; n]);
     let mut start = 0;
     for size in [1, 3, 16, 17, 64, 100, 5].into_iter().cycle() {
-        let end = (start + size).min(rays.len());
-        backend.nearest_distance_batch(&rays[start..end], &mut dist[start..end]);
-        backend.occluded_batch(&rays[start..end], &mut occ[start..end]);
+        let end = (start + size).min(n);
+        let run = stream.as_slice().sub(start..end);
+        backend.nearest_distance_stream(run, &mut dist[start..end]);
+        backend.occluded_stream(run, &mut occ[start..end]);
+        backend.nearest_hit_stream(run, &mut hits[start..end]);
         start = end;
-        if start == rays.len() {
+        if start == n {
             break;
         }
     }
-    (dist, occ)
+    for (i, ray) in rays.iter().enumerate() {
+        let what = format!("{label}, stream ray {i} {ray:?}");
+        assert_eq!(
+            dist[i].to_bits(),
+            backend.nearest_distance(ray).to_bits(),
+            "{what}"
+        );
+        assert_eq!(occ[i], backend.occluded(ray), "{what}");
+        assert_eq!(hits[i], backend.nearest_hit(ray), "{what}");
+    }
 }
 
 /// Compares `backend` with the reference on `rays`; returns the number of grazing rays on
@@ -138,7 +153,7 @@ fn compare<B: RayBackend>(
         let tol = T_TOL * e.abs() + ORIGIN_TOL * ray.origin.abs().max_element();
         e == g || (!exact && e.is_finite() && (e - g).abs() <= tol)
     };
-    let (dist, occ) = batches(backend, rays);
+    assert_streams_match_scalar(backend, rays, label);
     let mut grazing = 0;
     for (i, ray) in rays.iter().enumerate() {
         let expected = reference.nearest_hit(ray);
@@ -150,20 +165,18 @@ fn compare<B: RayBackend>(
             _ => false,
         };
         let agrees = nearest_agrees
-            && close(ray, expected_t, dist[i])
+            && close(ray, expected_t, backend.nearest_distance(ray))
             && backend.occluded(ray) == expected.is_some()
-            && occ[i] == expected.is_some()
             && reference.occluded(ray) == expected.is_some();
         if agrees {
             continue;
         }
         let detail = format!(
-            "{label}, ray {i} {ray:?}: reference {expected:?}, {} {got:?}, batch distance {}, \
-             occluded {} (batch {})",
+            "{label}, ray {i} {ray:?}: reference {expected:?}, {} {got:?}, distance {}, \
+             occluded {}",
             backend.name(),
-            dist[i],
+            backend.nearest_distance(ray),
             backend.occluded(ray),
-            occ[i]
         );
         assert!(
             !exact && (grazes(ray, expected) || grazes(ray, got)),
@@ -217,11 +230,11 @@ fn obvhs_agrees_with_brute_force_exactly() {
 #[cfg(feature = "embree")]
 #[test]
 fn embree_agrees_with_brute_force() {
-    agree_everywhere(obscurance::backend::embree::EmbreeBackend::new, false);
+    util::in_pool(|| agree_everywhere(obscurance::backend::embree::EmbreeBackend::new, false));
 }
 
 #[test]
-fn brute_force_batches_match_its_scalar_queries() {
+fn brute_force_streams_match_its_scalar_queries() {
     let mesh = Arc::new(random_soup(100, 3, 1.0));
     let reference = BruteForceBackend::new(mesh.clone(), &BackendConfig::default()).unwrap();
     assert_eq!(

@@ -1,4 +1,7 @@
-//! Mesh builders for the tests: random triangle soups and axis-aligned boxes.
+//! Mesh builders for the tests (random triangle soups and axis-aligned boxes), the backends
+//! each test runs on, and the worker pool tests trace in.
+
+use std::sync::OnceLock;
 
 use glam::Vec3;
 use rand::rngs::StdRng;
@@ -76,6 +79,18 @@ pub fn boxes(bounds: &[(Vec3, Vec3)]) -> TriangleMesh {
     TriangleMesh::new(positions, triangles, None)
 }
 
+/// The library's worker pool (FTZ/DAZ set in every worker, as in every job), shared by the
+/// tests.
+pub fn pool() -> &'static rayon::ThreadPool {
+    static POOL: OnceLock<rayon::ThreadPool> = OnceLock::new();
+    POOL.get_or_init(|| obscurance::backend::worker_pool(None).expect("test worker pool"))
+}
+
+/// Runs `f` on a worker of [`pool`], in the floating-point mode production traces in.
+pub fn in_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    pool().install(f)
+}
+
 /// Runs `$body` with `$b` bound to each compiled-in backend (brute force, then Embree and
 /// obvhs where their features are on) over `$mesh`, a `TriangleMesh` or an `Arc` of one.
 macro_rules! each_backend {
@@ -89,9 +104,11 @@ macro_rules! each_backend {
         }
         #[cfg(feature = "embree")]
         {
-            let $b = obscurance::backend::embree::EmbreeBackend::new(mesh.clone(), &config)
-                .expect("embree");
-            $body
+            $crate::util::in_pool(|| {
+                let $b = obscurance::backend::embree::EmbreeBackend::new(mesh.clone(), &config)
+                    .expect("embree");
+                $body
+            })
         }
         #[cfg(feature = "obvhs")]
         {

@@ -138,11 +138,7 @@ pub fn sampler_config(kind: SamplerKind) -> SamplerConfig {
 
 /// A pool of `threads` workers prepared for tracing.
 pub fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .start_handler(|_| obscurance::backend::prepare_worker_thread())
-        .build()
-        .expect("bench thread pool")
+    obscurance::backend::worker_pool(Some(threads)).expect("bench thread pool")
 }
 
 /// The rays the estimator traces for `points` (point-major), as plain rays.

@@ -7,7 +7,8 @@ use std::time::Instant;
 
 use glam::Vec3;
 
-use super::{BackendConfig, BackendInfo, Hit, RayBackend, intersect_triangle};
+use super::triangle::intersect_triangle;
+use super::{BackendConfig, BackendInfo, Hit, RayBackend};
 use crate::geom::Ray;
 use crate::scene::TriangleMesh;
 
@@ -35,8 +36,6 @@ impl BruteForceBackend {
 }
 
 impl RayBackend for BruteForceBackend {
-    const PACKET_WIDTH: usize = 1;
-
     fn name(&self) -> &'static str {
         "brute"
     }
@@ -84,6 +83,7 @@ pub(crate) mod tests {
     use rand::{RngExt, SeedableRng};
 
     use super::*;
+    use crate::geom::RayStream;
 
     /// A point uniformly distributed in the cube `[-1, 1]³`.
     fn random_point(rng: &mut StdRng) -> Vec3 {
@@ -191,23 +191,56 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn batch_methods_match_scalar_ones() {
+    fn stream_methods_match_scalar_ones() {
         let mesh = Arc::new(random_soup(300, 1, 1.0));
         let b = BruteForceBackend::new(mesh, &BackendConfig::default()).unwrap();
-        let rays = random_rays(300, 2, 1.0);
-        let mut occ = vec![false; rays.len()];
-        let mut dist = vec![0.0; rays.len()];
-        b.occluded_batch(&rays, &mut occ);
-        b.nearest_distance_batch(&rays, &mut dist);
+        let rays = stream_rays(300, 2, 1.0);
         let hits = rays.iter().filter(|r| b.occluded(r)).count();
         assert!(
             hits > 30 && hits < 270,
             "{hits} hits: the test scene is degenerate"
         );
+        assert_streams_match_scalar(&b, &rays);
+    }
+
+    /// [`random_rays`] starting at `t = 0`, as stream rays do.
+    pub(crate) fn stream_rays(n: usize, seed: u64, scale: f32) -> Vec<Ray> {
+        random_rays(n, seed, scale)
+            .into_iter()
+            .map(|r| Ray { t_min: 0.0, ..r })
+            .collect()
+    }
+
+    /// Checks that `b`'s stream queries equal its scalar ones bit for bit on `rays` (which
+    /// start at `t = 0`), in streams of several lengths so that packet backends see partial
+    /// packets.
+    pub(crate) fn assert_streams_match_scalar(b: &impl RayBackend, rays: &[Ray]) {
+        let stream: RayStream = rays.iter().copied().collect();
+        let n = rays.len();
+        let (mut occ, mut dist, mut hits) = (vec![false; n], vec![0.0; n], vec![None; n]);
+        let mut start = 0;
+        for size in [1, 3, 16, 17, 64, 100, 5].into_iter().cycle() {
+            let end = (start + size).min(n);
+            let run = stream.as_slice().sub(start..end);
+            b.occluded_stream(run, &mut occ[start..end]);
+            b.nearest_distance_stream(run, &mut dist[start..end]);
+            b.nearest_hit_stream(run, &mut hits[start..end]);
+            start = end;
+            if start == n {
+                break;
+            }
+        }
         for (i, ray) in rays.iter().enumerate() {
             let hit = b.nearest_hit(ray);
-            assert_eq!(occ[i], hit.is_some());
-            assert_eq!(dist[i], hit.map_or(f32::INFINITY, |h| h.t));
+            assert_eq!(occ[i], b.occluded(ray), "ray {i}");
+            assert_eq!(occ[i], hit.is_some(), "ray {i}");
+            assert_eq!(
+                dist[i].to_bits(),
+                b.nearest_distance(ray).to_bits(),
+                "ray {i}"
+            );
+            assert_eq!(dist[i], hit.map_or(f32::INFINITY, |h| h.t), "ray {i}");
+            assert_eq!(hits[i], hit, "ray {i}");
         }
     }
 }

@@ -1,21 +1,23 @@
 //! Ray-casting backends: Embree 4 (feature `embree`), obvhs (feature `obvhs`), and a
 //! brute-force reference for tests.
 //!
-//! A backend answers two queries: the distance to the nearest hit (obscurance needs ρ(d)) and
-//! plain occlusion within `t_max` (ambient occlusion, ρ = step). Each comes in scalar form and
-//! in batch ("stream") form: the estimator hands a backend all the rays of a point, a pixel or a
-//! tile at once, and the backend traces them in whatever packet width suits it.
+//! A backend answers the distance to the nearest hit (obscurance needs ρ(d)), plain occlusion
+//! within `t_max` (ambient occlusion, ρ = step) and the nearest hit itself. Each comes in
+//! scalar form and in stream form: the estimator hands a backend all the rays of a point, a
+//! pixel or a tile at once, and the backend traces them in whatever packets suit it.
 
 pub mod brute;
 #[cfg(feature = "embree")]
 pub mod embree;
 #[cfg(feature = "obvhs")]
 pub mod obvhs;
+pub mod triangle;
+
+pub use self::triangle::intersect_triangle;
 
 use std::sync::Arc;
 
-use glam::Vec3;
-
+use crate::error::Error;
 use crate::geom::{Ray, RaySlice};
 use crate::scene::TriangleMesh;
 
@@ -34,10 +36,11 @@ pub struct Hit {
 
 /// A ray-casting backend over one triangle mesh. Backends are built by an inherent
 /// `new(mesh: Arc<TriangleMesh>, config: &BackendConfig) -> Result<Self>`.
+///
+/// Every query comes in scalar form and in stream form over a structure-of-arrays
+/// [`RaySlice`] (rays starting at `t = 0`); a backend traces a stream in whatever packets suit
+/// it, and its stream results equal its scalar ones bit for bit.
 pub trait RayBackend: Send + Sync {
-    /// Rays per packet the backend traces natively (1 for scalar backends).
-    const PACKET_WIDTH: usize;
-
     /// The backend's name, as the CLI spells it.
     fn name(&self) -> &'static str;
 
@@ -47,50 +50,28 @@ pub trait RayBackend: Send + Sync {
     /// The nearest hit in `[ray.t_min, ray.t_max]`.
     fn nearest_hit(&self, ray: &Ray) -> Option<Hit>;
 
-    /// Occlusion of each ray of a batch, written to `out` (same length as `rays`).
-    fn occluded_batch(&self, rays: &[Ray], out: &mut [bool]) {
-        debug_assert_eq!(rays.len(), out.len());
-        for (ray, o) in rays.iter().zip(out) {
-            *o = self.occluded(ray);
-        }
+    /// The distance to the nearest hit in `[ray.t_min, ray.t_max]`, `f32::INFINITY` on a miss.
+    fn nearest_distance(&self, ray: &Ray) -> f32 {
+        self.nearest_hit(ray).map_or(f32::INFINITY, |h| h.t)
     }
 
-    /// Nearest-hit distance of each ray of a batch, written to `out`; `f32::INFINITY` where a
-    /// ray hits nothing within its `t_max`.
-    fn nearest_distance_batch(&self, rays: &[Ray], out: &mut [f32]) {
-        debug_assert_eq!(rays.len(), out.len());
-        for (ray, o) in rays.iter().zip(out) {
-            *o = self.nearest_hit(ray).map_or(f32::INFINITY, |h| h.t);
-        }
-    }
-
-    /// Occlusion of each ray of a structure-of-arrays batch, written to `out`. By default the
-    /// rays go to [`RayBackend::occluded_batch`] in runs of [`STREAM_RUN`].
+    /// [`RayBackend::occluded`] of each ray of `rays`, written to `out` (same length).
     fn occluded_stream(&self, rays: RaySlice<'_>, out: &mut [bool]) {
         assert_eq!(rays.len(), out.len(), "one output per ray");
-        let mut run = Vec::with_capacity(STREAM_RUN);
-        for (rays, out) in rays.chunks(STREAM_RUN).zip(out.chunks_mut(STREAM_RUN)) {
-            run.clear();
-            run.extend(rays.iter());
-            self.occluded_batch(&run, out);
+        for (ray, o) in rays.iter().zip(out) {
+            *o = self.occluded(&ray);
         }
     }
 
-    /// Nearest-hit distance of each ray of a structure-of-arrays batch (`f32::INFINITY` on a
-    /// miss), written to `out`. By default the rays go to
-    /// [`RayBackend::nearest_distance_batch`] in runs of [`STREAM_RUN`].
+    /// [`RayBackend::nearest_distance`] of each ray of `rays`, written to `out`.
     fn nearest_distance_stream(&self, rays: RaySlice<'_>, out: &mut [f32]) {
         assert_eq!(rays.len(), out.len(), "one output per ray");
-        let mut run = Vec::with_capacity(STREAM_RUN);
-        for (rays, out) in rays.chunks(STREAM_RUN).zip(out.chunks_mut(STREAM_RUN)) {
-            run.clear();
-            run.extend(rays.iter());
-            self.nearest_distance_batch(&run, out);
+        for (ray, o) in rays.iter().zip(out) {
+            *o = self.nearest_distance(&ray);
         }
     }
 
-    /// The nearest hit of each ray of a structure-of-arrays batch, written to `out`. By
-    /// default one [`RayBackend::nearest_hit`] per ray.
+    /// [`RayBackend::nearest_hit`] of each ray of `rays`, written to `out`.
     fn nearest_hit_stream(&self, rays: RaySlice<'_>, out: &mut [Option<Hit>]) {
         assert_eq!(rays.len(), out.len(), "one output per ray");
         for (ray, o) in rays.iter().zip(out) {
@@ -101,10 +82,6 @@ pub trait RayBackend: Send + Sync {
     /// What `obscurance info` reports about the backend.
     fn info(&self) -> BackendInfo;
 }
-
-/// Rays per run the default stream methods convert to [`Ray`]s at a time (a multiple of every
-/// packet width; 8 KiB of rays).
-pub const STREAM_RUN: usize = 256;
 
 /// Options for building a backend.
 #[derive(Clone, Debug, Default)]
@@ -161,10 +138,25 @@ impl BackendKind {
     }
 }
 
-/// Prepares the calling thread to trace rays: sets flush-to-zero and denormals-are-zero, as
-/// Embree asks of every thread that calls it. Drivers call it from each worker thread's start
-/// handler.
-pub fn prepare_worker_thread() {
+/// A pool of `threads` workers (`None`: one per core) prepared to trace rays: each sets
+/// flush-to-zero and denormals-are-zero when it starts, as Embree asks of every thread that
+/// calls it (and the mode every job, bench and test traces in, whatever the backend).
+pub fn worker_pool(threads: Option<usize>) -> crate::Result<rayon::ThreadPool> {
+    if threads == Some(0) {
+        return Err(Error::InvalidConfig(
+            "threads: must be at least 1".to_owned(),
+        ));
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .start_handler(|_| set_flush_denormals())
+        .build()
+        .map_err(|e| Error::InvalidConfig(format!("worker threads: {e}")))
+}
+
+/// Sets flush-to-zero and denormals-are-zero in the calling thread (a no-op without Embree,
+/// whose shim sets them, or off x86).
+fn set_flush_denormals() {
     #[cfg(feature = "embree")]
     embree::set_flush_denormals();
 }
@@ -189,33 +181,6 @@ macro_rules! with_backend {
             other => return Err($crate::error::Error::BackendUnavailable(other.name()).into()),
         }
     }};
-}
-
-/// Ray-triangle intersection shared by the Rust backends: Möller–Trumbore in f32 with the
-/// edge tests made inclusive, so rays through shared edges and vertices hit one of the
-/// triangles. Returns `(t, b1, b2)` for a hit with `t` in `[t_min, t_max]`.
-#[inline]
-pub fn intersect_triangle(ray: &Ray, a: Vec3, b: Vec3, c: Vec3) -> Option<(f32, f32, f32)> {
-    let e1 = b - a;
-    let e2 = c - a;
-    let pvec = ray.dir.cross(e2);
-    let det = e1.dot(pvec);
-    if det == 0.0 || !det.is_finite() {
-        return None;
-    }
-    let inv = 1.0 / det;
-    let tvec = ray.origin - a;
-    let b1 = tvec.dot(pvec) * inv;
-    if !(0.0..=1.0).contains(&b1) {
-        return None;
-    }
-    let qvec = tvec.cross(e1);
-    let b2 = ray.dir.dot(qvec) * inv;
-    if b2 < 0.0 || b1 + b2 > 1.0 {
-        return None;
-    }
-    let t = e2.dot(qvec) * inv;
-    (t >= ray.t_min && t <= ray.t_max).then_some((t, b1, b2))
 }
 
 /// Shorthand used by drivers: a shared mesh.

@@ -12,46 +12,10 @@
 use glam::{Vec2, Vec3};
 
 use super::{Rho, SurfacePoint};
+use crate::cpu::dispatch;
 use crate::geom::{Frame, RayStream, spawn_origin};
 use crate::sampling::HemisphereSampler;
 use crate::sampling::warp::cosine_hemisphere_xyz;
-
-/// Compiles `$body` (an `#[inline(always)]` function, generic over `$g` where given) once per
-/// instruction set and calls the widest version the CPU runs; each version is only taken
-/// where every feature it is compiled for was detected.
-macro_rules! dispatch {
-    ($body:ident $(::<$($g:ident: $bound:path),+>)? ($($arg:ident: $ty:ty),*)) => {{
-        #[cfg(target_arch = "x86_64")]
-        {
-            #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma,bmi2")]
-            #[allow(clippy::too_many_arguments)]
-            fn avx512 $(<$($g: $bound),+>)? ($($arg: $ty),*) {
-                $body($($arg),*)
-            }
-            #[target_feature(enable = "avx2,fma,bmi2")]
-            #[allow(clippy::too_many_arguments)]
-            fn avx2 $(<$($g: $bound),+>)? ($($arg: $ty),*) {
-                $body($($arg),*)
-            }
-            let avx2_ok = std::is_x86_feature_detected!("avx2")
-                && std::is_x86_feature_detected!("fma")
-                && std::is_x86_feature_detected!("bmi2");
-            if avx2_ok
-                && std::is_x86_feature_detected!("avx512f")
-                && std::is_x86_feature_detected!("avx512vl")
-                && std::is_x86_feature_detected!("avx512dq")
-            {
-                // SAFETY: the CPU was just found to have every feature `avx512` is compiled for.
-                return unsafe { avx512($($arg),*) };
-            }
-            if avx2_ok {
-                // SAFETY: as above, for `avx2`.
-                return unsafe { avx2($($arg),*) };
-            }
-        }
-        $body($($arg),*)
-    }};
-}
 
 /// Writes rays `first .. first + take` of each of `points` into `rays` (already holding
 /// `points.len() * take` rays), point-major: a point's origin (the spawn rule), `t_max`, and

@@ -27,11 +27,7 @@ type Case<'a> = (&'static str, Box<dyn FnMut() + 'a>);
 const POINTS: usize = 100_000;
 
 fn pool(threads: usize) -> rayon::ThreadPool {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .start_handler(|_| crate::backend::prepare_worker_thread())
-        .build()
-        .expect("pool")
+    crate::backend::worker_pool(Some(threads)).expect("pool")
 }
 
 /// The estimator's rays for `points`, point-major.
@@ -172,7 +168,11 @@ fn run_sampler<S: HemisphereSampler + Sync>(cx: &Ctx<'_>, s: &S) {
                     raw16
                         .par_chunks_mut(4096)
                         .zip(rays.par_chunks(4096))
-                        .for_each(|(o, r)| e.nearest_distance_batch(r, o))
+                        .for_each(|(o, r)| {
+                            for (o, r) in o.iter_mut().zip(r) {
+                                *o = e.nearest_distance(r);
+                            }
+                        })
                 })
             }),
         ),

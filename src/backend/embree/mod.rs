@@ -3,17 +3,16 @@
 //! [`EmbreeBackend::new`] creates a device (configured from [`BackendConfig`]), checks that the
 //! loaded library is Embree 4 no older than the headers, shares the mesh's vertex and index
 //! buffers with one triangle geometry and commits the scene, timing the build. Scalar queries
-//! use `rtcOccluded1`/`rtcIntersect1`; batches are traced in the widest packets the device
+//! use `rtcOccluded1`/`rtcIntersect1`; streams are traced in the widest packets the device
 //! supports natively (16 on AVX-512, else 8 or 4), with default (incoherent) query flags.
 //!
-//! Build choices (medium quality, no `RTC_SCENE_FLAG_ROBUST`) come from the ignored test
-//! `measure::build_quality_and_robust_flag`; the numbers are in `BuildOptions`' docs.
+//! The build options (medium quality, no `RTC_SCENE_FLAG_ROBUST`) are the defaults because of
+//! the measurements under "Embree build quality" in `benches/RESULTS.md` (`cargo bench
+//! --bench backend -- embree-build`).
 //!
 //! Unsafe code is confined to this folder (and `embree-sys`); every block says why it is sound.
 
 mod device;
-#[cfg(test)]
-mod measure;
 mod packet;
 mod scene;
 
@@ -24,7 +23,8 @@ use embree_sys as sys;
 
 use self::device::Device;
 use self::packet::PacketWidth;
-use self::scene::{BuildOptions, CommittedScene, Scene};
+pub(crate) use self::scene::BuildOptions;
+use self::scene::{CommittedScene, Scene};
 use crate::backend::{BackendConfig, BackendInfo, Hit, RayBackend};
 use crate::error::Result;
 use crate::geom::{Ray, RaySlice};
@@ -32,7 +32,7 @@ use crate::scene::TriangleMesh;
 
 /// Sets flush-to-zero and denormals-are-zero in the calling thread's MXCSR, as Embree asks of
 /// every thread that traces rays (a no-op off x86).
-pub fn set_flush_denormals() {
+pub(crate) fn set_flush_denormals() {
     // SAFETY: the shim only sets two bits of the calling thread's MXCSR.
     unsafe { sys::embree_sys_set_flush_denormals() }
 }
@@ -99,8 +99,6 @@ impl EmbreeBackend {
 }
 
 impl RayBackend for EmbreeBackend {
-    const PACKET_WIDTH: usize = 16;
-
     fn name(&self) -> &'static str {
         "embree"
     }
@@ -111,14 +109,6 @@ impl RayBackend for EmbreeBackend {
 
     fn nearest_hit(&self, ray: &Ray) -> Option<Hit> {
         self.scene.intersect1(ray)
-    }
-
-    fn occluded_batch(&self, rays: &[Ray], out: &mut [bool]) {
-        packet::occluded_batch(&self.scene, self.width, rays, out);
-    }
-
-    fn nearest_distance_batch(&self, rays: &[Ray], out: &mut [f32]) {
-        packet::nearest_distance_batch(&self.scene, self.width, rays, out);
     }
 
     fn occluded_stream(&self, rays: RaySlice<'_>, out: &mut [bool]) {
@@ -290,7 +280,8 @@ mod tests {
         assert_eq!(b.nearest_hit(&down), None);
         assert!(!b.occluded(&down));
         let mut d = [0.0; 1];
-        b.nearest_distance_batch(&[down], &mut d);
+        let stream: RayStream = [down].into_iter().collect();
+        b.nearest_distance_stream(stream.as_slice(), &mut d);
         assert_eq!(d[0], f32::INFINITY);
     }
 
@@ -301,8 +292,9 @@ mod tests {
         assert_eq!(b.nearest_hit(&short), None);
         assert!(!b.occluded(&short));
         let (mut d, mut o) = ([0.0; 1], [true; 1]);
-        b.nearest_distance_batch(&[short], &mut d);
-        b.occluded_batch(&[short], &mut o);
+        let stream: RayStream = [short].into_iter().collect();
+        b.nearest_distance_stream(stream.as_slice(), &mut d);
+        b.occluded_stream(stream.as_slice(), &mut o);
         assert_eq!((d[0], o[0]), (f32::INFINITY, false));
     }
 
@@ -343,44 +335,21 @@ mod tests {
             .collect()
     }
 
+    /// The stream loops at every packet width against the scalar queries, bit for bit, on
+    /// rays starting at `t = 0` as stream rays do, with a partial last packet.
     #[test]
-    fn batches_equal_scalar_results_exactly_at_every_width() {
+    fn streams_equal_scalar_results_exactly_at_every_width() {
         let b = backend(random_soup(200, 7));
-        let rays = random_rays(37, 11);
-        let scalar_occ: Vec<bool> = rays.iter().map(|r| b.occluded(r)).collect();
-        let scalar_d: Vec<f32> = rays
-            .iter()
-            .map(|r| b.nearest_hit(r).map_or(f32::INFINITY, |h| h.t))
+        let rays: Vec<Ray> = random_rays(37, 11)
+            .into_iter()
+            .map(|r| Ray { t_min: 0.0, ..r })
             .collect();
-        assert!(scalar_occ.iter().any(|&o| o) && scalar_occ.iter().any(|&o| !o));
-        let (mut occ, mut d) = (vec![false; rays.len()], vec![0.0; rays.len()]);
-        b.occluded_batch(&rays, &mut occ);
-        b.nearest_distance_batch(&rays, &mut d);
-        assert_eq!(occ, scalar_occ);
-        assert_eq!(d, scalar_d);
-        for width in [
-            PacketWidth::W16,
-            PacketWidth::W8,
-            PacketWidth::W4,
-            PacketWidth::Scalar,
-        ] {
-            packet::occluded_batch(&b.scene, width, &rays, &mut occ);
-            packet::nearest_distance_batch(&b.scene, width, &rays, &mut d);
-            assert_eq!(occ, scalar_occ, "occlusion at {width:?}");
-            assert_eq!(d, scalar_d, "distances at {width:?}");
-        }
-        for (dist, occluded) in d.iter().zip(&occ) {
-            assert_eq!(dist.is_finite(), *occluded);
-        }
-        // The structure-of-arrays stream loops, whose rays start at t = 0.
-        let rays: Vec<Ray> = rays.into_iter().map(|r| Ray { t_min: 0.0, ..r }).collect();
         let stream: RayStream = rays.iter().copied().collect();
         let scalar_occ: Vec<bool> = rays.iter().map(|r| b.occluded(r)).collect();
         let scalar_hits: Vec<Option<Hit>> = rays.iter().map(|r| b.nearest_hit(r)).collect();
-        let scalar_d: Vec<f32> = scalar_hits
-            .iter()
-            .map(|h| h.map_or(f32::INFINITY, |h| h.t))
-            .collect();
+        let scalar_d: Vec<f32> = rays.iter().map(|r| b.nearest_distance(r)).collect();
+        assert!(scalar_occ.iter().any(|&o| o) && scalar_occ.iter().any(|&o| !o));
+        let (mut occ, mut d) = (vec![false; rays.len()], vec![0.0; rays.len()]);
         let mut hits = vec![None; rays.len()];
         for width in [
             PacketWidth::W16,
@@ -395,24 +364,31 @@ mod tests {
             assert_eq!(d, scalar_d, "stream distances at {width:?}");
             assert_eq!(hits, scalar_hits, "stream hits at {width:?}");
         }
+        for (dist, occluded) in d.iter().zip(&occ) {
+            assert_eq!(dist.is_finite(), *occluded);
+        }
     }
 
     #[test]
     fn concurrent_tracing_matches_serial() {
+        use rayon::prelude::*;
         let b = backend(random_soup(500, 5));
-        let rays = random_rays(4096, 13);
+        let stream: RayStream = random_rays(4096, 13)
+            .into_iter()
+            .map(|r| Ray { t_min: 0.0, ..r })
+            .collect();
+        let rays = stream.as_slice();
         let mut want = vec![0.0; rays.len()];
-        b.nearest_distance_batch(&rays, &mut want);
+        b.nearest_distance_stream(rays, &mut want);
         let mut got = vec![0.0; rays.len()];
-        std::thread::scope(|s| {
-            for (rays, got) in rays.chunks(1000).zip(got.chunks_mut(1000)) {
-                let b = &b;
-                s.spawn(move || {
-                    set_flush_denormals();
-                    b.nearest_distance_batch(rays, got);
-                });
-            }
-        });
+        crate::backend::worker_pool(Some(4))
+            .expect("pool")
+            .install(|| {
+                got.par_chunks_mut(1000).enumerate().for_each(|(k, got)| {
+                    let start = 1000 * k;
+                    b.nearest_distance_stream(rays.sub(start..start + got.len()), got);
+                })
+            });
         assert_eq!(got, want);
     }
 
@@ -426,8 +402,6 @@ mod tests {
             info.version.as_deref().is_some_and(|v| v.starts_with("4.")),
             "{info:?}"
         );
-        assert!(info.isa.is_some());
-        assert!(info.build_secs >= 0.0);
         assert!(info.memory_bytes.is_some_and(|m| m > 0), "{info:?}");
     }
 }

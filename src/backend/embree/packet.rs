@@ -9,7 +9,7 @@ use embree_sys as sys;
 use super::device::Device;
 use super::scene::CommittedScene;
 use crate::backend::Hit;
-use crate::geom::{Ray, RaySlice};
+use crate::geom::RaySlice;
 
 /// The packet width Embree traces natively on this machine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -54,27 +54,6 @@ impl<const N: usize> Valid<N> {
     }
 }
 
-/// Writes `rays` into the first lanes of a packet's ray part (`RTCRay4`, `RTCRay8`, `RTCRay16`
-/// all have the same fields, as arrays).
-macro_rules! load_lanes {
-    ($packet:expr, $rays:expr) => {
-        for (lane, ray) in $rays.iter().enumerate() {
-            $packet.org_x[lane] = ray.origin.x;
-            $packet.org_y[lane] = ray.origin.y;
-            $packet.org_z[lane] = ray.origin.z;
-            $packet.tnear[lane] = ray.t_min;
-            $packet.dir_x[lane] = ray.dir.x;
-            $packet.dir_y[lane] = ray.dir.y;
-            $packet.dir_z[lane] = ray.dir.z;
-            $packet.time[lane] = 0.0;
-            $packet.tfar[lane] = ray.t_max;
-            $packet.mask[lane] = u32::MAX;
-            $packet.id[lane] = lane as u32;
-            $packet.flags[lane] = 0;
-        }
-    };
-}
-
 /// Copies the first `$len` rays of the stream slice `$rays` into a packet's ray part of width
 /// `$n` (the columns are plain copies; full packets copy whole arrays), and sets the fields
 /// every ray shares.
@@ -109,11 +88,9 @@ macro_rules! load_stream {
     }};
 }
 
-/// Defines the occlusion and nearest-distance loops for one packet width, over `&[Ray]`
-/// batches and over structure-of-arrays streams.
+/// Defines the occlusion and nearest-distance loops for one packet width.
 macro_rules! packet_loops {
-    ($n:literal, $occluded:ident, $nearest:ident, $occluded_stream:ident,
-     $nearest_stream:ident, $Ray:ident, $RayHit:ident,
+    ($n:literal, $occluded_stream:ident, $nearest_stream:ident, $Ray:ident, $RayHit:ident,
      $rtc_occluded:ident, $rtc_intersect:ident) => {
         fn $occluded_stream(scene: &CommittedScene, rays: RaySlice<'_>, out: &mut [bool]) {
             let mut packet = sys::$Ray::default();
@@ -121,7 +98,9 @@ macro_rules! packet_loops {
             for (rays, out) in rays.chunks($n).zip(out.chunks_mut($n)) {
                 let valid = Valid::<$n>::first(rays.len());
                 load_stream!(packet, rays, $n);
-                // SAFETY: as in the `&[Ray]` loop below.
+                // SAFETY: the scene is committed and immutable; `valid` and `packet` are
+                // aligned as Embree's packet calls require (64 bytes covers every width), and
+                // inactive lanes are masked off; null arguments select Embree's defaults.
                 unsafe {
                     sys::$rtc_occluded(valid.0.as_ptr(), scene.raw(), &mut packet, ptr::null_mut())
                 };
@@ -141,7 +120,8 @@ macro_rules! packet_loops {
                 for level in &mut packet.hit.instID {
                     *level = [sys::RTC_INVALID_GEOMETRY_ID; $n];
                 }
-                // SAFETY: as in the `&[Ray]` loop below.
+                // SAFETY: as for the occlusion packet, with a ray-hit packet whose hit part is
+                // initialised as Embree requires (geomID and instID invalid).
                 unsafe {
                     sys::$rtc_intersect(valid.0.as_ptr(), scene.raw(), &mut packet, ptr::null_mut())
                 };
@@ -161,54 +141,11 @@ macro_rules! packet_loops {
                 }
             }
         }
-
-        fn $occluded(scene: &CommittedScene, rays: &[Ray], out: &mut [bool]) {
-            let mut packet = sys::$Ray::default();
-            for (rays, out) in rays.chunks($n).zip(out.chunks_mut($n)) {
-                let valid = Valid::<$n>::first(rays.len());
-                load_lanes!(packet, rays);
-                // SAFETY: the scene is committed and immutable; `valid` and `packet` are
-                // aligned as Embree's packet calls require (64 bytes covers every width), and
-                // inactive lanes are masked off; null arguments select Embree's defaults.
-                unsafe {
-                    sys::$rtc_occluded(valid.0.as_ptr(), scene.raw(), &mut packet, ptr::null_mut())
-                };
-                for (lane, o) in out.iter_mut().enumerate() {
-                    *o = packet.tfar[lane] == f32::NEG_INFINITY;
-                }
-            }
-        }
-
-        fn $nearest(scene: &CommittedScene, rays: &[Ray], out: &mut [f32]) {
-            let mut packet = sys::$RayHit::default();
-            for (rays, out) in rays.chunks($n).zip(out.chunks_mut($n)) {
-                let valid = Valid::<$n>::first(rays.len());
-                load_lanes!(packet.ray, rays);
-                packet.hit.geomID = [sys::RTC_INVALID_GEOMETRY_ID; $n];
-                for level in &mut packet.hit.instID {
-                    *level = [sys::RTC_INVALID_GEOMETRY_ID; $n];
-                }
-                // SAFETY: as for the occlusion packet, with a ray-hit packet whose hit part is
-                // initialised as Embree requires (geomID and instID invalid).
-                unsafe {
-                    sys::$rtc_intersect(valid.0.as_ptr(), scene.raw(), &mut packet, ptr::null_mut())
-                };
-                for (lane, o) in out.iter_mut().enumerate() {
-                    *o = if packet.hit.geomID[lane] == sys::RTC_INVALID_GEOMETRY_ID {
-                        f32::INFINITY
-                    } else {
-                        packet.ray.tfar[lane]
-                    };
-                }
-            }
-        }
     };
 }
 
 packet_loops!(
     16,
-    occluded_16,
-    nearest_16,
     occluded_stream_16,
     nearest_stream_16,
     RTCRay16,
@@ -218,8 +155,6 @@ packet_loops!(
 );
 packet_loops!(
     8,
-    occluded_8,
-    nearest_8,
     occluded_stream_8,
     nearest_stream_8,
     RTCRay8,
@@ -229,8 +164,6 @@ packet_loops!(
 );
 packet_loops!(
     4,
-    occluded_4,
-    nearest_4,
     occluded_stream_4,
     nearest_stream_4,
     RTCRay4,
@@ -238,47 +171,6 @@ packet_loops!(
     rtcOccluded4,
     rtcIntersect4
 );
-
-/// Occlusion of each ray of `rays`, written to `out`, in packets of `width`.
-pub(crate) fn occluded_batch(
-    scene: &CommittedScene,
-    width: PacketWidth,
-    rays: &[Ray],
-    out: &mut [bool],
-) {
-    assert_eq!(rays.len(), out.len(), "one output per ray");
-    match width {
-        PacketWidth::W16 => occluded_16(scene, rays, out),
-        PacketWidth::W8 => occluded_8(scene, rays, out),
-        PacketWidth::W4 => occluded_4(scene, rays, out),
-        PacketWidth::Scalar => {
-            for (ray, o) in rays.iter().zip(out) {
-                *o = scene.occluded1(ray);
-            }
-        }
-    }
-}
-
-/// Nearest-hit distance of each ray of `rays` (`f32::INFINITY` on a miss), written to `out`, in
-/// packets of `width`.
-pub(crate) fn nearest_distance_batch(
-    scene: &CommittedScene,
-    width: PacketWidth,
-    rays: &[Ray],
-    out: &mut [f32],
-) {
-    assert_eq!(rays.len(), out.len(), "one output per ray");
-    match width {
-        PacketWidth::W16 => nearest_16(scene, rays, out),
-        PacketWidth::W8 => nearest_8(scene, rays, out),
-        PacketWidth::W4 => nearest_4(scene, rays, out),
-        PacketWidth::Scalar => {
-            for (ray, o) in rays.iter().zip(out) {
-                *o = scene.intersect1(ray).map_or(f32::INFINITY, |h| h.t);
-            }
-        }
-    }
-}
 
 /// Defines the nearest-hit loop (distance, triangle and barycentrics) for one packet width.
 macro_rules! hit_loop {
@@ -293,7 +185,7 @@ macro_rules! hit_loop {
                 for level in &mut packet.hit.instID {
                     *level = [sys::RTC_INVALID_GEOMETRY_ID; $n];
                 }
-                // SAFETY: as in the `&[Ray]` loops above.
+                // SAFETY: as in `packet_loops`' nearest-distance loop.
                 unsafe {
                     sys::$rtc_intersect(valid.0.as_ptr(), scene.raw(), &mut packet, ptr::null_mut())
                 };
@@ -384,6 +276,7 @@ mod tests {
     use super::*;
     use crate::backend::BackendConfig;
     use crate::backend::embree::EmbreeBackend;
+    use crate::geom::{Ray, RayStream};
     use crate::scene::TriangleMesh;
 
     /// A packet followed by guard words, to catch a library whose ray-hit layout is larger than
@@ -403,14 +296,14 @@ mod tests {
         ];
         let mesh = Arc::new(TriangleMesh::new(p, vec![[0, 1, 2]], None));
         let backend = EmbreeBackend::new(mesh, &BackendConfig::default()).expect("backend");
-        let rays: Vec<Ray> = (0..16)
+        let rays: RayStream = (0..16)
             .map(|i| Ray::new(Vec3::new(i as f32 / 32.0, 0.1, 0.0), Vec3::Z, f32::INFINITY))
             .collect();
         let mut g = Guarded {
             packet: sys::RTCRayHit16::default(),
             guard: [0xDEAD_BEEF; 256],
         };
-        load_lanes!(g.packet.ray, rays);
+        load_stream!(g.packet.ray, rays.as_slice(), 16);
         g.packet.hit.geomID = [sys::RTC_INVALID_GEOMETRY_ID; 16];
         let valid = Valid::<16>::first(16);
         // SAFETY: a committed scene, an aligned valid mask and an aligned, initialised packet.

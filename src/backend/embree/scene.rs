@@ -23,22 +23,9 @@ pub(crate) struct BuildOptions {
 }
 
 impl Default for BuildOptions {
-    /// Medium quality (Embree's default), not robust. Measured with Embree 4.4.0 on a 2-core
-    /// AVX-512 machine shared with other builds (`measure.rs`; 262 144 obscurance-like rays, 16
-    /// per surface point, best of 5, one thread):
-    ///
-    /// | mesh (≈525k triangles) | quality | build  | intersect16 | occluded16 |
-    /// |------------------------|---------|--------|-------------|------------|
-    /// | bumpy sphere           | medium  | 0.11–0.24 s | 2.8–2.9 Mray/s | 3.1 Mray/s |
-    /// | bumpy sphere           | high    | 0.43–0.90 s | 2.3–2.8 Mray/s | 2.4–3.1 Mray/s |
-    /// | city of boxes          | medium  | 0.16–0.17 s | 4.7–4.8 Mray/s | 5.3 Mray/s |
-    /// | city of boxes          | high    | 0.64–0.75 s | 5.2 Mray/s | 5.8 Mray/s |
-    ///
-    /// High quality builds 4× slower and traces 0–10% faster (the spatial splits help the long
-    /// triangles of the city, not the sphere's small ones), so it pays for its build only past
-    /// some 50 million rays per build; medium is the better default. `RTC_SCENE_FLAG_ROBUST`
-    /// cost 25–35% of the trace rate and turned no hit into a miss or back (it changed 1–8% of
-    /// the distances, by rounding), so it stays off.
+    /// Medium quality (Embree's default), not robust: high quality builds about 4× slower for
+    /// at most 10% more trace rate, and the robust flag costs a quarter to a third of it (see
+    /// "Embree build quality" in `benches/RESULTS.md`).
     fn default() -> Self {
         BuildOptions {
             quality: sys::RTCBuildQuality::RTC_BUILD_QUALITY_MEDIUM,
