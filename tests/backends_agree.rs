@@ -224,7 +224,7 @@ fn agree_everywhere<B: RayBackend>(
 #[cfg(feature = "obvhs")]
 #[test]
 fn obvhs_agrees_with_brute_force_exactly() {
-    agree_everywhere(obscurance::backend::obvhs::ObvhsBackend::new, true);
+    util::in_pool(|| agree_everywhere(obscurance::backend::obvhs::ObvhsBackend::new, true));
 }
 
 #[cfg(feature = "embree")]

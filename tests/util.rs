@@ -92,30 +92,29 @@ pub fn in_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
 }
 
 /// Runs `$body` with `$b` bound to each compiled-in backend (brute force, then Embree and
-/// obvhs where their features are on) over `$mesh`, a `TriangleMesh` or an `Arc` of one.
+/// obvhs where their features are on) over `$mesh`, a `TriangleMesh` or an `Arc` of one, on a
+/// worker of [`pool`].
 macro_rules! each_backend {
     ($mesh:expr, |$b:ident| $body:expr) => {{
         let mesh: std::sync::Arc<obscurance::scene::TriangleMesh> = ($mesh).into();
         let config = obscurance::backend::BackendConfig::default();
-        {
+        $crate::util::in_pool(|| {
             let $b = obscurance::backend::brute::BruteForceBackend::new(mesh.clone(), &config)
                 .expect("brute");
             $body
-        }
+        });
         #[cfg(feature = "embree")]
-        {
-            $crate::util::in_pool(|| {
-                let $b = obscurance::backend::embree::EmbreeBackend::new(mesh.clone(), &config)
-                    .expect("embree");
-                $body
-            })
-        }
+        $crate::util::in_pool(|| {
+            let $b = obscurance::backend::embree::EmbreeBackend::new(mesh.clone(), &config)
+                .expect("embree");
+            $body
+        });
         #[cfg(feature = "obvhs")]
-        {
+        $crate::util::in_pool(|| {
             let $b = obscurance::backend::obvhs::ObvhsBackend::new(mesh.clone(), &config)
                 .expect("obvhs");
             $body
-        }
+        });
     }};
 }
 pub(crate) use each_backend;

@@ -79,6 +79,7 @@ pub fn trace(size: Size) {
             info.memory_bytes.unwrap_or(0) as f64 / 1e6
         );
         let isa = info.isa.unwrap_or_default();
+        #[cfg_attr(not(feature = "embree"), allow(unused_mut))]
         let mut rows = vec![
             (
                 format!("obvhs {isa} stream"),
@@ -149,7 +150,8 @@ pub fn presets(size: Size) {
             rays.len()
         );
         for (preset, params, passes) in presets {
-            let default = if params == OBVHS_BUILD_PARAMS && passes == 0 {
+            let is_default = format!("{params:?}") == format!("{OBVHS_BUILD_PARAMS:?}");
+            let default = if is_default && passes == 0 {
                 " (default)"
             } else {
                 ""

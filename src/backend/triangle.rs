@@ -20,6 +20,7 @@ pub fn intersect_triangle(ray: &Ray, a: Vec3, b: Vec3, c: Vec3) -> Option<(f32, 
 /// `e2 = c - a`, without early exits: whether the ray hits, and `t`, `b1`, `b2` (meaningful
 /// only for a hit). Straight-line code, so a loop over triangle lanes vectorises.
 #[inline(always)]
+#[allow(clippy::manual_range_contains)] // `contains` short-circuits; `&` keeps it branch-free
 pub fn intersect_edges(ray: &Ray, a: Vec3, e1: Vec3, e2: Vec3) -> (bool, f32, f32, f32) {
     let pvec = ray.dir.cross(e2);
     let det = e1.dot(pvec);
