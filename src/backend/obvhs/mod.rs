@@ -1,7 +1,7 @@
 //! The pure-Rust backend: obvhs 0.4 builds a binary BVH (PLOC with reinsertion, in parallel on
-//! rayon), which [`collapse`] turns into an 8-wide BVH with structure-of-arrays child boxes and
-//! triangles stored eight at a time as precomputed edges; [`traverse`] walks it with the
-//! [`kernel`] tests, in AVX2 where the CPU has it (detected at run time) and in portable code
+//! rayon), which `collapse` turns into an 8-wide BVH with structure-of-arrays child boxes and
+//! triangles stored eight at a time as precomputed edges; `traverse` walks it with the
+//! `kernel` tests, in AVX2 where the CPU has it (detected at run time) and in portable code
 //! elsewhere.
 //!
 //! Triangles are intersected with the shared [`super::triangle::intersect_edges`] (or its
