@@ -101,7 +101,7 @@ pub(super) fn traversal_ray(ray: &Ray) -> TraversalRay<'_> {
 
 impl Bvh8 {
     /// A traversal stack deep enough for this tree: each level leaves at most `W - 1`
-    /// entries behind. Batches reuse one for all their rays.
+    /// entries behind. Streams reuse one for all their rays.
     pub(super) fn new_stack(&self) -> Vec<Entry> {
         vec![(0, 0.0); self.stack_len()]
     }
