@@ -6,15 +6,16 @@
 //! cosine-weighted directions: W ≈ mean of ρ(d) over the samples.
 
 pub mod backend;
+mod cpu;
 pub mod error;
 pub mod estimator;
 pub mod film;
 pub mod geom;
 pub mod hash;
-pub mod jobs;
 #[cfg(feature = "internals")]
 #[doc(hidden)]
 pub mod internals;
+pub mod jobs;
 pub mod output;
 pub mod sampling;
 pub mod scene;

@@ -4,8 +4,8 @@
 //! backend, warnings, provenance). Jobs print nothing; progress and cancellation reach them
 //! as a callback and a flag. Files are written through [`crate::output`].
 //!
-//! Jobs run on the current rayon pool; build it with
-//! [`crate::backend::prepare_worker_thread`] as the start handler, as the command line does.
+//! Jobs run on the current rayon pool: build it with [`crate::backend::worker_pool`], which
+//! prepares every worker for tracing, as the command line does.
 
 pub mod bake;
 mod dispatch;
