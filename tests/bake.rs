@@ -280,20 +280,32 @@ fn rays_from_corner_and_edge_vertices_do_not_leak_out_of_a_closed_box() {
         "--sampler",
         "random",
     ];
-    let bake = |normals: bool| {
+    let bake = |normals: bool, extra: &[&str]| {
         let mesh = write(dir.path(), "cube.obj", &closed_cube(normals));
         let csv = dir.path().join("c.csv");
         let ply = dir.path().join("c.ply");
         let args = ["bake", s(&mesh), "--per-vertex", s(&ply), "--csv", s(&csv)];
-        ok(&[&args[..], &flags[..]].concat());
+        ok(&[&args[..], &flags[..], extra].concat());
         let values = last_column(&csv);
         assert_eq!(values.len(), 54);
         (mesh, values)
     };
     // Smooth normals: the hemisphere and the offset follow the welded normal, which points
-    // into every corner and edge; no ray escapes.
-    let (mesh, values) = bake(false);
-    assert!(values.iter().all(|&v| v == 0.0), "{values:?}");
+    // into every corner and edge. The watertight tests (obvhs's inclusive edges, Embree's
+    // robust mode) let no ray out.
+    let (_, values) = bake(false, &["--backend", "obvhs"]);
+    assert!(values.iter().all(|&v| v == 0.0), "obvhs: {values:?}");
+    if cfg!(feature = "embree") {
+        let (_, values) = bake(false, &["--robust"]);
+        assert!(values.iter().all(|&v| v == 0.0), "robust: {values:?}");
+    }
+    // The default backend in its fast mode: Embree's triangle test is not watertight, and a
+    // ray leaving a corner vertex can slip through the edges that meet there. Measured: on
+    // AVX-512 one of the 55,296 rays (vertex (0, 1, 1)), on AVX2 none. The bound allows one
+    // ray at one vertex: anything more is a new leak.
+    let (mesh, values) = bake(false, &[]);
+    let leaked = values.iter().map(|&v| v * 1024.0).sum::<f32>();
+    assert!(leaked <= 1.0, "{leaked} rays escaped: {values:?}");
     // The same corner and edge offset along the floor's normal instead put the origin on the
     // walls' planes, and with Embree most rays escape: what the welded normal prevents. (The
     // obvhs backend's inclusive edge tests count hits at t = 0 and let none out.)
@@ -316,7 +328,7 @@ fn rays_from_corner_and_edge_vertices_do_not_leak_out_of_a_closed_box() {
     // face right at the shared vertex, where Embree's (non-watertight) triangle test lets a
     // few rays through (46 of 3.5 million at 65,536 samples per vertex); the offset along the
     // welded normal keeps it that rare.
-    let (_, values) = bake(true);
+    let (_, values) = bake(true, &[]);
     let leaked: f32 = values.iter().sum::<f32>() * 1024.0;
     assert!(
         values.iter().all(|&v| v <= 2.0 / 1024.0) && leaked <= 8.0,
