@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Prints the README's Performance tables (Markdown) from criterion's results of the last
+"""Prints docs/performance.md's criterion tables (Markdown) from criterion's results of the last
 `cargo bench --features obvhs` run: target/criterion/*/*/new/{benchmark,estimates}.json.
 
 Samples per second = the benchmark's Throughput::Elements (hemisphere rays) / the median time.
