@@ -205,7 +205,7 @@ fn run_sampler<S: HemisphereSampler>(cx: &Ctx<'_>, s: &S) {
                         chunk,
                         0,
                         spp,
-                        mesh.spawn_floor(),
+                        mesh.spawn_rule(),
                         config.max_distance,
                         &mut us,
                         &mut generated,

@@ -105,7 +105,7 @@ fn estimate_over_seeds<B: RayBackend>(
                 cp,
             };
             with_sampler!(sampler, |s| {
-                let mut e = Estimator::new(backend, &s, config, mesh.spawn_floor());
+                let mut e = Estimator::new(backend, &s, config, mesh.spawn_rule());
                 f64::from(e.estimate(&point))
             })
         })

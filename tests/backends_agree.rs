@@ -15,7 +15,7 @@ use rand::{RngExt, SeedableRng};
 
 use obscurance::backend::brute::BruteForceBackend;
 use obscurance::backend::{BackendConfig, Hit, RayBackend};
-use obscurance::geom::{Frame, Ray, RayStream, spawn_origin};
+use obscurance::geom::{Frame, Ray, RayStream};
 use obscurance::scene::TriangleMesh;
 
 use crate::shapes::icosphere;
@@ -92,7 +92,7 @@ fn rays(mesh: &TriangleMesh, scale: f32, seed: u64) -> Vec<Ray> {
         } else {
             0.5 * scale
         };
-        rays.push(Ray::new(spawn_origin(p, n, mesh.spawn_floor()), dir, t_max));
+        rays.push(Ray::new(mesh.spawn_rule().origin(p, n), dir, t_max));
     }
     rays
 }

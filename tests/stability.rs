@@ -45,7 +45,7 @@ pub(crate) fn estimate<B: RayBackend>(
 ) -> Vec<f64> {
     let mut out = vec![0.0f32; points.len()];
     with_sampler!(sc, |s| {
-        Estimator::new(b, &s, config, mesh.spawn_floor()).estimate_batch(points, &mut out)
+        Estimator::new(b, &s, config, mesh.spawn_rule()).estimate_batch(points, &mut out)
     });
     out.into_iter().map(f64::from).collect()
 }

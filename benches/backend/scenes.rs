@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
-use obscurance::geom::{Frame, Ray, RayStream, spawn_origin};
+use obscurance::geom::{Frame, Ray, RayStream};
 use obscurance::sampling::warp::sample_cosine_hemisphere;
 use obscurance::scene::{TriangleMesh, load_obj};
 
@@ -117,7 +117,7 @@ pub fn ao_rays(mesh: &TriangleMesh, points: usize, t_max: f32) -> RayStream {
         }
         let side = if point % 2 == 0 { 1.0 } else { -1.0 };
         let ng = side * mesh.face_normal(t);
-        let origin = spawn_origin(a + u * (b - a) + v * (c - a), ng, mesh.spawn_floor());
+        let origin = mesh.spawn_rule().origin(a + u * (b - a) + v * (c - a), ng);
         let frame = Frame::from_normal(ng);
         for _ in 0..16 {
             let dir = frame.to_world(sample_cosine_hemisphere(Vec2::new(rng.next(), rng.next())));

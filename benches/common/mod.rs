@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use glam::Vec3;
 use obscurance::estimator::SurfacePoint;
-use obscurance::geom::{Frame, Ray, spawn_origin};
+use obscurance::geom::{Frame, Ray};
 use obscurance::sampling::warp::sample_cosine_hemisphere;
 use obscurance::sampling::{HemisphereSampler, SampleCount, SamplerConfig, SamplerKind};
 use obscurance::scene::{CameraSpec, Scene, TriangleMesh};
@@ -153,7 +153,7 @@ pub fn rays_of<S: HemisphereSampler>(
     let mut rays = Vec::with_capacity(points.len() * spp);
     for pt in points {
         let frame = Frame::from_normal(pt.n);
-        let origin = spawn_origin(pt.p, pt.leave_dir, mesh.spawn_floor());
+        let origin = mesh.spawn_rule().origin(pt.p, pt.leave_dir);
         sampler.fill(pt.id, 0, &mut us);
         rays.extend(us.iter().map(|&u| {
             Ray::new(

@@ -12,7 +12,8 @@ use glam::{Vec2, Vec3};
 
 use super::{Rho, SurfacePoint};
 use crate::cpu::dispatch;
-use crate::geom::{Frame, RayStream, spawn_origin};
+use crate::geom::spawn::SpawnRule;
+use crate::geom::{Frame, RayStream};
 use crate::sampling::HemisphereSampler;
 use crate::sampling::warp::cosine_hemisphere_xyz;
 
@@ -26,7 +27,7 @@ pub fn generate_rays<S: HemisphereSampler>(
     points: &[SurfacePoint],
     first: u32,
     take: usize,
-    spawn_floor: f32,
+    spawn: SpawnRule,
     t_max: f32,
     us: &mut Vec<Vec2>,
     rays: &mut RayStream,
@@ -36,7 +37,7 @@ pub fn generate_rays<S: HemisphereSampler>(
         points: &[SurfacePoint],
         first: u32,
         take: usize,
-        spawn_floor: f32,
+        spawn: SpawnRule,
         t_max: f32,
         us: &mut Vec<Vec2>,
         rays: &mut RayStream
@@ -50,7 +51,7 @@ fn generate_rays_body<S: HemisphereSampler>(
     points: &[SurfacePoint],
     first: u32,
     take: usize,
-    spawn_floor: f32,
+    spawn: SpawnRule,
     t_max: f32,
     us: &mut Vec<Vec2>,
     rays: &mut RayStream,
@@ -67,7 +68,7 @@ fn generate_rays_body<S: HemisphereSampler>(
     } = rays;
     for (k, point) in points.iter().enumerate() {
         let frame = Frame::from_normal(point.n);
-        let origin = spawn_origin(point.p, point.leave_dir, spawn_floor);
+        let origin = spawn.origin(point.p, point.leave_dir);
         sampler.fill(point.id, first, us);
         let run = k * take..(k + 1) * take;
         let columns = [
@@ -228,14 +229,15 @@ mod tests {
             let sampler = HaltonSampler::new(256, 5, CpMode::Point);
             let (mut us, mut rays) = (Vec::new(), RayStream::default());
             rays.resize(points.len() * take);
+            let spawn = SpawnRule::with_floor(0.01);
             generate_rays(
-                &sampler, &points, first, take, 0.01, 0.5, &mut us, &mut rays,
+                &sampler, &points, first, take, spawn, 0.5, &mut us, &mut rays,
             );
             let mut u = vec![Vec2::ZERO; take];
             for (k, pt) in points.iter().enumerate() {
                 sampler.fill(pt.id, first, &mut u);
                 let frame = Frame::from_normal(pt.n);
-                let origin = spawn_origin(pt.p, pt.leave_dir, 0.01);
+                let origin = spawn.origin(pt.p, pt.leave_dir);
                 for (i, &u) in u.iter().enumerate() {
                     let want = Ray::new(origin, frame.to_world(sample_cosine_hemisphere(u)), 0.5);
                     let got = rays.as_slice().ray(k * take + i);

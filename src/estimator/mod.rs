@@ -11,6 +11,7 @@ use glam::{Vec2, Vec3};
 
 use crate::backend::RayBackend;
 use crate::error::{Error, Result};
+use crate::geom::spawn::SpawnRule;
 use crate::geom::{Ray, RaySlice, RayStream};
 use crate::sampling::{HemisphereSampler, PointId};
 
@@ -76,7 +77,7 @@ pub struct Estimator<'a, B, S> {
     backend: &'a B,
     sampler: &'a S,
     config: EstimatorConfig,
-    spawn_floor: f32,
+    spawn: SpawnRule,
     us: Vec<Vec2>,
     rays: RayStream,
     distances: Vec<f32>,
@@ -84,14 +85,14 @@ pub struct Estimator<'a, B, S> {
 }
 
 impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
-    /// An estimator tracing with `backend`, drawing directions from `sampler`; `spawn_floor` is
-    /// the scene's spawn-offset floor ([`crate::scene::TriangleMesh::spawn_floor`]).
-    pub fn new(backend: &'a B, sampler: &'a S, config: EstimatorConfig, spawn_floor: f32) -> Self {
+    /// An estimator tracing with `backend`, drawing directions from `sampler`; rays leaving
+    /// their points by the scene's `spawn` rule ([`crate::scene::TriangleMesh::spawn_rule`]).
+    pub fn new(backend: &'a B, sampler: &'a S, config: EstimatorConfig, spawn: SpawnRule) -> Self {
         Estimator {
             backend,
             sampler,
             config,
-            spawn_floor,
+            spawn,
             us: Vec::new(),
             rays: RayStream::default(),
             distances: Vec::new(),
@@ -143,7 +144,7 @@ impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
             points,
             first as u32,
             take,
-            self.spawn_floor,
+            self.spawn,
             self.config.max_distance,
             &mut self.us,
             &mut self.rays,

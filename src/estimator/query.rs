@@ -84,7 +84,7 @@ mod tests {
         for rho in [Rho::Sqrt, Rho::Step] {
             let base = EstimatorConfig::new(rho, 0.8).unwrap();
             let run = |config: EstimatorConfig| {
-                let mut e = Estimator::new(&backend, &sampler, config, mesh.spawn_floor());
+                let mut e = Estimator::new(&backend, &sampler, config, mesh.spawn_rule());
                 let mut out = vec![0.0; points.len()];
                 e.estimate_batch(&points, &mut out);
                 out.iter().map(|v| v.to_bits()).collect::<Vec<u32>>()

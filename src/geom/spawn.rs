@@ -2,9 +2,10 @@
 //! by construction.
 //!
 //! - **The offset**: an origin is the surface point moved along its leave direction by
-//!   [`SPAWN_OFFSET_REL`] times the magnitude of its coordinates ([`spawn_origin`]).
-//! - **The floor**: that magnitude is at least [`offset_floor`] of the scene, so points near
-//!   the coordinate origin are still offset past the rounding error of the triangles there.
+//!   [`SPAWN_OFFSET_REL`] times the magnitude of its coordinates ([`SpawnRule::origin`]).
+//! - **The floor**: that magnitude is at least a fixed fraction of the scene's
+//!   ([`SpawnRule::for_bounds`]), so points near the coordinate origin are still offset past
+//!   the rounding error of the triangles there. A scene's [`SpawnRule`] carries it.
 //! - **The side**: which way the leave direction points. [`facing`] turns a face normal to
 //!   the side a ray came from (render, points); [`leave_dir`] keeps a preferred direction
 //!   where it lies on the front of a fallback one (vertex and lightmap bakes).
@@ -20,10 +21,36 @@ pub const SPAWN_FLOOR_REL: f32 = 1.0 / 1024.0;
 /// should: the smallest positive `f32`, so `cos >= ANY_FRONT` is exactly `cos > 0`.
 pub const ANY_FRONT: f32 = f32::from_bits(1);
 
-/// The offset floor of a scene with `bounds`: the smallest coordinate magnitude
-/// [`spawn_origin`] scales the offset by.
-pub fn offset_floor(bounds: Bounds) -> f32 {
-    bounds.magnitude() * SPAWN_FLOOR_REL
+/// The spawn rule of one scene: [`spawn_origin`] with the scene's offset floor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpawnRule {
+    floor: f32,
+}
+
+impl SpawnRule {
+    /// The rule of a scene with `bounds`: its floor is [`SPAWN_FLOOR_REL`] of the bounds'
+    /// magnitude.
+    pub fn for_bounds(bounds: Bounds) -> SpawnRule {
+        SpawnRule::with_floor(bounds.magnitude() * SPAWN_FLOOR_REL)
+    }
+
+    /// A rule with the given offset floor (the smallest coordinate magnitude the offset is
+    /// scaled by).
+    pub fn with_floor(floor: f32) -> SpawnRule {
+        SpawnRule { floor }
+    }
+
+    /// The offset floor.
+    pub fn floor(self) -> f32 {
+        self.floor
+    }
+
+    /// The origin of rays leaving the surface point `p` along the unit `leave_dir`:
+    /// [`spawn_origin`] with this scene's floor.
+    #[inline(always)]
+    pub fn origin(self, p: Vec3, leave_dir: Vec3) -> Vec3 {
+        spawn_origin(p, leave_dir, self.floor)
+    }
 }
 
 /// Relative size of the spawn offset: 2^-16 ≈ 1.5e-5 of the coordinate magnitude, about 128 f32
@@ -35,7 +62,7 @@ pub const SPAWN_OFFSET_REL: f32 = 1.0 / 65536.0;
 /// The one ray-offset rule, shared by every backend and driver: the origin of a ray leaving the
 /// surface point `p` with unit normal `n` (the side the ray leaves on) is `p` moved along `n` by
 /// [`SPAWN_OFFSET_REL`] times the magnitude of `p`'s coordinates. `scene_floor` is the smallest
-/// magnitude to use ([`offset_floor`]), so that points near
+/// magnitude to use ([`SpawnRule::floor`]), so that points near
 /// the origin are still offset by more than the rounding error of the triangles around them.
 /// Because the offset is relative, scaling a scene by any power of two moves every origin by
 /// exactly the same fraction.

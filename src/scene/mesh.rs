@@ -161,9 +161,9 @@ impl TriangleMesh {
         self.bounds
     }
 
-    /// The scene's spawn-offset floor, [`crate::geom::spawn::offset_floor`] of its bounds.
-    pub fn spawn_floor(&self) -> f32 {
-        crate::geom::spawn::offset_floor(self.bounds)
+    /// The scene's spawn rule: where rays leaving its surface start.
+    pub fn spawn_rule(&self) -> crate::geom::spawn::SpawnRule {
+        crate::geom::spawn::SpawnRule::for_bounds(self.bounds)
     }
 
     /// Bytes held by the mesh's buffers.

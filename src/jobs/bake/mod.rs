@@ -95,19 +95,14 @@ pub fn bake_items<B: RayBackend, S: HemisphereSampler + Sync>(
     let k = work.points_per_item.max(1);
     debug_assert_eq!(work.points.len(), work.len() * k);
     let mut out = vec![0.0; work.len()];
-    let spawn_floor = mesh.spawn_floor();
+    let spawn = mesh.spawn_rule();
     let rays_per_item = k * sampler.samples_per_point() as usize;
     let chunk = (CHUNK_RAYS / rays_per_item.max(1)).clamp(1, CHUNK_ITEMS);
     work.points
         .par_chunks(chunk * k)
         .zip(out.par_chunks_mut(chunk))
         .for_each_init(
-            || {
-                (
-                    Estimator::new(backend, sampler, config, spawn_floor),
-                    Vec::new(),
-                )
-            },
+            || (Estimator::new(backend, sampler, config, spawn), Vec::new()),
             |(estimator, values), (points, out)| {
                 if cancel.load(Ordering::Relaxed) {
                     return;

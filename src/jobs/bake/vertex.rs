@@ -12,7 +12,7 @@
 //!   cancel (a two-sided sheet welded back to back) the vertex's own triangles are used.
 //! - The **hemisphere axis** is the OBJ's normal where the OBJ has them, else the geometric
 //!   normal.
-//! - **Rays leave** along the geometric normal (offset by [`spawn::spawn_origin`]): at a
+//! - **Rays leave** along the geometric normal (offset by [`spawn::SpawnRule::origin`]): at a
 //!   concave corner it points into the corner, so the origin lies in front of every adjacent
 //!   face and no ray can pass through one of them; offsetting along one face's normal instead
 //!   would put the origin on the plane of the neighbouring faces. Where the OBJ's normal faces

@@ -101,7 +101,7 @@ pub fn estimate_points_in<B: RayBackend, S: HemisphereSampler + Sync>(
             let order = morton_order(points, mesh.bounds());
             let mut out = vec![0.0; points.len()];
             let dest = Scatter(out.as_mut_ptr());
-            let spawn_floor = mesh.spawn_floor();
+            let spawn = mesh.spawn_rule();
             // A work item is a run of chunks. Each chunk gathers its points into a small
             // per-thread buffer, asks for the next chunk's points to be fetched from memory
             // while its own rays are traced, and writes its values straight to their places
@@ -110,7 +110,7 @@ pub fn estimate_points_in<B: RayBackend, S: HemisphereSampler + Sync>(
                 .par_chunks(CHUNK_POINTS * CHUNKS_PER_TASK)
                 .for_each_init(
                     || {
-                        let e = Estimator::new(backend, sampler, config, spawn_floor);
+                        let e = Estimator::new(backend, sampler, config, spawn);
                         (e, Vec::with_capacity(CHUNK_POINTS), vec![0.0; CHUNK_POINTS])
                     },
                     |(estimator, chunk, values), order| {
@@ -168,12 +168,12 @@ fn estimate_chunks<B: RayBackend, S: HemisphereSampler + Sync>(
     points: &[SurfacePoint],
 ) -> Vec<f32> {
     let mut out = vec![0.0; points.len()];
-    let spawn_floor = mesh.spawn_floor();
+    let spawn = mesh.spawn_rule();
     points
         .par_chunks(CHUNK_POINTS)
         .zip(out.par_chunks_mut(CHUNK_POINTS))
         .for_each_init(
-            || Estimator::new(backend, sampler, config, spawn_floor),
+            || Estimator::new(backend, sampler, config, spawn),
             |estimator, (points, out)| estimator.estimate_batch(points, out),
         );
     out

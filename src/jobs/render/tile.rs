@@ -51,13 +51,13 @@ pub fn render<B: RayBackend, S: HemisphereSampler + Sync>(
             })
         })
         .collect();
-    let spawn_floor = mesh.spawn_floor();
+    let spawn = mesh.spawn_rule();
     let results: Vec<TileResult> = tiles
         .par_iter()
         .map_init(
             || {
                 (
-                    Estimator::new(backend, sampler, config, spawn_floor),
+                    Estimator::new(backend, sampler, config, spawn),
                     TileBuffers::default(),
                 )
             },
