@@ -23,8 +23,8 @@ use obscurance::sampling::{CpMode, SampleCount, SamplerConfig, SamplerKind};
 use obscurance::scene::TriangleMesh;
 use obscurance::with_sampler;
 
-use crate::shapes::{icosphere, quad};
 use crate::util::each_backend;
+use crate::util::{icosphere, quad};
 
 /// The exponential integral E1(x) for x > 0 (series; accurate to ~1e-12 for x ≤ 10).
 fn e1(x: f64) -> f64 {

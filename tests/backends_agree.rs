@@ -15,11 +15,13 @@ use rand::{RngExt, SeedableRng};
 
 use obscurance::backend::brute::BruteForceBackend;
 use obscurance::backend::{BackendConfig, Hit, RayBackend};
-use obscurance::geom::{Frame, Ray, RayStream, spawn_origin};
+use obscurance::geom::Ray;
 use obscurance::scene::TriangleMesh;
 
-use crate::shapes::icosphere;
-use crate::util::{self, boxes, random_dir, random_point, random_soup};
+use crate::util::{
+    self, assert_streams_match_scalar, boxes, icosphere, random_point, random_rays, random_soup,
+    surface_rays,
+};
 
 const SCALES: [f32; 3] = [1.0, 1e-3, 1e3];
 
@@ -57,43 +59,15 @@ fn scenes(scale: f32) -> Vec<(&'static str, TriangleMesh)> {
 }
 
 /// Rays through the scene's volume (a third with a positive `t_min`, a third with a finite
-/// `t_max`), then rays spawned off the surface on either side, as the estimator spawns them.
+/// `t_max`), then rays spawned off the surface on either side, as the estimator spawns them,
+/// half of them out to `0.5 * scale`.
 fn rays(mesh: &TriangleMesh, scale: f32, seed: u64) -> Vec<Ray> {
-    let mut rng = StdRng::seed_from_u64(seed);
-    let mut rays = Vec::new();
-    for i in 0..2000 {
-        let mut ray = Ray::new(
-            1.2 * scale * random_point(&mut rng),
-            random_dir(&mut rng),
-            f32::INFINITY,
-        );
-        match i % 3 {
-            1 => ray.t_min = rng.random_range(0.0..0.5) * scale,
-            2 => ray.t_max = rng.random_range(0.1..1.5) * scale,
-            _ => {}
-        }
-        rays.push(ray);
-    }
-    for i in 0..1000 {
-        let t = rng.random_range(0..mesh.num_triangles() as u32);
-        let [a, b, c] = mesh.triangle(t);
-        let (mut u, mut v) = (rng.random::<f32>(), rng.random::<f32>());
-        if u + v > 1.0 {
-            (u, v) = (1.0 - u, 1.0 - v);
-        }
-        let p = a + u * (b - a) + v * (c - a);
-        let n = mesh.face_normal(t) * if i % 2 == 0 { 1.0 } else { -1.0 };
-        let r = rng.random::<f32>().sqrt();
-        let phi = std::f32::consts::TAU * rng.random::<f32>();
-        let local = Vec3::new(r * phi.cos(), r * phi.sin(), (1.0 - r * r).max(0.0).sqrt());
-        let dir = Frame::from_normal(n).to_world(local).normalize();
-        let t_max = if i % 4 < 2 {
-            f32::INFINITY
-        } else {
-            0.5 * scale
-        };
-        rays.push(Ray::new(spawn_origin(p, n, mesh.spawn_floor()), dir, t_max));
-    }
+    let mut rays = random_rays(2000, seed, scale);
+    let surface = surface_rays(mesh, 1000, 1, f32::INFINITY, seed + 1);
+    rays.extend(surface.into_iter().enumerate().map(|(i, r)| Ray {
+        t_max: if i % 4 < 2 { r.t_max } else { 0.5 * scale },
+        ..r
+    }));
     rays
 }
 
@@ -106,38 +80,6 @@ fn grazes(ray: &Ray, hit: Option<Hit>) -> bool {
             || near_end(ray.t_min)
             || near_end(ray.t_max)
     })
-}
-
-/// Checks that `backend`'s stream queries equal its scalar ones bit for bit on `rays` moved to
-/// start at `t = 0` (as stream rays do), traced in streams of varying lengths so that packet
-/// backends see partial packets.
-fn assert_streams_match_scalar<B: RayBackend>(backend: &B, rays: &[Ray], label: &str) {
-    let rays: Vec<Ray> = rays.iter().map(|&r| Ray { t_min: 0.0, ..r }).collect();
-    let stream: RayStream = rays.iter().copied().collect();
-    let n = rays.len();
-    let (mut dist, mut occ, mut hits) = (vec![0.0; n], vec![false; n], vec![None; n]);
-    let mut start = 0;
-    for size in [1, 3, 16, 17, 64, 100, 5].into_iter().cycle() {
-        let end = (start + size).min(n);
-        let run = stream.as_slice().sub(start..end);
-        backend.nearest_distance_stream(run, &mut dist[start..end]);
-        backend.occluded_stream(run, &mut occ[start..end]);
-        backend.nearest_hit_stream(run, &mut hits[start..end]);
-        start = end;
-        if start == n {
-            break;
-        }
-    }
-    for (i, ray) in rays.iter().enumerate() {
-        let what = format!("{label}, stream ray {i} {ray:?}");
-        assert_eq!(
-            dist[i].to_bits(),
-            backend.nearest_distance(ray).to_bits(),
-            "{what}"
-        );
-        assert_eq!(occ[i], backend.occluded(ray), "{what}");
-        assert_eq!(hits[i], backend.nearest_hit(ray), "{what}");
-    }
 }
 
 /// Compares `backend` with the reference on `rays`; returns the number of grazing rays on

@@ -1,68 +1,7 @@
 //! `obscurance bake`: lightmap texels against `points` and vertices, padding, and leaks at
 //! corners (shards, determinism, bad input and Ctrl-C are in `bake_shards.rs`).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-pub(crate) const BIN: &str = env!("CARGO_BIN_EXE_obscurance");
-
-pub(crate) fn scene(name: &str) -> String {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenes")
-        .join(name);
-    p.to_str().expect("utf-8 path").to_owned()
-}
-
-pub(crate) fn run(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("runs")
-}
-
-pub(crate) fn ok(args: &[&str]) -> Output {
-    let o = run(args);
-    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
-    o
-}
-
-pub(crate) fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-pub(crate) fn s(p: &Path) -> &str {
-    p.to_str().expect("utf-8 path")
-}
-
-pub(crate) fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).expect("write");
-    p
-}
-
-/// Channels Y and A of an EXR, and its width.
-fn read_exr(path: &Path) -> (usize, Vec<f32>, Vec<f32>) {
-    use exr::prelude::*;
-    let image = read_all_flat_layers_from_file(path).expect("valid EXR");
-    let layer = &image.layer_data[0];
-    let channel = |name: &str| -> Vec<f32> {
-        let c = layer.channel_data.list.iter().find(|c| c.name == *name);
-        c.expect("channel").sample_data.values_as_f32().collect()
-    };
-    (layer.size.0, channel("Y"), channel("A"))
-}
-
-/// The obscurance column of a CSV written by `points` or `bake --csv`.
-pub(crate) fn last_column(path: &Path) -> Vec<f32> {
-    let text = std::fs::read_to_string(path).expect("read");
-    text.lines()
-        .filter(|l| !l.starts_with(['x', 'v']))
-        .map(|l| {
-            l.rsplit(',')
-                .next()
-                .expect("field")
-                .parse()
-                .expect("number")
-        })
-        .collect()
-}
+use crate::util::{last_column, ok, read_exr, s, scene, write};
 
 /// A unit floor in y = 0 (2×2 quads, UVs (x, z)/2) and a wall in z = 0 facing +z (UVs in the
 /// atlas's right half), so the floor's obscurance varies.
@@ -102,7 +41,7 @@ fn lightmap_texels_agree_with_points_and_vertices() {
     ];
     args.extend(common);
     ok(&args);
-    let (w, y, a) = read_exr(&exr);
+    let (w, _, y, a) = read_exr(&exr);
     assert_eq!(w, 10);
     // Row i of the points file is texel i: the floor texels' centres, mapped by hand.
     let mut rows = String::new();
@@ -180,7 +119,8 @@ fn padding_fills_the_gutter_without_touching_covered_texels() {
             &["--padding", padding, "--no-preview", "--samples", "4"],
         ]
         .concat());
-        read_exr(&out)
+        let (w, _, y, a) = read_exr(&out);
+        (w, y, a)
     };
     let (w, y0, a0) = bake("0");
     let (_, y3, a3) = bake("1");
@@ -380,7 +320,7 @@ fn lightmap_texels_of_a_closed_room_see_no_way_out() {
         "random",
     ];
     ok(&[&args[..], &flags[..], &["--padding", "0", "--no-preview"]].concat());
-    let (_, y, a) = read_exr(&exr);
+    let (_, _, y, a) = read_exr(&exr);
     let covered = a.iter().filter(|&&a| a == 1.0).count();
     assert_eq!(covered, 3600);
     let escaped: f32 = y.iter().sum::<f32>() * 512.0;

@@ -1,43 +1,8 @@
 //! The command line: outputs, determinism across thread counts, and bad input.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
-const BIN: &str = env!("CARGO_BIN_EXE_obscurance");
-
-fn scene(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenes")
-        .join(name)
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(BIN).args(args).output().expect("runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Reads channels A and Y of an EXR written by `render`.
-fn read_exr(path: &Path) -> (usize, usize, Vec<f32>, Vec<f32>) {
-    use exr::prelude::*;
-    let image = read_all_flat_layers_from_file(path).expect("valid EXR");
-    let layer = &image.layer_data[0];
-    let size = layer.size;
-    let channel = |name: &str| -> Vec<f32> {
-        layer
-            .channel_data
-            .list
-            .iter()
-            .find(|c| c.name == *name)
-            .unwrap_or_else(|| panic!("channel {name}"))
-            .sample_data
-            .values_as_f32()
-            .collect()
-    };
-    (size.0, size.1, channel("Y"), channel("A"))
-}
+use crate::util::{read_exr, run, s, scene, stderr, write};
 
 #[test]
 fn render_writes_an_exr_and_a_preview_for_every_sampler() {
@@ -46,7 +11,7 @@ fn render_writes_an_exr_and_a_preview_for_every_sampler() {
         let out = dir.path().join(format!("{sampler}.exr"));
         let o = run(&[
             "render",
-            scene("box.obj").to_str().expect("path"),
+            &scene("box.obj"),
             "--out",
             out.to_str().expect("path"),
             "--width",
@@ -82,7 +47,7 @@ fn background_has_zero_coverage_and_no_preview_means_no_png() {
     // Looking at the closed box from outside, with the box filling only part of the view.
     let o = run(&[
         "render",
-        scene("box.obj").to_str().expect("path"),
+        &scene("box.obj"),
         "--out",
         out.to_str().expect("path"),
         "--width",
@@ -122,7 +87,7 @@ fn the_same_seed_gives_the_same_bytes_whatever_the_thread_count() {
             // threads.
             let o = run(&[
                 "render",
-                box_obj.to_str().expect("path"),
+                &box_obj,
                 "--out",
                 out.to_str().expect("path"),
                 "--width",
@@ -145,7 +110,7 @@ fn the_same_seed_gives_the_same_bytes_whatever_the_thread_count() {
     let out = dir.path().join("seed6.exr");
     let o = run(&[
         "render",
-        box_obj.to_str().expect("path"),
+        &box_obj,
         "--out",
         out.to_str().expect("path"),
         "--width",
@@ -164,12 +129,6 @@ fn the_same_seed_gives_the_same_bytes_whatever_the_thread_count() {
     );
 }
 
-fn write_points(dir: &Path, text: &str) -> PathBuf {
-    let path = dir.join("in.csv");
-    std::fs::write(&path, text).expect("write");
-    path
-}
-
 #[test]
 fn points_keep_input_order_and_match_across_threads() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -183,13 +142,13 @@ fn points_keep_input_order_and_match_across_threads() {
             text.push_str(&format!("{},{},0,0,0,2\n", 0.1 + 0.8 * t, 0.05 + 0.9 * t));
         }
     }
-    let input = write_points(dir.path(), &text);
+    let input = write(dir.path(), "in.csv", &text);
     let mut outputs = Vec::new();
     for threads in ["1", "2"] {
         let out = dir.path().join(format!("out{threads}.csv"));
         let o = run(&[
             "points",
-            scene("box.obj").to_str().expect("path"),
+            &scene("box.obj"),
             "--input",
             input.to_str().expect("path"),
             "--output",
@@ -216,14 +175,15 @@ fn points_keep_input_order_and_match_across_threads() {
 
 #[test]
 fn info_reports_the_scene_and_backend() {
-    let o = run(&["info", scene("box.obj").to_str().expect("path"), "--json"]);
+    let o = run(&["info", &scene("box.obj"), "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("json");
     assert_eq!(v["triangles"], 9792);
     assert_eq!(v["skipped_degenerate"], 0);
     assert_eq!(v["default_dmax"], 0.5);
-    assert!(v["backend"]["build_secs"].as_f64().expect("secs") >= 0.0);
-    let o = run(&["info", scene("box.obj").to_str().expect("path")]);
+    // A build of 9792 triangles takes measurable time: a zero would mean it was not timed.
+    assert!(v["backend"]["build_secs"].as_f64().expect("secs") > 0.0);
+    let o = run(&["info", &scene("box.obj")]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("triangles           9792"));
 }
 
@@ -245,11 +205,7 @@ fn assert_fails(args: &[&str], code: i32, needle: &str, dir: &Path, keep: usize)
 fn bad_input_fails_with_one_clear_line_and_no_output() {
     let dir = tempfile::tempdir().expect("tempdir");
     let d = dir.path();
-    let write = |name: &str, text: &str| {
-        let p = d.join(name);
-        std::fs::write(&p, text).expect("write");
-        p.to_str().expect("path").to_owned()
-    };
+    let write = |name: &str, text: &str| s(&write(d, name, text)).to_owned();
     let malformed = write("malformed.obj", "v 0 0 0\nv 1 0 0\nv 0 1 x\nf 1 2 3\n");
     let empty = write("empty.obj", "v 0 0 0\nv 1 0 0\n");
     let nan = write("nan.obj", "v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n");
@@ -260,7 +216,7 @@ fn bad_input_fails_with_one_clear_line_and_no_output() {
     let out = d.join("out.exr");
     let out = out.to_str().expect("path");
     let box_obj = scene("box.obj");
-    let box_obj = box_obj.to_str().expect("path");
+    let box_obj = box_obj.as_str();
     let render = |extra: &[&str]| -> Vec<String> {
         let mut v: Vec<String> = ["render", box_obj, "--out", out]
             .iter()

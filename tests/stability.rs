@@ -18,7 +18,7 @@ use obscurance::sampling::{CpMode, SampleCount, SamplerConfig, SamplerKind};
 use obscurance::scene::{CameraSpec, TriangleMesh};
 use obscurance::with_sampler;
 
-use crate::shapes::quad;
+use crate::util::quad;
 use crate::util::{boxes, each_backend};
 
 pub(crate) fn sampler(

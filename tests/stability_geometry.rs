@@ -10,10 +10,10 @@ use obscurance::estimator::{EstimatorConfig, Rho, SurfacePoint};
 use obscurance::sampling::{CpMode, SampleCount, SamplerKind};
 use obscurance::scene::TriangleMesh;
 
-use crate::shapes::quad;
 use crate::stability::{estimate, mean_se, replicates, sampler};
 use crate::util::boxes;
 use crate::util::each_backend;
+use crate::util::quad;
 
 /// W at `point` (replicated `reps` times) for every sampler, on every backend; checks each
 /// mean against `exact` within 4 standard errors plus `tol`.

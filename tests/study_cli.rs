@@ -1,13 +1,13 @@
 //! `obscurance study` end to end on a tiny setting: every output, the cached reference, the
 //! summary recomputed from runs.csv, and bad input leaving no output.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
-const BIN: &str = env!("CARGO_BIN_EXE_obscurance");
+use crate::util::{BIN, scene};
 
-fn box_scene() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/box.obj")
+fn box_scene() -> String {
+    scene("box.obj")
 }
 
 fn study(out: &Path, cache: &Path, extra: &[&str]) -> Output {

@@ -5,7 +5,6 @@ mod backends_agree;
 mod bake;
 mod bake_shards;
 mod cli;
-mod shapes;
 mod stability;
 mod stability_geometry;
 mod study_cli;

@@ -1,82 +1,80 @@
-//! Mesh builders for the tests (random triangle soups and axis-aligned boxes), the backends
-//! each test runs on, and the worker pool tests trace in.
+//! What the integration tests share: the fixtures (scenes and rays, from
+//! `obscurance::internals::testing`), the backends each test runs on, the worker pool tests
+//! trace in, and the helpers that run the binary and read what it writes.
 
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 use std::sync::OnceLock;
 
-use glam::Vec3;
-use rand::rngs::StdRng;
-use rand::{RngExt, SeedableRng};
+pub use obscurance::internals::testing::*;
 
-use obscurance::scene::TriangleMesh;
+/// The `obscurance` binary under test.
+pub const BIN: &str = env!("CARGO_BIN_EXE_obscurance");
 
-/// The corner indices (bit 0: x, bit 1: y, bit 2: z) of a box's six faces, counter-clockwise
-/// seen from outside.
-const BOX_FACES: [[u32; 4]; 6] = [
-    [0, 4, 6, 2],
-    [1, 3, 7, 5],
-    [0, 1, 5, 4],
-    [2, 6, 7, 3],
-    [0, 2, 3, 1],
-    [4, 5, 7, 6],
-];
-
-/// A point uniformly distributed in the cube `[-1, 1]³`.
-pub fn random_point(rng: &mut StdRng) -> Vec3 {
-    Vec3::new(
-        rng.random_range(-1.0..1.0),
-        rng.random_range(-1.0..1.0),
-        rng.random_range(-1.0..1.0),
-    )
+/// The path of `scenes/NAME`.
+pub fn scene(name: &str) -> String {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name);
+    p.to_str().expect("utf-8 path").to_owned()
 }
 
-/// A uniformly distributed unit direction.
-pub fn random_dir(rng: &mut StdRng) -> Vec3 {
-    loop {
-        let v = random_point(rng);
-        let len2 = v.length_squared();
-        if len2 > 1e-4 && len2 <= 1.0 {
-            return v / len2.sqrt();
-        }
-    }
+/// Runs the binary with `args` and waits for it.
+pub fn run(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("runs")
 }
 
-/// A soup of `n` random triangles of size about 0.5 with corners in `[-1.3, 1.3]³`, scaled by
-/// `scale`.
-pub fn random_soup(n: usize, seed: u64, scale: f32) -> TriangleMesh {
-    let mut rng = StdRng::seed_from_u64(seed);
-    let mut positions = Vec::with_capacity(3 * n);
-    for _ in 0..n {
-        let centre = random_point(&mut rng);
-        for _ in 0..3 {
-            positions.push((centre + 0.3 * random_point(&mut rng)) * scale);
-        }
-    }
-    let triangles = (0..n as u32)
-        .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
-        .collect();
-    TriangleMesh::new(positions, triangles, None)
+/// [`run`], and checks that it succeeded.
+pub fn ok(args: &[&str]) -> Output {
+    let o = run(args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    o
 }
 
-/// Axis-aligned boxes `(min, max)` as one mesh of 12 triangles per box, normals outward.
-pub fn boxes(bounds: &[(Vec3, Vec3)]) -> TriangleMesh {
-    let mut positions = Vec::with_capacity(8 * bounds.len());
-    let mut triangles = Vec::with_capacity(12 * bounds.len());
-    for &(min, max) in bounds {
-        let base = positions.len() as u32;
-        for k in 0..8u32 {
-            let pick = |bit: u32, lo: f32, hi: f32| if k & bit == 0 { lo } else { hi };
-            positions.push(Vec3::new(
-                pick(1, min.x, max.x),
-                pick(2, min.y, max.y),
-                pick(4, min.z, max.z),
-            ));
-        }
-        for [a, b, c, d] in BOX_FACES {
-            triangles.push([base + a, base + b, base + c]);
-            triangles.push([base + a, base + c, base + d]);
-        }
-    }
-    TriangleMesh::new(positions, triangles, None)
+/// What a run wrote to stderr.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// `p` as a string, for an argument.
+pub fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+/// Writes `text` to `dir/name` and returns the path.
+pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).expect("write");
+    p
+}
+
+/// The width and height of an EXR written by `render` or `bake --lightmap`, and its channels
+/// Y and A.
+pub fn read_exr(path: &Path) -> (usize, usize, Vec<f32>, Vec<f32>) {
+    use exr::prelude::*;
+    let image = read_all_flat_layers_from_file(path).expect("valid EXR");
+    let layer = &image.layer_data[0];
+    let channel = |name: &str| -> Vec<f32> {
+        let c = layer.channel_data.list.iter().find(|c| c.name == *name);
+        let c = c.unwrap_or_else(|| panic!("channel {name}"));
+        c.sample_data.values_as_f32().collect()
+    };
+    (layer.size.0, layer.size.1, channel("Y"), channel("A"))
+}
+
+/// The obscurance column of a CSV written by `points` or `bake --csv`.
+pub fn last_column(path: &Path) -> Vec<f32> {
+    let text = std::fs::read_to_string(path).expect("read");
+    text.lines()
+        .filter(|l| !l.starts_with(['x', 'v']))
+        .map(|l| {
+            l.rsplit(',')
+                .next()
+                .expect("field")
+                .parse()
+                .expect("number")
+        })
+        .collect()
 }
 
 /// The library's worker pool (FTZ/DAZ set in every worker, as in every job), shared by the

@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
-use glam::{Vec2, Vec3};
-use obscurance::geom::{Frame, Ray, RayStream, spawn_origin};
-use obscurance::sampling::warp::sample_cosine_hemisphere;
+use glam::Vec3;
+use obscurance::geom::RayStream;
+use obscurance::internals::testing::surface_rays;
 use obscurance::scene::{TriangleMesh, load_obj};
 
 /// `scenes/NAME`, or `None` (with a note) where it is missing.
@@ -105,24 +105,7 @@ impl Xorshift {
 /// `points × 16` cosine-distributed rays out to `t_max` from random surface points, leaving
 /// from either side of the surface in turn, as the estimator spawns them.
 pub fn ao_rays(mesh: &TriangleMesh, points: usize, t_max: f32) -> RayStream {
-    let mut rng = Xorshift::new(42);
-    let n = mesh.num_triangles() as u32;
-    let mut rays = RayStream::default();
-    for point in 0..points {
-        let t = ((rng.next() * n as f32) as u32).min(n - 1);
-        let [a, b, c] = mesh.triangle(t);
-        let (mut u, mut v) = (rng.next(), rng.next());
-        if u + v > 1.0 {
-            (u, v) = (1.0 - u, 1.0 - v);
-        }
-        let side = if point % 2 == 0 { 1.0 } else { -1.0 };
-        let ng = side * mesh.face_normal(t);
-        let origin = spawn_origin(a + u * (b - a) + v * (c - a), ng, mesh.spawn_floor());
-        let frame = Frame::from_normal(ng);
-        for _ in 0..16 {
-            let dir = frame.to_world(sample_cosine_hemisphere(Vec2::new(rng.next(), rng.next())));
-            rays.push(&Ray::new(origin, dir, t_max));
-        }
-    }
-    rays
+    surface_rays(mesh, points, 16, t_max, 42)
+        .into_iter()
+        .collect()
 }

@@ -76,77 +76,13 @@ impl RayBackend for BruteForceBackend {
     }
 }
 
-/// Random scenes and rays shared by the backends' unit tests.
 #[cfg(test)]
-pub(crate) mod tests {
-    use rand::rngs::StdRng;
-    use rand::{RngExt, SeedableRng};
-
+mod tests {
     use super::*;
-    use crate::geom::RayStream;
-
-    /// A point uniformly distributed in the cube `[-1, 1]³`.
-    fn random_point(rng: &mut StdRng) -> Vec3 {
-        Vec3::new(
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-        )
-    }
-
-    /// A random unit direction (rejection sampling in the unit ball).
-    fn random_dir(rng: &mut StdRng) -> Vec3 {
-        loop {
-            let v = random_point(rng);
-            let len2 = v.length_squared();
-            if len2 > 1e-4 && len2 <= 1.0 {
-                return v / len2.sqrt();
-            }
-        }
-    }
-
-    /// A soup of `n` random triangles of size about 0.5 in `[-1, 1]³`, scaled by `scale`.
-    pub(crate) fn random_soup(n: usize, seed: u64, scale: f32) -> TriangleMesh {
-        let mut rng = StdRng::seed_from_u64(seed);
-        let mut positions = Vec::with_capacity(3 * n);
-        for _ in 0..n {
-            let centre = random_point(&mut rng);
-            for _ in 0..3 {
-                positions.push((centre + 0.3 * random_point(&mut rng)) * scale);
-            }
-        }
-        let triangles = (0..n as u32)
-            .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
-            .collect();
-        TriangleMesh::new(positions, triangles, None)
-    }
-
-    /// `n` rays from points in `[-1.2, 1.2]³` in random directions, all scaled by `scale`. A
-    /// third have a positive `t_min`, a third a finite `t_max`.
-    pub(crate) fn random_rays(n: usize, seed: u64, scale: f32) -> Vec<Ray> {
-        let mut rng = StdRng::seed_from_u64(seed);
-        (0..n)
-            .map(|i| {
-                let mut ray = Ray::new(
-                    1.2 * random_point(&mut rng) * scale,
-                    random_dir(&mut rng),
-                    f32::INFINITY,
-                );
-                match i % 3 {
-                    1 => ray.t_min = rng.random_range(0.0..0.5) * scale,
-                    2 => ray.t_max = rng.random_range(0.1..1.5) * scale,
-                    _ => {}
-                }
-                ray
-            })
-            .collect()
-    }
-
-    /// One triangle in the plane z = 0 with corners (0,0), (1,0), (0,1).
-    pub(crate) fn unit_triangle() -> Arc<TriangleMesh> {
-        let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
-        Arc::new(TriangleMesh::new(p, vec![[0, 1, 2]], None))
-    }
+    use crate::internals::testing::{
+        assert_stacked_nearest_and_ties, assert_streams_match_scalar, random_soup,
+        stacked_triangles, stream_rays, unit_triangle,
+    };
 
     #[test]
     fn single_triangle_hit_miss_and_interval() {
@@ -166,24 +102,6 @@ pub(crate) mod tests {
         assert!(b.nearest_hit(&late).is_none() && !b.occluded(&late));
     }
 
-    /// Triangles 0 and 2 coincide in the plane z = 0; triangle 1 is above them at z = 1.
-    pub(crate) fn stacked_triangles() -> Arc<TriangleMesh> {
-        let (x, y, z) = (Vec3::X, Vec3::Y, Vec3::Z);
-        let p = vec![Vec3::ZERO, x, y, z, x + z, y + z];
-        let tris = vec![[0, 1, 2], [3, 4, 5], [0, 1, 2]];
-        Arc::new(TriangleMesh::new(p, tris, None))
-    }
-
-    /// On [`stacked_triangles`], the nearest hit from above is the upper triangle, and from
-    /// below the tie between the two coincident lower ones goes to the lower id.
-    pub(crate) fn assert_stacked_nearest_and_ties(b: &impl RayBackend) {
-        let down = Ray::new(Vec3::new(0.2, 0.2, 3.0), -Vec3::Z, f32::INFINITY);
-        assert_eq!(b.nearest_hit(&down).unwrap().prim_id, 1);
-        let up = Ray::new(Vec3::new(0.2, 0.2, -3.0), Vec3::Z, f32::INFINITY);
-        let hit = b.nearest_hit(&up).unwrap();
-        assert_eq!((hit.t, hit.prim_id), (3.0, 0));
-    }
-
     #[test]
     fn nearest_of_stacked_triangles_and_ties_go_to_the_lowest_id() {
         let b = BruteForceBackend::new(stacked_triangles(), &BackendConfig::default()).unwrap();
@@ -196,51 +114,12 @@ pub(crate) mod tests {
         let b = BruteForceBackend::new(mesh, &BackendConfig::default()).unwrap();
         let rays = stream_rays(300, 2, 1.0);
         let hits = rays.iter().filter(|r| b.occluded(r)).count();
+        // A scene every ray hits, or none does, would not exercise both answers: the soup
+        // fills the rays' cube sparsely, so somewhere near half the rays hit.
         assert!(
             hits > 30 && hits < 270,
             "{hits} hits: the test scene is degenerate"
         );
-        assert_streams_match_scalar(&b, &rays);
-    }
-
-    /// [`random_rays`] starting at `t = 0`, as stream rays do.
-    pub(crate) fn stream_rays(n: usize, seed: u64, scale: f32) -> Vec<Ray> {
-        random_rays(n, seed, scale)
-            .into_iter()
-            .map(|r| Ray { t_min: 0.0, ..r })
-            .collect()
-    }
-
-    /// Checks that `b`'s stream queries equal its scalar ones bit for bit on `rays` (which
-    /// start at `t = 0`), in streams of several lengths so that packet backends see partial
-    /// packets.
-    pub(crate) fn assert_streams_match_scalar(b: &impl RayBackend, rays: &[Ray]) {
-        let stream: RayStream = rays.iter().copied().collect();
-        let n = rays.len();
-        let (mut occ, mut dist, mut hits) = (vec![false; n], vec![0.0; n], vec![None; n]);
-        let mut start = 0;
-        for size in [1, 3, 16, 17, 64, 100, 5].into_iter().cycle() {
-            let end = (start + size).min(n);
-            let run = stream.as_slice().sub(start..end);
-            b.occluded_stream(run, &mut occ[start..end]);
-            b.nearest_distance_stream(run, &mut dist[start..end]);
-            b.nearest_hit_stream(run, &mut hits[start..end]);
-            start = end;
-            if start == n {
-                break;
-            }
-        }
-        for (i, ray) in rays.iter().enumerate() {
-            let hit = b.nearest_hit(ray);
-            assert_eq!(occ[i], b.occluded(ray), "ray {i}");
-            assert_eq!(occ[i], hit.is_some(), "ray {i}");
-            assert_eq!(
-                dist[i].to_bits(),
-                b.nearest_distance(ray).to_bits(),
-                "ray {i}"
-            );
-            assert_eq!(dist[i], hit.map_or(f32::INFINITY, |h| h.t), "ray {i}");
-            assert_eq!(hits[i], hit, "ray {i}");
-        }
+        assert_streams_match_scalar(&b, &rays, "brute");
     }
 }

@@ -58,8 +58,8 @@ mod tests {
     use super::*;
     use crate::backend::BackendConfig;
     use crate::backend::brute::BruteForceBackend;
-    use crate::backend::brute::tests::random_soup;
     use crate::estimator::{Estimator, EstimatorConfig, Rho, SurfacePoint};
+    use crate::internals::testing::random_soup;
     use crate::sampling::{SampleCount, StratifiedSampler};
 
     #[test]

@@ -1,5 +1,7 @@
-//! What the benchmarks need from inside the crate, behind the `internals` feature: not part of
-//! the public API, and free to change with any release.
+//! What the benchmarks need from inside the crate, and the fixtures the tests and benchmarks
+//! share ([`testing`]), behind the `internals` feature: not part of the public API, and free
+//! to change with any release.
 
 pub mod backend;
 pub mod estimator;
+pub mod testing;

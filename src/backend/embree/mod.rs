@@ -155,36 +155,10 @@ mod tests {
 
     use super::*;
     use crate::geom::RayStream;
+    use crate::internals::testing::{random_soup, stream_rays};
 
-    /// A tiny deterministic generator for test rays.
-    pub(super) struct Lcg(u64);
-
-    impl Lcg {
-        pub(super) fn new(seed: u64) -> Self {
-            Lcg(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-        }
-
-        /// A float in [0, 1).
-        pub(super) fn next(&mut self) -> f32 {
-            self.0 = self
-                .0
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
-        }
-
-        /// A float in [lo, hi).
-        pub(super) fn range(&mut self, lo: f32, hi: f32) -> f32 {
-            lo + (hi - lo) * self.next()
-        }
-
-        /// A unit vector, roughly uniform on the sphere.
-        pub(super) fn direction(&mut self) -> Vec3 {
-            let z = self.range(-1.0, 1.0);
-            let phi = self.range(0.0, std::f32::consts::TAU);
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            Vec3::new(r * phi.cos(), r * phi.sin(), z)
-        }
+    fn soup(n: usize, seed: u64) -> Arc<TriangleMesh> {
+        Arc::new(random_soup(n, seed, 1.0))
     }
 
     /// Triangle 0: (0,0,1), (1,0,1), (0,1,1). Triangle 1: the square [-2,2]² at z = 2, halved.
@@ -203,26 +177,6 @@ mod tests {
             vec![[0, 1, 2], [3, 4, 5], [3, 5, 6]],
             None,
         ))
-    }
-
-    /// `n` random triangles in the unit cube around the origin.
-    pub(super) fn random_soup(n: usize, seed: u64) -> Arc<TriangleMesh> {
-        let mut rng = Lcg::new(seed);
-        let mut p = Vec::with_capacity(3 * n);
-        for _ in 0..n {
-            let c = Vec3::new(
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-            );
-            for _ in 0..3 {
-                p.push(c + 0.3 * Vec3::new(rng.next(), rng.next(), rng.next()));
-            }
-        }
-        let tris = (0..n as u32)
-            .map(|t| [3 * t, 3 * t + 1, 3 * t + 2])
-            .collect();
-        Arc::new(TriangleMesh::new(p, tris, None))
     }
 
     fn backend(mesh: Arc<TriangleMesh>) -> EmbreeBackend {
@@ -311,39 +265,12 @@ mod tests {
         assert_eq!(b.nearest_hit(&between), None);
     }
 
-    fn random_rays(n: usize, seed: u64) -> Vec<Ray> {
-        let mut rng = Lcg::new(seed);
-        (0..n)
-            .map(|i| {
-                let origin = Vec3::new(
-                    rng.range(-1.5, 1.5),
-                    rng.range(-1.5, 1.5),
-                    rng.range(-1.5, 1.5),
-                );
-                let t_max = if i % 3 == 0 {
-                    f32::INFINITY
-                } else {
-                    rng.range(0.0, 2.0)
-                };
-                Ray {
-                    origin,
-                    dir: rng.direction(),
-                    t_min: if i % 5 == 0 { rng.range(0.0, 0.5) } else { 0.0 },
-                    t_max,
-                }
-            })
-            .collect()
-    }
-
     /// The stream loops at every packet width against the scalar queries, bit for bit, on
     /// rays starting at `t = 0` as stream rays do, with a partial last packet.
     #[test]
     fn streams_equal_scalar_results_exactly_at_every_width() {
-        let b = backend(random_soup(200, 7));
-        let rays: Vec<Ray> = random_rays(37, 11)
-            .into_iter()
-            .map(|r| Ray { t_min: 0.0, ..r })
-            .collect();
+        let b = backend(soup(200, 7));
+        let rays = stream_rays(37, 11, 1.0);
         let stream: RayStream = rays.iter().copied().collect();
         let scalar_occ: Vec<bool> = rays.iter().map(|r| b.occluded(r)).collect();
         let scalar_hits: Vec<Option<Hit>> = rays.iter().map(|r| b.nearest_hit(r)).collect();
@@ -372,11 +299,8 @@ mod tests {
     #[test]
     fn concurrent_tracing_matches_serial() {
         use rayon::prelude::*;
-        let b = backend(random_soup(500, 5));
-        let stream: RayStream = random_rays(4096, 13)
-            .into_iter()
-            .map(|r| Ray { t_min: 0.0, ..r })
-            .collect();
+        let b = backend(soup(500, 5));
+        let stream: RayStream = stream_rays(4096, 13, 1.0).into_iter().collect();
         let rays = stream.as_slice();
         let mut want = vec![0.0; rays.len()];
         b.nearest_distance_stream(rays, &mut want);
@@ -393,8 +317,8 @@ mod tests {
     }
 
     #[test]
-    fn info_reports_version_isa_and_memory() {
-        let b = backend(random_soup(100, 3));
+    fn info_reports_version_and_memory() {
+        let b = backend(soup(100, 3));
         let info = b.info();
         assert_eq!(info.name, "embree");
         assert_eq!(b.name(), "embree");

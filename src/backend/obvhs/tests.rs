@@ -12,12 +12,12 @@ use super::kernel::intersect;
 use super::traverse::{Isa, traversal_ray};
 use super::{ObvhsBackend, pad_node};
 use crate::backend::brute::BruteForceBackend;
-use crate::backend::brute::tests::{
+use crate::backend::{BackendConfig, RayBackend};
+use crate::geom::Ray;
+use crate::internals::testing::{
     assert_stacked_nearest_and_ties, assert_streams_match_scalar, random_rays, random_soup,
     stacked_triangles, stream_rays, unit_triangle,
 };
-use crate::backend::{BackendConfig, RayBackend};
-use crate::geom::Ray;
 use crate::scene::TriangleMesh;
 
 #[test]
@@ -85,7 +85,7 @@ fn assert_agrees_with_brute_force(scale: f32) {
     for bvh in [detected, portable] {
         let isa = bvh.bvh.isa;
         let mut hits = 0;
-        assert_streams_match_scalar(&bvh, &stream_rays(500, 9, scale));
+        assert_streams_match_scalar(&bvh, &stream_rays(500, 9, scale), &format!("{isa:?}"));
         for (i, ray) in rays.iter().enumerate() {
             let (expected, got) = (brute.nearest_hit(ray), bvh.nearest_hit(ray));
             assert_eq!(
@@ -124,6 +124,18 @@ fn agrees_with_brute_force_at_large_scale() {
     assert_agrees_with_brute_force(1e3);
 }
 
+/// The obvhs version Cargo.lock resolved, e.g. `0.4.1`.
+fn locked_obvhs_version() -> String {
+    let lock = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.lock"))
+        .expect("Cargo.lock");
+    let mut lines = lock.lines().skip_while(|l| *l != "name = \"obvhs\"");
+    let version = lines.nth(1).and_then(|l| l.strip_prefix("version = \""));
+    version
+        .expect("obvhs in Cargo.lock")
+        .trim_end_matches('"')
+        .to_owned()
+}
+
 #[test]
 fn info_reports_the_build() {
     let b = ObvhsBackend::new(
@@ -132,10 +144,15 @@ fn info_reports_the_build() {
     )
     .unwrap();
     let info = b.info();
-    assert_eq!(
-        (info.name, info.version.as_deref(), b.name()),
-        ("obvhs", Some("0.4"), "obvhs")
+    assert_eq!((info.name, b.name()), ("obvhs", "obvhs"));
+    // The reported version is the minor series of the obvhs that is linked in.
+    let version = info.version.expect("a version");
+    let locked = locked_obvhs_version();
+    assert!(
+        locked.starts_with(&format!("{version}.")),
+        "info says obvhs {version}, Cargo.lock has {locked}"
     );
+    // At least the reordered triangles themselves: 100 of 3 corners × 12 bytes.
     assert!(info.memory_bytes.unwrap() > 100 * 36);
 }
 

@@ -202,8 +202,8 @@ mod tests {
     use super::*;
     use crate::backend::BackendConfig;
     use crate::backend::brute::BruteForceBackend;
-    use crate::backend::brute::tests::random_soup;
     use crate::estimator::Rho;
+    use crate::internals::testing::random_soup;
     use crate::sampling::SystematicSampler;
     use crate::sampling::{HaltonSampler, SampleCount};
 
