@@ -4,7 +4,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use crate::bake::{BIN, ok, run, s, scene, stderr, write};
+use crate::util::{BIN, ok, run, s, scene, stderr, write};
 
 /// Bakes `kind_args` once whole and once as 3 shards (with different thread counts), merges,
 /// and checks the outputs are byte for byte the same.
@@ -232,9 +232,11 @@ fn bad_meshes_and_flags_give_one_clear_line_and_no_output() {
 
 #[test]
 fn ctrl_c_stops_the_bake_and_leaves_nothing() {
+    use std::io::{BufRead, BufReader, Read};
     let dir = tempfile::tempdir().expect("tempdir");
     let ply = dir.path().join("big.ply");
-    let child = Command::new(BIN)
+    // 65536 samples per vertex on one thread: the bake runs for minutes unless stopped.
+    let mut child = Command::new(BIN)
         .args([
             "bake",
             &scene("box.obj"),
@@ -247,14 +249,26 @@ fn ctrl_c_stops_the_bake_and_leaves_nothing() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("spawns");
-    std::thread::sleep(std::time::Duration::from_millis(700));
+    // The bake's start line comes once the Ctrl-C handler is set and the work begins.
+    let mut err = BufReader::new(child.stderr.take().expect("stderr"));
+    let mut seen = String::new();
+    loop {
+        let mut line = String::new();
+        let read = err.read_line(&mut line).expect("reads stderr");
+        seen.push_str(&line);
+        assert!(read > 0, "the bake ended before it started: {seen}");
+        if line.starts_with("baking ") {
+            break;
+        }
+    }
     let kill = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status();
     assert!(kill.expect("kill runs").success());
-    let o = child.wait_with_output().expect("waits");
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
+    err.read_to_string(&mut seen).expect("reads stderr");
+    let status = child.wait().expect("waits");
+    assert_eq!(status.code(), Some(1), "{seen}");
+    assert!(seen.contains("interrupted"), "{seen}");
     assert_eq!(
         std::fs::read_dir(dir.path()).expect("ls").count(),
         0,

@@ -9,6 +9,7 @@ use clap::Args;
 
 use obscurance::Error;
 use obscurance::jobs::bake::lightmap::MAX_SUPERSAMPLE;
+use obscurance::jobs::bake::shard::ShardSpec;
 use obscurance::jobs::bake::{BakePlan, BakeTarget, prepare_bake};
 use obscurance::scene::Scene;
 
@@ -58,9 +59,9 @@ pub struct BakeArgs {
     #[arg(long)]
     pub no_preview: bool,
     /// Bake only part K of N (0-based) into OUT.shard-K-of-N; `obscurance merge` joins them.
-    #[arg(long, value_name = "K/N", value_parser = parse_shard)]
-    pub shard: Option<(u32, u32)>,
-    /// No progress bar and no summary line.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<ShardSpec>,
+    /// No start line, no progress bar and no summary line.
     #[arg(long, short)]
     pub quiet: bool,
     /// Sampling options.
@@ -69,19 +70,6 @@ pub struct BakeArgs {
     /// Backend options.
     #[command(flatten)]
     pub backend: BackendArgs,
-}
-
-fn parse_shard(s: &str) -> std::result::Result<(u32, u32), String> {
-    let bad = || format!("`{s}` is not K/N with 0 <= K < N (e.g. 0/4)");
-    let (k, n) = s.split_once('/').ok_or_else(bad)?;
-    let (k, n) = (
-        k.trim().parse::<u32>().map_err(|_| bad())?,
-        n.trim().parse::<u32>().map_err(|_| bad())?,
-    );
-    if k >= n {
-        return Err(bad());
-    }
-    Ok((k, n))
 }
 
 /// The flags behind the bake plan's fields.
@@ -151,6 +139,15 @@ pub fn run(args: &BakeArgs) -> Result<()> {
     }
     let unit = if per_vertex { "vertices" } else { "texels" };
     let len = prepared.items() as u64;
+    if !args.quiet {
+        // The work starts now (Ctrl-C is handled from here on): the one line that says so
+        // also shows where the progress bar does not (stderr not a terminal).
+        let part = args
+            .shard
+            .map(|s| format!(" (shard {s})"))
+            .unwrap_or_default();
+        eprintln!("baking {len} {unit} of {}{part}", args.mesh.display());
+    }
     let bar = progress_bar(len, unit, prepared.rays_per_item(), args.quiet);
     let result = pool.install(|| prepared.run(&|n| bar.inc(n), &CANCEL));
     let r = match result {

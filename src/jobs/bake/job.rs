@@ -7,10 +7,10 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use super::lightmap::{MAX_SUPERSAMPLE, lightmap_work, rasterise};
-use super::shard::{Shard, shard_path};
+use super::shard::{Shard, ShardSpec, shard_path};
 use super::vertex::{VertexNormals, scatter, vertex_normals, vertex_work};
 use super::write::{check_extension, write_lightmap, write_vertex};
-use super::{WorkList, bake_items, shard_range};
+use super::{WorkList, bake_items};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::{Error, Result};
 use crate::hash::hash_file;
@@ -55,8 +55,8 @@ pub struct BakePlan<'a> {
     pub scene: &'a Scene,
     /// What to write.
     pub target: BakeTarget,
-    /// `Some((k, n))`: bake only part `k` of `n` into `OUT.shard-K-of-N`.
-    pub shard: Option<(u32, u32)>,
+    /// `Some(K/N)`: bake only part `K` of `N` into `OUT.shard-K-of-N`.
+    pub shard: Option<ShardSpec>,
     /// Sampler and estimator.
     pub sampling: Sampling,
     /// Backend.
@@ -187,9 +187,7 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     };
     let total = work.len();
     let prepare_secs = prepare.elapsed().as_secs_f64();
-    let range = plan
-        .shard
-        .map_or(0..total, |(k, n)| shard_range(k, n, total));
+    let range = plan.shard.map_or(0..total, |shard| shard.range(total));
     Ok(PreparedBake {
         part: work.into_part(range),
         plan,
@@ -328,7 +326,8 @@ impl PreparedBake<'_> {
     ) -> Result<Vec<PathBuf>> {
         let mesh = &self.plan.scene.mesh;
         let indices = &self.part.indices;
-        if let Some((k, n)) = self.plan.shard {
+        if let Some(spec) = self.plan.shard {
+            let (k, n) = (spec.k(), spec.n());
             let mut params = vec![("mesh_hash".to_owned(), format!("{:016x}", self.mesh_hash))];
             params.extend(prov.iter().cloned());
             let path = shard_path(out, k, n);

@@ -17,8 +17,11 @@
 //! u64 FNV-1a hash of every byte before it     (detects truncation and corruption)
 //! ```
 
+use std::fmt;
 use std::io::Write;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
+use std::str::FromStr;
 
 use crate::error::{Error, Result};
 use crate::hash::Fnv64;
@@ -26,6 +29,52 @@ use crate::output::{PendingFile, write_error};
 
 /// The first line of every shard file.
 const MAGIC: &str = "OBSCURANCE-SHARD 1\n";
+
+/// Which part of a split bake one run bakes: shard `k` of `n` (0-based), written `K/N`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShardSpec {
+    k: u32,
+    n: u32,
+}
+
+impl ShardSpec {
+    /// Shard `k` of `n`, or `None` unless `k < n`.
+    pub fn new(k: u32, n: u32) -> Option<Self> {
+        (k < n).then_some(ShardSpec { k, n })
+    }
+
+    /// This shard's number, 0-based.
+    pub fn k(self) -> u32 {
+        self.k
+    }
+
+    /// How many shards the bake is split into.
+    pub fn n(self) -> u32 {
+        self.n
+    }
+
+    /// The part of `len` work items this shard bakes ([`super::shard_range`]).
+    pub fn range(self, len: usize) -> Range<usize> {
+        super::shard_range(self.k, self.n, len)
+    }
+}
+
+impl fmt::Display for ShardSpec {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}/{}", self.k, self.n)
+    }
+}
+
+impl FromStr for ShardSpec {
+    type Err = String;
+
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        let bad = || format!("`{s}` is not K/N with 0 <= K < N (e.g. 0/4)");
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let number = |t: &str| t.trim().parse::<u32>().map_err(|_| bad());
+        ShardSpec::new(number(k)?, number(n)?).ok_or_else(bad)
+    }
+}
 
 /// One shard: which part of how many, the parameters, and its pairs.
 #[derive(Clone, Debug, PartialEq)]
@@ -266,17 +315,6 @@ mod tests {
     }
 
     #[test]
-    fn shards_round_trip_and_detect_damage() {
-        let s = shard(1, vec![3, 9]);
-        let bytes = s.to_bytes().expect("bytes");
-        assert_eq!(Shard::from_bytes(&bytes), Ok(s));
-        assert!(Shard::from_bytes(&bytes[..bytes.len() - 1]).is_err());
-        let mut flipped = bytes.clone();
-        flipped[bytes.len() - 12] ^= 1;
-        assert!(Shard::from_bytes(&flipped).is_err());
-    }
-
-    #[test]
     fn merge_needs_every_part_once_with_the_same_parameters() {
         let part = |k, i| (PathBuf::from(format!("p{k}")), shard(k, i));
         let merged = merge(vec![part(1, vec![5, 6]), part(0, vec![0, 2])]).expect("merges");
@@ -291,5 +329,67 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert_eq!(err, "p1: seed differs from p0's (8 vs 7)");
+    }
+
+    #[test]
+    fn shard_specs_parse_k_of_n() {
+        assert_eq!("2/5".parse(), Ok(ShardSpec { k: 2, n: 5 }));
+        assert_eq!(" 0 / 1 ".parse(), Ok(ShardSpec { k: 0, n: 1 }));
+        for bad in ["3/3", "0/0", "1", "1/2/3", "-1/2", "a/2", ""] {
+            let err = bad.parse::<ShardSpec>().unwrap_err();
+            assert_eq!(
+                err,
+                format!("`{bad}` is not K/N with 0 <= K < N (e.g. 0/4)")
+            );
+        }
+    }
+
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(128))]
+
+        /// `K/N` prints and parses back exactly when `K < N`.
+        #[test]
+        fn shard_specs_round_trip(k: u32, n: u32) {
+            let spec = ShardSpec::new(k, n);
+            prop_assert_eq!(spec.is_some(), k < n);
+            prop_assert_eq!(format!("{k}/{n}").parse::<ShardSpec>().ok(), spec);
+            if let Some(spec) = spec {
+                prop_assert_eq!(spec.to_string().parse(), Ok(spec));
+            }
+        }
+
+        /// Any parameters, indices and values (NaNs included, compared by bits) survive
+        /// writing and reading; a truncated file is refused, and so is one with any bit
+        /// flipped: FNV-1a maps a change of one byte to a different hash.
+        #[test]
+        fn shard_files_round_trip_and_refuse_a_flipped_bit(
+            (shards, shard) in (1u32..64).prop_flat_map(|n| (Just(n), 0..n)),
+            items: u64,
+            params in prop::collection::vec(("[a-z_]{1,8}", "\\PC{0,10}"), 0..6),
+            pairs in prop::collection::vec((any::<u32>(), any::<u32>()), 0..40),
+            flip: (prop::sample::Index, u8),
+        ) {
+            let s = Shard {
+                shard,
+                shards,
+                items,
+                params,
+                indices: pairs.iter().map(|p| p.0).collect(),
+                values: pairs.iter().map(|p| f32::from_bits(p.1)).collect(),
+            };
+            let mut bytes = s.to_bytes().expect("storable");
+            let back = Shard::from_bytes(&bytes).expect("reads back");
+            prop_assert_eq!((back.shard, back.shards, back.items), (shard, shards, items));
+            prop_assert_eq!(&back.params, &s.params);
+            prop_assert_eq!(&back.indices, &s.indices);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(&back.values), bits(&s.values));
+            prop_assert!(Shard::from_bytes(&bytes[..bytes.len() - 1]).is_err());
+            let at = flip.0.index(bytes.len());
+            bytes[at] ^= 1 << (flip.1 % 8);
+            prop_assert!(Shard::from_bytes(&bytes).is_err(), "byte {} flipped", at);
+        }
     }
 }
