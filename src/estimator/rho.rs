@@ -131,4 +131,31 @@ mod tests {
             assert_eq!(rho.to_string().parse::<Rho>().unwrap(), rho);
         }
     }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
+
+        /// Every allowed steepness, from the smallest positive float to 80, prints and parses
+        /// back to the same bits.
+        #[test]
+        fn exp_round_trips_for_every_allowed_k(bits in 1u32..=80f32.to_bits()) {
+            let rho = Rho::Exp { k: f32::from_bits(bits) };
+            proptest::prop_assert_eq!(rho.to_string().parse::<Rho>(), Ok(rho));
+        }
+
+        /// Whatever a string parses to prints as a string that parses to the same ρ, and
+        /// steepness outside (0, 80] is refused.
+        #[test]
+        fn what_parses_prints_back(s in "(step|linear|sqrt|exp|cubic)(:[-+0-9.eE]{0,6})?") {
+            match s.parse::<Rho>() {
+                Ok(rho) => {
+                    proptest::prop_assert_eq!(rho.to_string().parse::<Rho>(), Ok(rho));
+                    if let Rho::Exp { k } = rho {
+                        proptest::prop_assert!(k > 0.0 && k <= 80.0);
+                    }
+                }
+                Err(e) => proptest::prop_assert!(e.contains(&s), "{e}"),
+            }
+        }
+    }
 }

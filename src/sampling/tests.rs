@@ -355,3 +355,25 @@ fn sample_counts_parse_and_check_grids() {
         assert!(bad.parse::<SampleCount>().is_err(), "{bad}");
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
+
+    /// A count prints and parses back to itself, grid or plain, exactly when its total is
+    /// between 1 and the most allowed; any other total is refused.
+    #[test]
+    fn sample_counts_round_trip(n1 in 0u32..3000, n2 in 0u32..3000, grid: bool) {
+        let count = if grid {
+            SampleCount::grid(n1, n2)
+        } else {
+            SampleCount { n1: n1 * n2, n2: 1, is_grid: false }
+        };
+        let total = u64::from(n1) * u64::from(n2);
+        let parsed = count.to_string().parse::<SampleCount>();
+        if (1..=u64::from(MAX_SAMPLES_PER_POINT)).contains(&total) {
+            proptest::prop_assert_eq!(parsed, Ok(count));
+        } else {
+            proptest::prop_assert!(parsed.is_err(), "{count} parsed");
+        }
+    }
+}
