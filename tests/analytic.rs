@@ -23,8 +23,13 @@ use obscurance::sampling::{CpMode, SampleCount, SamplerConfig, SamplerKind};
 use obscurance::scene::TriangleMesh;
 use obscurance::with_sampler;
 
-use crate::util::each_backend;
+use crate::util::{SE_TOLERANCE, each_backend};
 use crate::util::{icosphere, quad};
+
+/// What an f32 estimate may differ from the exact value beyond its standard errors: the
+/// rounding of the per-sample values and their sum (a few ulps of 1 over hundreds of
+/// samples), which is all that is left where every ray agrees and the standard error is 0.
+const ROUNDING: f64 = 1e-5;
 
 /// The exponential integral E1(x) for x > 0 (series; accurate to ~1e-12 for x ≤ 10).
 fn e1(x: f64) -> f64 {
@@ -172,7 +177,7 @@ fn point_facing_a_plane_every_rho_sampler_and_backend() {
                     (mean - exact) / se.max(1e-12)
                 );
                 assert!(
-                    (mean - exact).abs() <= 4.0 * se + 1e-5,
+                    (mean - exact).abs() <= SE_TOLERANCE * se + ROUNDING,
                     "{} {rho} {kind}: {mean} ± {se}, exact {exact}",
                     b.name()
                 );
@@ -201,7 +206,7 @@ fn estimates_are_unbiased_over_many_seeds_at_1x1_and_odd_counts() {
         for cp in [CpMode::Point, CpMode::Global] {
             let (mean, se) = estimate_over_seeds(&b, &mesh, kind, count, cp, config, point, 2000);
             assert!(
-                (mean - exact).abs() <= 4.0 * se + 1e-5,
+                (mean - exact).abs() <= SE_TOLERANCE * se + ROUNDING,
                 "{kind} {count} {cp:?}: {mean} ± {se}, exact {exact}"
             );
         }
@@ -228,7 +233,7 @@ fn plane_result_is_scale_invariant() {
                 300,
             );
             assert!(
-                (mean - exact).abs() <= 4.0 * se + 1e-5,
+                (mean - exact).abs() <= SE_TOLERANCE * se + ROUNDING,
                 "{} scale {scale}: {mean} ± {se}, exact {exact}",
                 b.name()
             );
@@ -276,6 +281,8 @@ fn centre_of_a_closed_sphere_sees_rho_of_r() {
     let r_in = (0..mesh.num_triangles() as u32)
         .map(|t| mesh.face_normal(t).dot(mesh.triangle(t)[0]).abs())
         .fold(f32::INFINITY, f32::min);
+    // Level 4 has facets about 4° across, so the inradius is about 0.9992 R; 0.99 R checks
+    // that the mesh is the fine sphere.
     assert!(r_in > 0.99 * r);
     let mesh_copy = mesh.clone();
     let point = SurfacePoint {
@@ -349,7 +356,7 @@ fn inside_a_sphere_ambient_occlusion_is_one_minus_dmax_over_2r_squared() {
                 );
                 // The tessellation moves chord ends by at most the facets' sag (~1e-3 R).
                 assert!(
-                    (mean - exact).abs() <= 4.0 * se + 2e-3,
+                    (mean - exact).abs() <= SE_TOLERANCE * se + 2e-3,
                     "{} dmax {dmax} {kind}: {mean} ± {se}, exact {exact}",
                     b.name()
                 );
@@ -385,6 +392,8 @@ fn a_wall_a_thousandth_away_is_seen() {
                 point,
                 20,
             );
+            // The exact W is 1e-6: 0.01 fails when more than 1% of the 8×8×20 rays slip
+            // through the wall.
             assert!(mean < 0.01, "{} at {offset}: {mean}", b.name());
         });
     }

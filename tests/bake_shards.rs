@@ -28,7 +28,8 @@ fn shards_merge_to_the_single_run(kind_args: &[&str], outputs: &[&str], merge_ar
         args.extend(["--threads", threads, "--samples", "8"].map(String::from));
         args.extend(extra.iter().map(|a| a.to_string()));
         let refs: Vec<&str> = args.iter().map(String::as_str).collect();
-        ok(&refs);
+        let o = ok(&refs);
+        assert_eq!(stderr(&o), "", "--quiet prints nothing");
     };
     with(&whole, &[], "2");
     for k in 0..3 {
@@ -228,6 +229,25 @@ fn bad_meshes_and_flags_give_one_clear_line_and_no_output() {
         .map(|e| e.expect("e").file_name())
         .collect();
     assert_eq!(names.len(), 5, "only the inputs remain: {names:?}");
+}
+
+#[test]
+fn a_bake_says_when_its_work_starts() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let ply = dir.path().join("o.ply");
+    let mesh = scene("box_uv.obj");
+    let args = ["bake", &mesh, "--per-vertex", s(&ply), "--samples", "1"];
+    let first_line = |extra: &[&str]| {
+        let err = stderr(&ok(&[&args[..], extra].concat()));
+        err.lines().next().unwrap_or_default().to_owned()
+    };
+    let line = first_line(&[]);
+    assert!(line.starts_with("baking ") && line.ends_with(&format!(" vertices of {mesh}")));
+    let line = first_line(&["--shard", "1/3"]);
+    assert!(
+        line.ends_with(&format!(" vertices of {mesh} (shard 1/3)")),
+        "{line}"
+    );
 }
 
 #[test]

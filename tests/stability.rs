@@ -19,7 +19,7 @@ use obscurance::scene::{CameraSpec, TriangleMesh};
 use obscurance::with_sampler;
 
 use crate::util::quad;
-use crate::util::{boxes, each_backend};
+use crate::util::{SE_TOLERANCE, boxes, each_backend};
 
 pub(crate) fn sampler(
     kind: SamplerKind,
@@ -137,6 +137,8 @@ fn plain_halton_errors_are_shared_by_neighbours_and_rotated_ones_are_not() {
     ] {
         let film = render_floor(sampler(kind, count, 1, CpMode::Point), size);
         let r = error_autocorrelation(&film, &reference);
+        // Uncorrelated errors give r ≈ 0 with a standard error of 1/√pairs; the 48×36 film
+        // has about 1700 neighbour pairs, so 0.15 is about 6 standard errors.
         assert!(
             r.abs() < 0.15,
             "{kind}: lag-1 autocorrelation {r}, expected about 0"
@@ -194,7 +196,8 @@ fn plain_halton_is_biased_and_rotated_halton_is_not() {
             };
             let (mean, se) = mean_se(&v);
             assert!(
-                (mean - exact).abs() <= 4.0 * se + 1e-6,
+                // 1e-6: the f32 rounding left where the standard error is 0.
+                (mean - exact).abs() <= SE_TOLERANCE * se + 1e-6,
                 "halton {count} {cp:?}: {mean} ± {se}"
             );
         }
@@ -241,6 +244,8 @@ fn systematic_error_swings_with_geometry_stratified_is_even() {
         spread(SamplerKind::Stratified),
     );
     eprintln!("variance-profile spread: systematic {sys:.2}, stratified {strat:.2}");
+    // Measured about 0.8 against 0.3 (above): 1.8× leaves room for the seeds' noise while
+    // failing if systematic sampling loses its structure.
     assert!(sys > 1.8 * strat, "systematic {sys} vs stratified {strat}");
 }
 
@@ -271,7 +276,8 @@ fn extreme_counts_one_sample_non_square_and_huge() {
             );
             let (mean, se) = mean_se(&v);
             assert!(
-                (mean - exact).abs() <= 4.0 * se + 1e-6,
+                // 1e-6: the f32 rounding left where the standard error is 0.
+                (mean - exact).abs() <= SE_TOLERANCE * se + 1e-6,
                 "{} {kind} {count}: {mean} ± {se}",
                 b.name()
             );

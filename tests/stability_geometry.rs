@@ -12,8 +12,8 @@ use obscurance::scene::TriangleMesh;
 
 use crate::stability::{estimate, mean_se, replicates, sampler};
 use crate::util::boxes;
-use crate::util::each_backend;
 use crate::util::quad;
+use crate::util::{SE_TOLERANCE, each_backend};
 
 /// W at `point` (replicated `reps` times) for every sampler, on every backend; checks each
 /// mean against `exact` within 4 standard errors plus `tol`.
@@ -43,7 +43,7 @@ fn check_all(
                 "{what}: {kind} out of [0, 1]"
             );
             assert!(
-                (mean - exact).abs() <= 4.0 * se + tol,
+                (mean - exact).abs() <= SE_TOLERANCE * se + tol,
                 "{what} ({}, {kind}): {mean} ± {se}, expected {exact}",
                 b.name()
             );
@@ -77,7 +77,7 @@ fn grazing_normals_on_an_open_plane_see_the_tilted_horizon() {
                 let v = estimate(&b, &mesh_ref, sc, config, &ps);
                 let (mean, se) = mean_se(&v);
                 assert!(
-                    (mean - exact).abs() <= 4.0 * se + 2e-3,
+                    (mean - exact).abs() <= SE_TOLERANCE * se + 2e-3,
                     "α {alpha_deg} ({}, {kind}): {mean} ± {se}, expected {exact}",
                     b.name()
                 );

@@ -8,6 +8,11 @@ use std::sync::OnceLock;
 
 pub use obscurance::internals::testing::*;
 
+/// How many standard errors a Monte Carlo mean may lie from its exact value. A correct
+/// estimator strays further in about 1 case in 16,000 (the two-sided normal tail at 4σ); the
+/// seeds are fixed, so a pass is reproducible and a failure is a real bias.
+pub const SE_TOLERANCE: f64 = 4.0;
+
 /// The `obscurance` binary under test.
 pub const BIN: &str = env!("CARGO_BIN_EXE_obscurance");
 

@@ -102,6 +102,8 @@ fn assert_agrees_with_brute_force(scale: f32) {
             assert_eq!(expected, got, "ray {i} at scale {scale}, {isa:?}");
             hits += usize::from(expected.is_some());
         }
+        // The soup fills its cube sparsely: a fifth to four fifths of the 2000 rays hit, or
+        // the scene would not exercise both answers.
         assert!(
             (400..1600).contains(&hits),
             "{hits} hits: the test scene is degenerate"
@@ -205,6 +207,7 @@ fn an_oversized_leaf_is_split_and_agrees_with_brute_force() {
             assert_eq!(brute.occluded(ray), occluded, "ray {i}, {isa:?}");
             hits += usize::from(expected.is_some());
         }
+        // As above, at least a tenth of the 1000 rays must hit for the leaf to be exercised.
         assert!(hits > 100, "{hits} hits");
     }
 }
