@@ -132,7 +132,8 @@ fn run_sampler<S: HemisphereSampler>(cx: &Ctx<'_>, s: &S) {
     let (mesh, points, config) = (cx.mesh, cx.points, cx.config);
     let order = morton_order(points, mesh.bounds());
     let sorted: Vec<SurfacePoint> = order.iter().map(|&i| points[i as usize]).collect();
-    let rays = common::rays_of(s, mesh, &sorted, config.max_distance);
+    let rays =
+        obscurance::internals::testing::estimator_rays(s, mesh, &sorted, config.max_distance);
     let stream: RayStream = rays.iter().copied().collect();
     let (mut out1, mut out16, mut out16_one) = (
         vec![0.0f32; rays.len()],

@@ -166,7 +166,8 @@ fn bench_raw<S: HemisphereSampler + Sync>(group: &mut Group<'_>, setup: &Setup<'
     let mesh = &*setup.scene.mesh;
     let order = morton_order(&setup.points, mesh.bounds());
     let sorted: Vec<SurfacePoint> = order.iter().map(|&i| setup.points[i as usize]).collect();
-    let rays = common::rays_of(s, mesh, &sorted, setup.scene.max_distance);
+    let rays =
+        obscurance::internals::testing::estimator_rays(s, mesh, &sorted, setup.scene.max_distance);
     let b = &setup.embree;
     let mut out = vec![0.0f32; rays.len()];
     group.bench_function(format!("{}/rtcIntersect1", s.name()), |bench| {

@@ -1,5 +1,6 @@
-//! What the benchmarks share: the scenes, surface points in random order, worker pools, the
-//! obvhs-against-Embree cross-check and the rays of the raw baseline.
+//! What the benchmarks share: the scenes, surface points in random order, worker pools and
+//! the obvhs-against-Embree cross-check (the rays of the raw baseline are
+//! `obscurance::internals::testing::estimator_rays`).
 
 #![allow(dead_code)]
 
@@ -7,10 +8,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use glam::Vec3;
-use obscurance::estimator::SurfacePoint;
-use obscurance::geom::{Frame, Ray, spawn_origin};
-use obscurance::sampling::warp::sample_cosine_hemisphere;
-use obscurance::sampling::{HemisphereSampler, SampleCount, SamplerConfig, SamplerKind};
+use obscurance::sampling::{SampleCount, SamplerConfig, SamplerKind};
 use obscurance::scene::{CameraSpec, Scene, TriangleMesh};
 
 /// Points per `points` benchmark.
@@ -139,31 +137,6 @@ pub fn sampler_config(kind: SamplerKind) -> SamplerConfig {
 /// A pool of `threads` workers prepared for tracing.
 pub fn pool(threads: usize) -> rayon::ThreadPool {
     obscurance::backend::worker_pool(Some(threads)).expect("bench thread pool")
-}
-
-/// The rays the estimator traces for `points` (point-major), as plain rays.
-pub fn rays_of<S: HemisphereSampler>(
-    sampler: &S,
-    mesh: &TriangleMesh,
-    points: &[SurfacePoint],
-    max_distance: f32,
-) -> Vec<Ray> {
-    let spp = sampler.samples_per_point() as usize;
-    let mut us = vec![glam::Vec2::ZERO; spp];
-    let mut rays = Vec::with_capacity(points.len() * spp);
-    for pt in points {
-        let frame = Frame::from_normal(pt.n);
-        let origin = spawn_origin(pt.p, pt.leave_dir, mesh.spawn_floor());
-        sampler.fill(pt.id, 0, &mut us);
-        rays.extend(us.iter().map(|&u| {
-            Ray::new(
-                origin,
-                frame.to_world(sample_cosine_hemisphere(u)),
-                max_distance,
-            )
-        }));
-    }
-    rays
 }
 
 /// Panics unless two backends' values for the same points have the same mean within

@@ -11,7 +11,9 @@ use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 
 use crate::backend::RayBackend;
+use crate::estimator::SurfacePoint;
 use crate::geom::{Frame, Ray, RayStream, spawn_origin};
+use crate::sampling::HemisphereSampler;
 use crate::sampling::warp::sample_cosine_hemisphere;
 use crate::scene::TriangleMesh;
 
@@ -240,6 +242,31 @@ pub fn surface_rays(
             let dir = frame.to_world(sample_cosine_hemisphere(u)).normalize();
             rays.push(Ray::new(origin, dir, t_max));
         }
+    }
+    rays
+}
+
+/// The rays the estimator traces for `points` with `sampler` (point-major), as plain rays.
+pub fn estimator_rays<S: HemisphereSampler>(
+    sampler: &S,
+    mesh: &TriangleMesh,
+    points: &[SurfacePoint],
+    max_distance: f32,
+) -> Vec<Ray> {
+    let spp = sampler.samples_per_point() as usize;
+    let mut us = vec![Vec2::ZERO; spp];
+    let mut rays = Vec::with_capacity(points.len() * spp);
+    for pt in points {
+        let frame = Frame::from_normal(pt.n);
+        let origin = spawn_origin(pt.p, pt.leave_dir, mesh.spawn_floor());
+        sampler.fill(pt.id, 0, &mut us);
+        rays.extend(us.iter().map(|&u| {
+            Ray::new(
+                origin,
+                frame.to_world(sample_cosine_hemisphere(u)),
+                max_distance,
+            )
+        }));
     }
     rays
 }
