@@ -7,8 +7,10 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// Reading or writing a file failed.
-    #[error("{}: {source}", path.display())]
+    /// Reading or writing a file failed. The message names the file; the OS error is the
+    /// [`source`](std::error::Error::source), so a report that prints the chain (`{:#}` of
+    /// anyhow) shows it once.
+    #[error("{}", path.display())]
     Io {
         /// The file.
         path: PathBuf,

@@ -196,6 +196,12 @@ fn assert_fails(args: &[&str], code: i32, needle: &str, dir: &Path, keep: usize)
     assert!(err.contains(needle), "{args:?}: {err:?} lacks {needle:?}");
     if code == 1 {
         assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err:?}");
+        // Each cause once: no part of the `a: b: c` chain repeats the one before it.
+        let parts: Vec<&str> = err.trim_end().split(": ").collect();
+        assert!(
+            parts.windows(2).all(|w| w[0] != w[1]),
+            "{args:?}: a cause is printed twice: {err:?}"
+        );
     }
     let left = std::fs::read_dir(dir).expect("ls").count();
     assert_eq!(left, keep, "{args:?} left files behind");

@@ -88,6 +88,30 @@ fn study_writes_every_output_and_reuses_its_reference() {
     let o = study(&out, &cache, &["--dmax", "0.3"]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("rendered in"));
     assert_eq!(std::fs::read_dir(&cache).expect("cache").count(), 2);
+    // Damaged references (8 flipped bytes in the middle of the image) are found, rendered
+    // again with a warning, and give the same MSE column as the intact one.
+    let mse_column = |runs: &str| -> Vec<String> {
+        runs.lines()
+            .skip(1)
+            .map(|r| r.split(',').nth(7).expect("mse").to_owned())
+            .collect()
+    };
+    for entry in std::fs::read_dir(&cache).expect("cache") {
+        let path = entry.expect("entry").path();
+        let mut bytes = std::fs::read(&path).expect("read");
+        let mid = bytes.len() / 2;
+        for b in &mut bytes[mid..mid + 8] {
+            *b ^= 0xff;
+        }
+        std::fs::write(&path, bytes).expect("write");
+    }
+    let o = study(&out, &cache, &[]);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("damaged reference cache entry"), "{err}");
+    assert!(err.contains("rendered in"), "{err}");
+    let again = std::fs::read_to_string(out.join("runs.csv")).expect("runs.csv");
+    assert_eq!(mse_column(&again), mse_column(&runs));
 }
 
 #[test]

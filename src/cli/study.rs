@@ -152,6 +152,12 @@ pub fn run(args: &StudyArgs) -> Result<()> {
         StudyEvent::Reference { sampler, samples } if !quiet => {
             eprintln!("rendering the reference ({sampler} {samples}) ...");
         }
+        StudyEvent::DamagedReference { path } => {
+            eprintln!(
+                "warning: {}: damaged reference cache entry (checksum mismatch or truncated); rendering it again",
+                path.display()
+            );
+        }
         StudyEvent::Sweep { images } if !quiet => {
             bar.set_length(images);
             bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());

@@ -1,13 +1,13 @@
 //! The study job: the cached reference, the sweep, and the files of `out` (runs.csv,
 //! summary.csv, the chart, the maps, the crops and report.md).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use super::chart::{self, Crop};
 use super::maps::write_maps;
 use super::markdown::{ReportMeta, report_md};
-use super::reference::{self, ReferenceKey};
+use super::reference::{self, Cached, ReferenceKey};
 use super::report::{self, RunContext};
 use super::{RunRow, StudySampler, Sweep, SweepConfig, render_reference, run_sweep};
 use crate::backend::RayBackend;
@@ -57,6 +57,12 @@ pub enum StudyEvent<'a> {
         sampler: StudySampler,
         /// Its samples per pixel.
         samples: SampleCount,
+    },
+    /// The cached reference is damaged (truncated, or its checksum does not match); it is
+    /// rendered again and replaced.
+    DamagedReference {
+        /// The cache file.
+        path: &'a Path,
     },
     /// The sweep starts: this many images.
     Sweep {
@@ -171,8 +177,11 @@ impl BackendJob for StudyBody<'_> {
         let key = reference_key(plan, self.scene_bytes, &self.spec, b.name());
         let cached = key.path_in(&plan.cache);
         let (reference, note) = match reference::load(&plan.cache, &key) {
-            Some(f) => (f, format!("cached in {}", cached.display())),
-            None => {
+            Cached::Hit(f) => (f, format!("cached in {}", cached.display())),
+            lookup => {
+                if let Cached::Damaged(path) = &lookup {
+                    (self.events)(StudyEvent::DamagedReference { path });
+                }
                 (self.events)(StudyEvent::Reference {
                     sampler: REFERENCE_SAMPLER,
                     samples: plan.reference_samples,
