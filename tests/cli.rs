@@ -284,7 +284,23 @@ fn bad_input_fails_with_one_clear_line_and_no_output() {
         (render(&["--dmax", "inf"]), 1, "--dmax inf"),
         (render(&["--sampler", "sobolx"]), 2, "unknown sampler"),
         (render(&["--rho", "cubic"]), 2, "unknown rho"),
-        (render(&["--threads", "0"]), 1, "--threads 0"),
+        (
+            render(&["--threads", "0"]),
+            1,
+            "--threads 0: must be between 1 and",
+        ),
+        // Past 4 threads per core: refused at once instead of starting them (a count near
+        // 2^32 hung, thousands panicked).
+        (
+            render(&["--threads", "10000"]),
+            1,
+            "--threads 10000: must be between 1",
+        ),
+        (
+            render(&["--threads", "4294967296"]),
+            1,
+            "--threads 4294967296",
+        ),
         (render(&["--height", "0"]), 1, "--height 0"),
         (render(&["--width", "40000"]), 1, "--width 40000"),
         (

@@ -138,14 +138,32 @@ impl BackendKind {
     }
 }
 
+/// Most worker threads per core a pool may have: more only adds contention (tracing is
+/// compute-bound), and a mistyped count would otherwise start thousands of threads.
+pub const MAX_THREADS_PER_CORE: usize = 4;
+
+/// The most worker threads [`worker_pool`] accepts on this machine:
+/// [`MAX_THREADS_PER_CORE`] times its cores.
+pub fn max_threads() -> usize {
+    MAX_THREADS_PER_CORE * std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 /// A pool of `threads` workers (`None`: one per core) prepared to trace rays: each sets
 /// flush-to-zero and denormals-are-zero when it starts, as Embree asks of every thread that
 /// calls it (and the mode every job, bench and test traces in, whatever the backend).
+/// `threads` must be between 1 and [`max_threads`].
 pub fn worker_pool(threads: Option<usize>) -> crate::Result<rayon::ThreadPool> {
-    if threads == Some(0) {
-        return Err(Error::InvalidConfig(
-            "threads: must be at least 1".to_owned(),
-        ));
+    if let Some(n) = threads {
+        let max = max_threads();
+        if n == 0 || n > max {
+            return Err(Error::invalid_field(
+                "threads",
+                n,
+                format!(
+                    "must be between 1 and {max} ({MAX_THREADS_PER_CORE} per core of this machine)"
+                ),
+            ));
+        }
     }
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))

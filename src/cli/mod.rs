@@ -8,7 +8,7 @@ mod points;
 mod render;
 mod study;
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Result, anyhow, bail};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::Vec3;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
@@ -175,10 +175,8 @@ impl BackendArgs {
 
     /// A thread pool of `--threads` workers, each prepared for tracing.
     fn pool(&self) -> Result<rayon::ThreadPool> {
-        if self.threads == Some(0) {
-            bail!("--threads 0: must be at least 1");
-        }
-        obscurance::backend::worker_pool(self.threads).context("cannot start worker threads")
+        obscurance::backend::worker_pool(self.threads)
+            .map_err(|e| flag_error(e, &[("threads", "--threads")]))
     }
 }
 
