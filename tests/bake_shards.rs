@@ -198,6 +198,10 @@ fn bad_meshes_and_flags_give_one_clear_line_and_no_output() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let o = run(&["bake", &scene("box.obj"), "--per-vertex", s(&out)]);
     assert!(stderr(&o).contains("must be a .ply file"), "{}", stderr(&o));
+    // Checked before the mesh is read: the bad output is named, not the missing mesh.
+    let missing = dir.path().join("missing.obj");
+    let o = run(&["bake", s(&missing), "--per-vertex", s(&out)]);
+    assert!(stderr(&o).contains("must be a .ply file"), "{}", stderr(&o));
     let csv = dir.path().join("o.csv");
     let args = [
         "bake",

@@ -8,9 +8,8 @@ use anyhow::{Result, bail};
 use clap::Args;
 
 use obscurance::Error;
-use obscurance::jobs::bake::lightmap::MAX_SUPERSAMPLE;
 use obscurance::jobs::bake::shard::ShardSpec;
-use obscurance::jobs::bake::{BakePlan, BakeTarget, prepare_bake};
+use obscurance::jobs::bake::{BakePlan, BakeTarget, check_target, prepare_bake};
 use obscurance::scene::Scene;
 
 use super::{BackendArgs, SamplingArgs, flag_error, joined, progress_bar};
@@ -86,6 +85,9 @@ fn bake_error(e: Error, per_vertex: bool) -> anyhow::Error {
             "{}: {count} triangle(s) have degenerate texture coordinates (zero UV area), the first is triangle {first} of the loaded mesh; fix the UVs or pass --skip-degenerate-uvs",
             path.display()
         ),
+        Error::InvalidField { field: "csv", .. } => {
+            anyhow::anyhow!("--csv: a shard writes no CSV; give --csv to `obscurance merge`")
+        }
         Error::InvalidField { field: "out", .. } if per_vertex => {
             flag_error(e, &[("out", "--per-vertex")])
         }
@@ -95,15 +97,6 @@ fn bake_error(e: Error, per_vertex: bool) -> anyhow::Error {
 
 /// Runs `obscurance bake`.
 pub fn run(args: &BakeArgs) -> Result<()> {
-    if args.shard.is_some() && args.csv.is_some() {
-        bail!("--csv: a shard writes no CSV; give --csv to `obscurance merge`");
-    }
-    if args.supersample == 0 || args.supersample > MAX_SUPERSAMPLE {
-        bail!(
-            "--supersample {}: must be between 1 and {MAX_SUPERSAMPLE}",
-            args.supersample
-        );
-    }
     let target = match (&args.per_vertex, args.lightmap, &args.out) {
         (Some(ply), _, _) => BakeTarget::Vertex {
             ply: ply.clone(),
@@ -120,6 +113,8 @@ pub fn run(args: &BakeArgs) -> Result<()> {
         _ => bail!("--per-vertex or --lightmap with --out: no output"),
     };
     let per_vertex = args.per_vertex.is_some();
+    // Bad outputs and options fail before the mesh is read.
+    check_target(&target, args.shard).map_err(|e| bake_error(e, per_vertex))?;
     // A second handler cannot be set in one process; a failure only loses the clean stop.
     let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::Relaxed));
     let sampler = args.sampling.sampler()?;

@@ -132,14 +132,14 @@ pub struct BakeResult {
     pub provenance: Provenance,
 }
 
-/// Checks `plan` and prepares its work: hashes the mesh, rasterises the lightmap or computes
-/// the vertex normals, and keeps the part the shard bakes.
-pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
-    let mesh_path = &plan.scene.path;
-    match &plan.target {
+/// Checks a bake's outputs and options that need no mesh (output extensions, a CSV with a
+/// shard, the supersampling), so a caller can refuse a bad plan before loading anything;
+/// [`prepare_bake`] checks them too.
+pub fn check_target(target: &BakeTarget, shard: Option<ShardSpec>) -> Result<()> {
+    match target {
         BakeTarget::Vertex { ply, csv } => {
             check_extension("out", ply, "ply")?;
-            if let (Some(_), Some(csv)) = (plan.shard, csv) {
+            if let (Some(_), Some(csv)) = (shard, csv) {
                 let reason = "a shard writes no CSV; give the CSV to the merge";
                 return Err(Error::invalid_field("csv", csv.display(), reason));
             }
@@ -154,6 +154,14 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
             }
         }
     }
+    Ok(())
+}
+
+/// Checks `plan` and prepares its work: hashes the mesh, rasterises the lightmap or computes
+/// the vertex normals, and keeps the part the shard bakes.
+pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
+    check_target(&plan.target, plan.shard)?;
+    let mesh_path = &plan.scene.path;
     let mesh_hash = hash_file(mesh_path)?;
     let mesh = &plan.scene.mesh;
     let prepare = Instant::now();

@@ -15,7 +15,8 @@ pub mod vertex;
 mod write;
 
 pub use job::{
-    BakePlan, BakeResult, BakeTarget, BakeWarning, PreparedBake, prepare_bake, run_bake,
+    BakePlan, BakeResult, BakeTarget, BakeWarning, PreparedBake, check_target, prepare_bake,
+    run_bake,
 };
 pub use merge::{MergePlan, MergeResult, run_merge};
 
