@@ -135,6 +135,9 @@ fn run_sampler<S: HemisphereSampler>(cx: &Ctx<'_>, s: &S) {
     let rays =
         obscurance::internals::testing::estimator_rays(s, mesh, &sorted, config.max_distance);
     let stream: RayStream = rays.iter().copied().collect();
+    // The generation case times the ray kernel alone, from the origins the estimator finds.
+    let per_point = s.samples_per_point() as usize;
+    let origins: Vec<glam::Vec3> = rays.chunks(per_point).map(|r| r[0].origin).collect();
     let (mut out1, mut out16, mut out16_one) = (
         vec![0.0f32; rays.len()],
         vec![0.0f32; rays.len()],
@@ -199,14 +202,17 @@ fn run_sampler<S: HemisphereSampler>(cx: &Ctx<'_>, s: &S) {
         (
             "generation alone, 1 thread",
             Box::new(|| {
-                for chunk in sorted.chunks(GENERATE_CHUNK) {
+                for (chunk, origins) in sorted
+                    .chunks(GENERATE_CHUNK)
+                    .zip(origins.chunks(GENERATE_CHUNK))
+                {
                     generated.resize(chunk.len() * spp);
                     generate_rays(
                         s,
                         chunk,
+                        origins,
                         0,
                         spp,
-                        mesh.spawn_rule(),
                         config.max_distance,
                         &mut us,
                         &mut generated,

@@ -5,7 +5,8 @@
 # Input: POINTS (default 200,000) area-weighted kitchen surface points in a seeded random
 # order, 4x4 Halton samples, rho = sqrt, all cores. Prints each round's wall seconds, the
 # medians, and NEW / OLD as a rate ratio (above 1: NEW is faster). Both outputs must be
-# byte-identical, or the script fails.
+# byte-identical, or the script fails; with VALUES_MAY_DIFFER=1 (comparing across a change of
+# values) it counts the rows that differ instead.
 set -euo pipefail
 [ $# -ge 2 ] || { echo "usage: benches/points_rate.sh OLD NEW [POINTS] [ROUNDS]" >&2; exit 2; }
 old=$(realpath "$1")
@@ -62,7 +63,10 @@ for r in $(seq "$rounds"); do
   old_times+=("$o")
   new_times+=("$n")
 done
-cmp -s "$work/old.csv" "$work/new.csv" || { echo "outputs differ" >&2; exit 1; }
+if ! cmp -s "$work/old.csv" "$work/new.csv"; then
+  [ "${VALUES_MAY_DIFFER:-0}" = 1 ] || { echo "outputs differ" >&2; exit 1; }
+  echo "rows that differ: $(diff "$work/old.csv" "$work/new.csv" | grep -c '^>') of $points"
+fi
 median() { printf '%s\n' "$@" | sort -g | awk '{a[NR] = $1} END {print (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2}'; }
 mo=$(median "${old_times[@]}")
 mn=$(median "${new_times[@]}")

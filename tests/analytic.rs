@@ -146,6 +146,7 @@ fn plane_case(h: f32, dmax: f32, scale: f32) -> (TriangleMesh, SurfacePoint) {
         p: Vec3::ZERO,
         n: Vec3::Z,
         leave_dir: Vec3::Z,
+        own: Default::default(),
     };
     (mesh, point)
 }
@@ -251,6 +252,7 @@ fn point_on_an_open_plane_sees_nothing() {
         p: Vec3::new(0.1, -0.2, 0.0),
         n: Vec3::Z,
         leave_dir: Vec3::Z,
+        own: Default::default(),
     };
     each_backend!(mesh, |b| {
         for kind in SamplerKind::ALL {
@@ -290,6 +292,7 @@ fn centre_of_a_closed_sphere_sees_rho_of_r() {
         p: Vec3::ZERO,
         n: Vec3::new(0.3, -0.5, 0.8).normalize(),
         leave_dir: Vec3::new(0.3, -0.5, 0.8).normalize(),
+        own: Default::default(),
     };
     each_backend!(mesh, |b| {
         for rho in [Rho::Linear, Rho::Sqrt, Rho::Exp { k: 3.0 }] {
@@ -334,6 +337,7 @@ fn inside_a_sphere_ambient_occlusion_is_one_minus_dmax_over_2r_squared() {
         p,
         n,
         leave_dir: n,
+        own: Default::default(),
     };
     let mesh_copy = mesh.clone();
     each_backend!(mesh, |b| {
@@ -379,6 +383,7 @@ fn a_wall_a_thousandth_away_is_seen() {
             p: offset,
             n: Vec3::Z,
             leave_dir: Vec3::Z,
+            own: Default::default(),
         };
         each_backend!(mesh, |b| {
             let config = EstimatorConfig::new(Rho::Step, 1.0).expect("config");

@@ -246,9 +246,10 @@ fn rays_from_corner_and_edge_vertices_do_not_leak_out_of_a_closed_box() {
     let (mesh, values) = bake(false, &[]);
     let leaked = values.iter().map(|&v| v * 1024.0).sum::<f32>();
     assert!(leaked <= 1.0, "{leaked} rays escaped: {values:?}");
-    // The same corner and edge offset along the floor's normal instead put the origin on the
-    // walls' planes, and with Embree most rays escape: what the welded normal prevents. (The
-    // obvhs backend's inclusive edge tests count hits at t = 0 and let none out.)
+    // The same corner and edge as `points` with the floor's normal: the origin offset along
+    // it alone would lie on the walls' planes (most rays escaped through them in Embree's
+    // fast mode); the walls are contacts, so the origin is moved in front of them and none
+    // escapes, in every mode and on both backends.
     let input = write(dir.path(), "p.csv", "0,0,0,0,1,0\n0.5,0,0,0,1,0\n");
     let out = dir.path().join("po.csv");
     let args = [
@@ -259,10 +260,15 @@ fn rays_from_corner_and_edge_vertices_do_not_leak_out_of_a_closed_box() {
         "--output",
         s(&out),
     ];
-    ok(&[&args[..], &flags[..]].concat());
-    let naive = last_column(&out);
+    let mut modes = vec![vec!["--backend", "obvhs"]];
     if cfg!(feature = "embree") {
-        assert!(naive.iter().all(|&v| v > 0.3), "{naive:?}");
+        modes.push(vec!["--backend", "embree"]);
+        modes.push(vec!["--robust"]);
+    }
+    for mode in modes {
+        ok(&[&args[..], &flags[..], &mode[..]].concat());
+        let at = last_column(&out);
+        assert!(at.iter().all(|&v| v == 0.0), "{mode:?}: {at:?}");
     }
     // Flat OBJ normals: the hemisphere is the face's, so half of it grazes the neighbouring
     // face right at the shared vertex, where Embree's (non-watertight) triangle test lets a

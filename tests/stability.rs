@@ -59,6 +59,7 @@ pub(crate) fn replicates(p: Vec3, n: Vec3, first: u64, count: u64) -> Vec<Surfac
             p,
             n,
             leave_dir: n,
+            own: Default::default(),
         })
         .collect()
 }
@@ -316,6 +317,7 @@ fn scaling_scene_and_dmax_together_leaves_w_unchanged() {
                 p: Vec3::new(0.02 + 1.2 * u, 0.0, -1.0 + 1.5 * v),
                 n: Vec3::Y,
                 leave_dir: Vec3::Y,
+                own: Default::default(),
             }
         })
         .collect();

@@ -12,22 +12,21 @@ use glam::{Vec2, Vec3};
 
 use super::{Rho, SurfacePoint};
 use crate::cpu::dispatch;
-use crate::geom::spawn::SpawnRule;
 use crate::geom::{Frame, RayStream};
 use crate::sampling::HemisphereSampler;
 use crate::sampling::warp::cosine_hemisphere_xyz;
 
 /// Writes rays `first .. first + take` of each of `points` into `rays` (already holding
-/// `points.len() * take` rays), point-major: a point's origin (the spawn rule), `t_max`, and
+/// `points.len() * take` rays), point-major: a point's origin (`origins`, one per point), `t_max`, and
 /// its samples from `sampler` warped around its normal. The whole pass, sampler included, is
 /// compiled for the widest instruction set the CPU has.
 #[allow(clippy::too_many_arguments)]
 pub fn generate_rays<S: HemisphereSampler>(
     sampler: &S,
     points: &[SurfacePoint],
+    origins: &[Vec3],
     first: u32,
     take: usize,
-    spawn: SpawnRule,
     t_max: f32,
     us: &mut Vec<Vec2>,
     rays: &mut RayStream,
@@ -35,9 +34,9 @@ pub fn generate_rays<S: HemisphereSampler>(
     dispatch!(generate_rays_body::<S: HemisphereSampler>(
         sampler: &S,
         points: &[SurfacePoint],
+        origins: &[Vec3],
         first: u32,
         take: usize,
-        spawn: SpawnRule,
         t_max: f32,
         us: &mut Vec<Vec2>,
         rays: &mut RayStream
@@ -49,9 +48,9 @@ pub fn generate_rays<S: HemisphereSampler>(
 fn generate_rays_body<S: HemisphereSampler>(
     sampler: &S,
     points: &[SurfacePoint],
+    origins: &[Vec3],
     first: u32,
     take: usize,
-    spawn: SpawnRule,
     t_max: f32,
     us: &mut Vec<Vec2>,
     rays: &mut RayStream,
@@ -66,9 +65,8 @@ fn generate_rays_body<S: HemisphereSampler>(
         dz,
         t_max: tm,
     } = rays;
-    for (k, point) in points.iter().enumerate() {
+    for (k, (point, &origin)) in points.iter().zip(origins).enumerate() {
         let frame = Frame::from_normal(point.n);
-        let origin = spawn.origin(point.p, point.leave_dir);
         sampler.fill(point.id, first, us);
         let run = k * take..(k + 1) * take;
         let columns = [
@@ -208,6 +206,7 @@ mod tests {
 
     use super::*;
     use crate::geom::Ray;
+    use crate::geom::spawn::SpawnRule;
     use crate::sampling::warp::sample_cosine_hemisphere;
     use crate::sampling::{CpMode, HaltonSampler, hash_to_unit2, hash4};
 
@@ -222,6 +221,7 @@ mod tests {
                     p: Vec3::new(k as f32, h.x * 100.0, -h.y),
                     n,
                     leave_dir: n,
+                    own: Default::default(),
                 }
             })
             .collect();
@@ -230,8 +230,12 @@ mod tests {
             let (mut us, mut rays) = (Vec::new(), RayStream::default());
             rays.resize(points.len() * take);
             let spawn = SpawnRule::with_floor(0.01);
+            let origins: Vec<Vec3> = points
+                .iter()
+                .map(|p| spawn.origin(p.p, p.leave_dir))
+                .collect();
             generate_rays(
-                &sampler, &points, first, take, spawn, 0.5, &mut us, &mut rays,
+                &sampler, &points, &origins, first, take, 0.5, &mut us, &mut rays,
             );
             let mut u = vec![Vec2::ZERO; take];
             for (k, pt) in points.iter().enumerate() {

@@ -11,14 +11,16 @@ use glam::{Vec2, Vec3};
 
 use crate::backend::RayBackend;
 use crate::error::{Error, Result};
-use crate::geom::spawn::SpawnRule;
+use crate::geom::spawn::{OwnSurface, SpawnRule};
 use crate::geom::{Ray, RaySlice, RayStream};
 use crate::sampling::{HemisphereSampler, PointId};
+use crate::scene::TriangleMesh;
 
 /// The revision of the estimator's arithmetic: bumped whenever the bits an estimate gives for
 /// the same inputs change (warp, samplers, summation), so that cached results such as the
-/// study's references are recomputed. 2: the polynomial sin/cos warp and the fixed-order sum.
-pub const NUMERICS_REVISION: u32 = 2;
+/// study's references are recomputed. 2: the polynomial sin/cos warp and the fixed-order sum;
+/// 3: origins moved off contacts ([`crate::scene::ContactIndex`]).
+pub const NUMERICS_REVISION: u32 = 3;
 
 /// Most rays one batch holds (2 MiB of rays): large enough to feed a backend whole tiles,
 /// small enough to stay in cache-friendly per-thread buffers whatever the sample count.
@@ -36,6 +38,9 @@ pub struct SurfacePoint {
     /// Unit normal of the side rays leave from (the geometric normal); the spawn offset goes
     /// along it.
     pub leave_dir: Vec3,
+    /// The point's own surface, which never counts as a contact
+    /// ([`crate::scene::ContactIndex`]).
+    pub own: OwnSurface,
 }
 
 /// What is estimated: ρ and dmax.
@@ -78,6 +83,9 @@ pub struct Estimator<'a, B, S> {
     sampler: &'a S,
     config: EstimatorConfig,
     spawn: SpawnRule,
+    contacts: Option<&'a TriangleMesh>,
+    near: Vec<u32>,
+    origins: Vec<Vec3>,
     us: Vec<Vec2>,
     rays: RayStream,
     distances: Vec<f32>,
@@ -93,10 +101,39 @@ impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
             sampler,
             config,
             spawn,
+            contacts: None,
+            near: Vec::new(),
+            origins: Vec::new(),
             us: Vec::new(),
             rays: RayStream::default(),
             distances: Vec::new(),
             occluded: Vec::new(),
+        }
+    }
+
+    /// The same estimator with origins moved off each point's contacts on `mesh` (the scene the
+    /// backend traces; [`crate::scene::ContactIndex`]); without it, origins follow the spawn
+    /// rule alone.
+    pub fn with_contacts(self, mesh: &'a TriangleMesh) -> Self {
+        Estimator {
+            contacts: Some(mesh),
+            ..self
+        }
+    }
+
+    /// The origin of `point`'s rays: the spawn rule, moved off its contacts where the
+    /// estimator has a contact index.
+    pub fn origin(&mut self, point: &SurfacePoint) -> Vec3 {
+        match self.contacts {
+            Some(mesh) => mesh.contacts().origin(
+                mesh,
+                self.spawn,
+                point.p,
+                point.leave_dir,
+                point.own,
+                &mut self.near,
+            ),
+            None => self.spawn.origin(point.p, point.leave_dir),
         }
     }
 
@@ -139,16 +176,20 @@ impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
     /// Makes the batch's rays those `first .. first + take` of each of `points`.
     fn generate(&mut self, points: &[SurfacePoint], first: usize, take: usize) {
         self.rays.resize(points.len() * take);
+        let mut origins = std::mem::take(&mut self.origins);
+        origins.clear();
+        origins.extend(points.iter().map(|p| self.origin(p)));
         kernel::generate_rays(
             self.sampler,
             points,
+            &origins,
             first as u32,
             take,
-            self.spawn,
             self.config.max_distance,
             &mut self.us,
             &mut self.rays,
         );
+        self.origins = origins;
     }
 
     /// Traces the pending rays (whole points of `spp` rays each, point-major) and leaves their

@@ -77,6 +77,7 @@ mod tests {
                     p,
                     n: ng,
                     leave_dir: ng,
+                    own: Default::default(),
                 }
             })
             .collect();

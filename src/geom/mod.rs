@@ -3,6 +3,7 @@
 
 mod bounds;
 mod frame;
+pub mod morton;
 pub mod spawn;
 mod stream;
 

@@ -45,6 +45,13 @@ impl SpawnRule {
         self.floor
     }
 
+    /// The size of the spawn offset at `p`: [`SPAWN_OFFSET_REL`] times the magnitude of `p`'s
+    /// coordinates, at least this scene's floor.
+    #[inline(always)]
+    pub fn offset(self, p: Vec3) -> f32 {
+        SPAWN_OFFSET_REL * p.abs().max_element().max(self.floor)
+    }
+
     /// The origin of rays leaving the surface point `p` along the unit `leave_dir`:
     /// [`spawn_origin`] with this scene's floor.
     #[inline(always)]
@@ -69,6 +76,20 @@ pub const SPAWN_OFFSET_REL: f32 = 1.0 / 65536.0;
 pub fn spawn_origin(p: Vec3, n: Vec3, scene_floor: f32) -> Vec3 {
     let magnitude = p.abs().max_element().max(scene_floor);
     p + n * (SPAWN_OFFSET_REL * magnitude)
+}
+
+/// Which triangles are a point's own surface: they never count as its contacts
+/// ([`crate::scene::ContactIndex`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum OwnSurface {
+    /// One triangle: the one a render's camera ray hit, a lightmap texel's.
+    Triangle(u32),
+    /// Every triangle with a corner at the point's position: a per-vertex bake's vertex.
+    Corners,
+    /// The triangles through the point most nearly parallel to its leave direction's plane:
+    /// a point given only by position and normal.
+    #[default]
+    Nearest,
 }
 
 /// `face_normal` turned to the side that `incoming` (a ray's direction) arrives from: the side

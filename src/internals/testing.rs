@@ -248,7 +248,8 @@ pub fn surface_rays(
     rays
 }
 
-/// The rays the estimator traces for `points` with `sampler` (point-major), as plain rays.
+/// The rays the estimator traces for `points` with `sampler` (point-major), as plain rays:
+/// origins by the spawn rule moved off contacts, as the jobs' estimators do.
 pub fn estimator_rays<S: HemisphereSampler>(
     sampler: &S,
     mesh: &TriangleMesh,
@@ -258,9 +259,11 @@ pub fn estimator_rays<S: HemisphereSampler>(
     let spp = sampler.samples_per_point() as usize;
     let mut us = vec![Vec2::ZERO; spp];
     let mut rays = Vec::with_capacity(points.len() * spp);
+    let mut near = Vec::new();
     for pt in points {
         let frame = Frame::from_normal(pt.n);
-        let origin = mesh.spawn_rule().origin(pt.p, pt.leave_dir);
+        let (spawn, contacts) = (mesh.spawn_rule(), mesh.contacts());
+        let origin = contacts.origin(mesh, spawn, pt.p, pt.leave_dir, pt.own, &mut near);
         sampler.fill(pt.id, 0, &mut us);
         rays.extend(us.iter().map(|&u| {
             Ray::new(

@@ -2,6 +2,9 @@
 
 use glam::{Vec2, Vec3};
 
+use std::sync::OnceLock;
+
+use super::ContactIndex;
 use crate::geom::Bounds;
 
 /// An indexed triangle mesh: positions (padded by one float so SIMD loads of the last vertex
@@ -16,6 +19,7 @@ pub struct TriangleMesh {
     uvs: Option<Vec<Vec2>>,
     bounds: Bounds,
     skipped_degenerate: usize,
+    contacts: OnceLock<ContactIndex>,
 }
 
 impl TriangleMesh {
@@ -66,6 +70,7 @@ impl TriangleMesh {
             uvs: None,
             bounds,
             skipped_degenerate: skipped,
+            contacts: OnceLock::new(),
         }
     }
 
@@ -164,6 +169,11 @@ impl TriangleMesh {
     /// The scene's spawn rule: where rays leaving its surface start.
     pub fn spawn_rule(&self) -> crate::geom::spawn::SpawnRule {
         crate::geom::spawn::SpawnRule::for_bounds(self.bounds)
+    }
+
+    /// The mesh's contact index, built on first use.
+    pub fn contacts(&self) -> &ContactIndex {
+        self.contacts.get_or_init(|| ContactIndex::new(self))
     }
 
     /// Bytes held by the mesh's buffers.

@@ -1,9 +1,12 @@
-//! Scenes: the triangle mesh, its OBJ loader and the optional TOML sidecar.
+//! Scenes: the triangle mesh, its OBJ loader, the optional TOML sidecar, and the contact index
+//! (the surfaces a point lies on besides its own).
 
+mod contact;
 mod mesh;
 mod obj;
 mod sidecar;
 
+pub use contact::{CONTACT_MIN_ANGLE_DEG, ContactIndex};
 pub use mesh::TriangleMesh;
 pub use obj::load_obj;
 pub use sidecar::{CameraSpec, DEFAULT_DMAX_FRACTION, ImageSize, Scene, SceneDefaults};

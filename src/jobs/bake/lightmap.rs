@@ -28,7 +28,7 @@ use super::WorkList;
 use crate::error::{Error, Result};
 use crate::estimator::SurfacePoint;
 use crate::film::Film;
-use crate::geom::spawn;
+use crate::geom::spawn::{self, OwnSurface};
 use crate::scene::TriangleMesh;
 
 /// Largest lightmap edge accepted.
@@ -251,6 +251,7 @@ pub fn lightmap_work(mesh: &TriangleMesh, coverage: &Coverage, supersample: u32)
                     p,
                     n: mesh.shading_normal(t, b1, b2),
                     leave_dir: leave_dir(face, corner_ng, b1, b2),
+                    own: OwnSurface::Triangle(t),
                 });
             }
         }

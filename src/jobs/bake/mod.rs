@@ -97,13 +97,19 @@ pub fn bake_items<B: RayBackend, S: HemisphereSampler + Sync>(
     debug_assert_eq!(work.points.len(), work.len() * k);
     let mut out = vec![0.0; work.len()];
     let spawn = mesh.spawn_rule();
+    mesh.contacts();
     let rays_per_item = k * sampler.samples_per_point() as usize;
     let chunk = (CHUNK_RAYS / rays_per_item.max(1)).clamp(1, CHUNK_ITEMS);
     work.points
         .par_chunks(chunk * k)
         .zip(out.par_chunks_mut(chunk))
         .for_each_init(
-            || (Estimator::new(backend, sampler, config, spawn), Vec::new()),
+            || {
+                (
+                    Estimator::new(backend, sampler, config, spawn).with_contacts(mesh),
+                    Vec::new(),
+                )
+            },
             |(estimator, values), (points, out)| {
                 if cancel.load(Ordering::Relaxed) {
                     return;
@@ -150,6 +156,7 @@ mod tests {
             p: glam::Vec3::ZERO,
             n: glam::Vec3::Z,
             leave_dir: glam::Vec3::Z,
+            own: Default::default(),
         };
         let work = WorkList {
             indices: vec![3, 5, 8],

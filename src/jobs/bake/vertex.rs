@@ -23,7 +23,7 @@ use glam::Vec3;
 
 use super::WorkList;
 use crate::estimator::SurfacePoint;
-use crate::geom::spawn;
+use crate::geom::spawn::{self, OwnSurface};
 use crate::scene::TriangleMesh;
 
 /// The normals of a per-vertex bake.
@@ -119,6 +119,7 @@ pub fn vertex_work(mesh: &TriangleMesh, normals: &VertexNormals) -> WorkList {
             p: mesh.vertex(i as u32),
             n,
             leave_dir: ng,
+            own: OwnSurface::Corners,
         });
     }
     work

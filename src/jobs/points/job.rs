@@ -8,6 +8,7 @@ use super::estimate_points;
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::Result;
 use crate::estimator::SurfacePoint;
+use crate::geom::spawn::OwnSurface;
 use crate::jobs::dispatch::{Sampled, with_backend_job};
 use crate::jobs::{SamplerJob, Sampling, Tracing};
 use crate::output::{self, PointRow, Provenance};
@@ -52,6 +53,7 @@ pub fn points_of_rows(rows: &[PointRow]) -> Vec<SurfacePoint> {
             p: r.p,
             n: r.n,
             leave_dir: r.n,
+            own: OwnSurface::Nearest,
         })
         .collect()
 }

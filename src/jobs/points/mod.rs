@@ -12,6 +12,7 @@ use rayon::prelude::*;
 
 use crate::backend::RayBackend;
 use crate::estimator::{Estimator, EstimatorConfig, SurfacePoint};
+use crate::geom::spawn::OwnSurface;
 use crate::sampling::{HemisphereSampler, hash_to_unit2, hash4};
 use crate::scene::TriangleMesh;
 
@@ -60,6 +61,7 @@ pub fn surface_points(mesh: &TriangleMesh, n: usize, seed: u64) -> Vec<SurfacePo
                 p: a + uv.x * (b - a) + uv.y * (c - a),
                 n: ng,
                 leave_dir: ng,
+                own: OwnSurface::Triangle(t),
             }
         })
         .collect()
@@ -102,6 +104,7 @@ pub fn estimate_points_in<B: RayBackend, S: HemisphereSampler + Sync>(
             let mut out = vec![0.0; points.len()];
             let dest = Scatter(out.as_mut_ptr());
             let spawn = mesh.spawn_rule();
+            mesh.contacts();
             // A work item is a run of chunks. Each chunk gathers its points into a small
             // per-thread buffer, asks for the next chunk's points to be fetched from memory
             // while its own rays are traced, and writes its values straight to their places
@@ -110,7 +113,7 @@ pub fn estimate_points_in<B: RayBackend, S: HemisphereSampler + Sync>(
                 .par_chunks(CHUNK_POINTS * CHUNKS_PER_TASK)
                 .for_each_init(
                     || {
-                        let e = Estimator::new(backend, sampler, config, spawn);
+                        let e = Estimator::new(backend, sampler, config, spawn).with_contacts(mesh);
                         (e, Vec::with_capacity(CHUNK_POINTS), vec![0.0; CHUNK_POINTS])
                     },
                     |(estimator, chunk, values), order| {
@@ -169,11 +172,12 @@ fn estimate_chunks<B: RayBackend, S: HemisphereSampler + Sync>(
 ) -> Vec<f32> {
     let mut out = vec![0.0; points.len()];
     let spawn = mesh.spawn_rule();
+    mesh.contacts();
     points
         .par_chunks(CHUNK_POINTS)
         .zip(out.par_chunks_mut(CHUNK_POINTS))
         .for_each_init(
-            || Estimator::new(backend, sampler, config, spawn),
+            || Estimator::new(backend, sampler, config, spawn).with_contacts(mesh),
             |estimator, (points, out)| estimator.estimate_batch(points, out),
         );
     out

@@ -5,28 +5,18 @@ use rayon::prelude::*;
 
 use crate::estimator::SurfacePoint;
 use crate::geom::Bounds;
-
-/// Bits per axis of the Morton codes points are sorted by: 1024 cells per axis of the scene's
-/// bounds (a billion cells), far finer than a chunk of points spans.
-const MORTON_BITS: u32 = 10;
+use crate::geom::morton::{MORTON_BITS, MortonGrid};
 
 /// The indices of `points` sorted by the Morton code of their positions, quantised to
 /// 2^10 cells per axis of `bounds` (positions outside are clamped); ties keep
 /// input order. A stable radix sort of 30-bit codes (three passes of 10 bits) over codes packed
 /// with their indices.
 pub fn morton_order(points: &[SurfacePoint], bounds: Bounds) -> Vec<u32> {
-    let extent = (bounds.max - bounds.min).max(glam::Vec3::splat(f32::MIN_POSITIVE));
-    let scale = ((1u32 << MORTON_BITS) - 1) as f32;
-    let to_cells = scale / extent;
+    let grid = MortonGrid::new(bounds);
     let mut keyed: Vec<u64> = points
         .par_iter()
         .enumerate()
-        .map(|(i, pt)| {
-            let q =
-                ((pt.p - bounds.min) * to_cells).clamp(glam::Vec3::ZERO, glam::Vec3::splat(scale));
-            let code = SPREAD[cell(q.x)] | SPREAD[cell(q.y)] << 1 | SPREAD[cell(q.z)] << 2;
-            u64::from(code) << 32 | i as u64
-        })
+        .map(|(i, pt)| u64::from(grid.code(pt.p)) << 32 | i as u64)
         .collect();
     let mut spare = vec![0u64; keyed.len()];
     for pass in 0..3 {
@@ -49,64 +39,12 @@ pub fn morton_order(points: &[SurfacePoint], bounds: Bounds) -> Vec<u32> {
     keyed.into_iter().map(|k| k as u32).collect()
 }
 
-/// The cell of a coordinate already scaled and clamped to `[0, 1023]`: the nearest integer,
-/// read from the low mantissa bits after adding 2^23 (one add, where a saturating float to
-/// integer cast takes several instructions). A NaN lands in cell 0.
-#[inline]
-fn cell(q: f32) -> usize {
-    const MAGIC: f32 = 8_388_608.0; // 2^23: the integers' exponent
-    let bits = (q + MAGIC).to_bits();
-    if q.is_nan() {
-        0
-    } else {
-        (bits & 0x3ff) as usize
-    }
-}
-
-/// [`spread_bits`] of every 10-bit value.
-static SPREAD: std::sync::LazyLock<[u32; 1 << MORTON_BITS]> =
-    std::sync::LazyLock::new(|| std::array::from_fn(|v| spread_bits(v as u32)));
-
-/// The low 10 bits of `v`, spread to every third bit of a 30-bit word.
-fn spread_bits(v: u32) -> u32 {
-    let mut x = v & 0x3ff;
-    x = (x | x << 16) & 0x0300_00ff;
-    x = (x | x << 8) & 0x0300_f00f;
-    x = (x | x << 4) & 0x030c_30c3;
-    x = (x | x << 2) & 0x0924_9249;
-    x
-}
-
 #[cfg(test)]
 mod tests {
     use glam::Vec3;
 
     use super::*;
-
-    #[test]
-    fn cells_are_the_nearest_integer_and_nan_is_cell_0() {
-        for (q, want) in [(0.0, 0), (0.49, 0), (0.51, 1), (511.7, 512), (1023.0, 1023)] {
-            assert_eq!(cell(q), want, "{q}");
-        }
-        assert_eq!(cell(f32::NAN), 0);
-        assert!(
-            SPREAD
-                .iter()
-                .enumerate()
-                .all(|(v, &s)| s == spread_bits(v as u32))
-        );
-    }
-
-    #[test]
-    fn spread_bits_interleaves() {
-        assert_eq!(spread_bits(0b1011), 0b001_000_001_001);
-        assert_eq!(spread_bits(0x3ff), 0x0924_9249);
-        for v in [1u32, 77, 345, 0x3ff] {
-            let s = spread_bits(v);
-            let back = (0..10).fold(0, |acc, b| acc | ((s >> (3 * b)) & 1) << b);
-            assert_eq!(back, v);
-        }
-    }
+    use crate::geom::morton::spread_bits;
 
     #[test]
     fn morton_order_sorts_by_code_and_keeps_ties_in_input_order() {
@@ -123,6 +61,7 @@ mod tests {
                     p: Vec3::new((u.x * 9.0).floor() / 8.0, (u.y * 5.0).floor() / 4.0, 0.5),
                     n: Vec3::Z,
                     leave_dir: Vec3::Z,
+                    own: Default::default(),
                 }
             })
             .collect();
@@ -148,6 +87,7 @@ mod tests {
             p: Vec3::new(x, y, z),
             n: Vec3::Z,
             leave_dir: Vec3::Z,
+            own: Default::default(),
         };
         let points = [
             corner(1.0, 1.0, 1.0, 0),

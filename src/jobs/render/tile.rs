@@ -7,7 +7,8 @@ use super::Camera;
 use crate::backend::{Hit, RayBackend};
 use crate::estimator::{Estimator, EstimatorConfig, SurfacePoint};
 use crate::film::Film;
-use crate::geom::{RayStream, spawn};
+use crate::geom::RayStream;
+use crate::geom::spawn::{self, OwnSurface};
 use crate::sampling::HemisphereSampler;
 use crate::scene::TriangleMesh;
 
@@ -52,12 +53,13 @@ pub fn render<B: RayBackend, S: HemisphereSampler + Sync>(
         })
         .collect();
     let spawn = mesh.spawn_rule();
+    mesh.contacts();
     let results: Vec<TileResult> = tiles
         .par_iter()
         .map_init(
             || {
                 (
-                    Estimator::new(backend, sampler, config, spawn),
+                    Estimator::new(backend, sampler, config, spawn).with_contacts(mesh),
                     TileBuffers::default(),
                 )
             },
@@ -129,6 +131,7 @@ fn render_tile<B: RayBackend, S: HemisphereSampler>(
             p,
             n,
             leave_dir,
+            own: OwnSurface::Triangle(hit.prim_id),
         });
     }
     values.resize(points.len(), 0.0);

@@ -1,0 +1,218 @@
+//! Contact creases: points lying on another surface (an object resting on the floor, a wall's
+//! foot) read the limit approached from the free side, the same in fast and robust mode and on
+//! both backends.
+
+use std::path::Path;
+
+use crate::util::*;
+
+/// The backends and modes every contact case runs in.
+fn modes() -> Vec<Vec<&'static str>> {
+    let mut m = vec![vec!["--backend", "obvhs"]];
+    if cfg!(feature = "embree") {
+        m.push(vec!["--backend", "embree"]);
+        m.push(vec!["--backend", "embree", "--robust"]);
+    }
+    m
+}
+
+/// A floor (y = 0, 8 × 8, facing up) and a wall (x = 0, facing +x, 4 wide, 2 high) standing on
+/// it,
+/// sharing no vertices; nothing else.
+const WALL_ON_FLOOR: &str = "v -4 0 -4\nv -4 0 4\nv 4 0 4\nv 4 0 -4\nf 1 2 3\nf 1 3 4\n\
+                             v 0 0 -2\nv 0 0 2\nv 0 2 2\nv 0 2 -2\nf 5 7 6\nf 5 8 7\n";
+
+/// The rows of a CSV written by `bake --csv` (vertex, x, y, z, nx, ny, nz, obscurance).
+fn bake_rows(path: &Path) -> Vec<[f64; 8]> {
+    let text = std::fs::read_to_string(path).expect("read");
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<f64> = l.split(',').map(|f| f.parse().expect("number")).collect();
+            v.try_into().expect("8 columns")
+        })
+        .collect()
+}
+
+fn mean(v: &[f32]) -> f64 {
+    v.iter().map(|&x| f64::from(x)).sum::<f64>() / v.len() as f64
+}
+
+#[test]
+fn a_wall_foot_reads_one_half_for_every_rho() {
+    // Rays into the floor stop at distance zero (ρ = 0), the rest see nothing (ρ = 1): the
+    // exact value is 1/2 for every ρ. Before the contact rule, fast traversal let the lower
+    // half through (about 1) and robust traversal stopped every ray at the floor (0).
+    let dir = tempfile::tempdir().expect("tempdir");
+    let rows: String = (0..100)
+        .map(|k| format!("0,0,{},1,0,0\n", -1.0 + 0.02 * f64::from(k)))
+        .collect();
+    let input = write(dir.path(), "foot.csv", &rows);
+    let out = dir.path().join("o.csv");
+    let mesh = write(dir.path(), "wall.obj", WALL_ON_FLOOR);
+    for rho in ["step", "linear", "sqrt", "exp:4"] {
+        for mode in modes() {
+            let args = [
+                "points",
+                s(&mesh),
+                "--input",
+                s(&input),
+                "--out",
+                s(&out),
+                "--rho",
+                rho,
+                "--dmax",
+                "1",
+                "--samples",
+                "16x16",
+                "--sampler",
+                "stratified",
+                "-q",
+            ];
+            ok(&[&args[..], &mode[..]].concat());
+            let w = mean(&last_column(&out));
+            // Stratified 16 × 16 splits the hemisphere's halves evenly to within its noise
+            // (about 0.002 over these points); sqrt's ρ of the floor hits at the spawn offset
+            // adds under 0.006.
+            assert!((w - 0.5).abs() < 0.01, "ρ {rho} {mode:?}: {w}");
+        }
+    }
+}
+
+#[test]
+fn a_wall_foot_vertex_reads_one_half_in_a_bake() {
+    // The same crease as a per-vertex bake sees it: the wall's two bottom vertices (the
+    // floor's own vertices are its corners, far from the wall).
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mesh = write(dir.path(), "wall.obj", WALL_ON_FLOOR);
+    let (ply, csv) = (dir.path().join("w.ply"), dir.path().join("w.csv"));
+    for mode in modes() {
+        let args = [
+            "bake",
+            s(&mesh),
+            "--per-vertex",
+            s(&ply),
+            "--csv",
+            s(&csv),
+            "--rho",
+            "step",
+            "--dmax",
+            "1",
+            "--samples",
+            "32x32",
+            "--sampler",
+            "stratified",
+            "-q",
+        ];
+        ok(&[&args[..], &mode[..]].concat());
+        let rows = bake_rows(&csv);
+        let foot: Vec<f64> = rows
+            .iter()
+            .filter(|r| r[1] == 0.0 && r[2] == 0.0)
+            .map(|r| r[7])
+            .collect();
+        assert_eq!(foot.len(), 2, "{mode:?}");
+        for w in foot {
+            assert!((w - 0.5).abs() < 0.02, "{mode:?}: {w}");
+        }
+    }
+}
+
+/// Per-vertex bake of `scene` in `mode`: the mean value at its contact vertices (on the floor,
+/// y = the lowest y, with a normal neither vertical nor horizontal-on-a-room-wall: the bottom
+/// vertices of objects standing on the floor) and the mean value `points` gives 1e-4 above
+/// them with the same normals.
+fn contact_means(dir: &Path, scene: &str, samples: &str, mode: &[&str]) -> (usize, f64, f64) {
+    let (ply, csv) = (dir.join("v.ply"), dir.join("v.csv"));
+    let args = [
+        "bake",
+        scene,
+        "--per-vertex",
+        s(&ply),
+        "--csv",
+        s(&csv),
+        "--samples",
+        samples,
+        "-q",
+    ];
+    ok(&[&args[..], mode].concat());
+    let rows = bake_rows(&csv);
+    let lo: Vec<f64> = (1..4)
+        .map(|k| rows.iter().map(|r| r[k]).fold(f64::INFINITY, f64::min))
+        .collect();
+    let hi: Vec<f64> = (1..4)
+        .map(|k| rows.iter().map(|r| r[k]).fold(f64::NEG_INFINITY, f64::max))
+        .collect();
+    let on_room_wall = |r: &[f64; 8]| {
+        [1, 3]
+            .iter()
+            .any(|&k| r[k] == lo[k - 1] || r[k] == hi[k - 1])
+    };
+    let contact: Vec<&[f64; 8]> = rows
+        .iter()
+        .filter(|r| r[2] == lo[1] && r[5].abs() < 0.99 && !on_room_wall(r))
+        .collect();
+    let baked = contact.iter().map(|r| r[7]).sum::<f64>() / contact.len() as f64;
+    let lifted: String = contact
+        .iter()
+        .map(|r| {
+            format!(
+                "{},{},{},{},{},{}\n",
+                r[1],
+                r[2] + 1e-4,
+                r[3],
+                r[4],
+                r[5],
+                r[6]
+            )
+        })
+        .collect();
+    let input = write(dir, "above.csv", &lifted);
+    let out = dir.join("above.out.csv");
+    let args = [
+        "points",
+        scene,
+        "--input",
+        s(&input),
+        "--out",
+        s(&out),
+        "--samples",
+        samples,
+        "-q",
+    ];
+    ok(&[&args[..], mode].concat());
+    (contact.len(), baked, mean(&last_column(&out)))
+}
+
+#[test]
+fn the_box_blocks_bottom_vertices_read_what_points_just_above_them_read() {
+    // Before the contact rule: 0.90 in fast mode (rays leaked through the floor), 0 in robust
+    // mode and on obvhs (every ray stopped at it), against 0.417 just above.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut at = Vec::new();
+    for mode in modes() {
+        let (n, baked, above) = contact_means(dir.path(), &scene("box.obj"), "16x16", &mode);
+        assert_eq!(n, 104, "{mode:?}");
+        // Just above, rays into the floor travel up to 1e-4 / cos: ρ = sqrt of that is
+        // about 0.01 where the contact gives 0.
+        assert!((baked - above).abs() < 0.03, "{mode:?}: {baked} vs {above}");
+        at.push(baked);
+    }
+    let spread = at.iter().fold(0.0f64, |m, &a| m.max((a - at[0]).abs()));
+    assert!(spread < 1e-3, "modes disagree: {at:?}");
+}
+
+#[test]
+fn the_kitchens_contact_vertices_read_what_points_just_above_them_read() {
+    // Objects resting on the kitchen floor or against its walls: before the contact rule
+    // 0.757 (fast) and 0.722 (robust, obvhs) against 0.252 just above.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut at = Vec::new();
+    for mode in [vec![], vec!["--backend", "obvhs"]] {
+        let (n, baked, above) = contact_means(dir.path(), &scene("kitchen.obj"), "4x4", &mode);
+        assert!(n > 500, "{n} contact vertices");
+        assert!((baked - above).abs() < 0.04, "{mode:?}: {baked} vs {above}");
+        at.push(baked);
+    }
+    assert!((at[0] - at[1]).abs() < 1e-3, "backends disagree: {at:?}");
+}
