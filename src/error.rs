@@ -115,6 +115,17 @@ pub enum Error {
         /// What the field must be.
         reason: String,
     },
+    /// An output of a job is one of its inputs, or another of its outputs: the same file by
+    /// device and inode (or, not existing yet, by canonical folder and name).
+    #[error("{output} and {other} are the same file: {}", path.display())]
+    SameFile {
+        /// The output's field (or flag).
+        output: &'static str,
+        /// The input's or the other output's field (or flag).
+        other: &'static str,
+        /// The output, as given.
+        path: PathBuf,
+    },
     /// A configuration value is invalid.
     #[error("{0}")]
     InvalidConfig(String),

@@ -5,6 +5,8 @@ mod backends_agree;
 mod bake;
 mod bake_shards;
 mod cli;
+mod outputs;
+mod outputs_special;
 mod stability;
 mod stability_geometry;
 mod study_cli;

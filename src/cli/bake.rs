@@ -1,21 +1,18 @@
 //! `obscurance bake`: per-vertex and lightmap bakes, whole or as shards, with progress on
-//! stderr and a clean stop on Ctrl-C.
+//! stderr (a signal stops it cleanly: see `handle_signals`).
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use anyhow::{Result, bail};
 use clap::Args;
 
 use obscurance::Error;
 use obscurance::jobs::bake::shard::ShardSpec;
-use obscurance::jobs::bake::{BakePlan, BakeTarget, check_target, prepare_bake};
+use obscurance::jobs::bake::{BakePlan, BakeTarget, check_paths, check_target, prepare_bake};
 use obscurance::scene::Scene;
 
 use super::{BackendArgs, SamplingArgs, flag_error, joined, progress_bar};
-
-/// Set by the Ctrl-C handler; the bake stops at its next chunk and writes nothing.
-static CANCEL: AtomicBool = AtomicBool::new(false);
 
 /// `bake` options.
 #[derive(Debug, Args)]
@@ -71,11 +68,13 @@ pub struct BakeArgs {
     pub backend: BackendArgs,
 }
 
-/// The flags behind the bake plan's fields.
-const FLAGS: [(&str, &str); 3] = [
+/// The flags behind the bake plan's fields (`out` is `--per-vertex` for a per-vertex bake).
+const FLAGS: [(&str, &str); 5] = [
     ("size", "--lightmap"),
     ("supersample", "--supersample"),
     ("out", "--out"),
+    ("csv", "--csv"),
+    ("mesh", "the mesh"),
 ];
 
 /// A bake error in the command line's words.
@@ -85,11 +84,17 @@ fn bake_error(e: Error, per_vertex: bool) -> anyhow::Error {
             "{}: {count} triangle(s) have degenerate texture coordinates (zero UV area), the first is triangle {first} of the loaded mesh; fix the UVs or pass --skip-degenerate-uvs",
             path.display()
         ),
-        Error::InvalidField { field: "csv", .. } => {
+        Error::InvalidField {
+            field: "csv",
+            ref reason,
+            ..
+        } if reason.starts_with("a shard") => {
             anyhow::anyhow!("--csv: a shard writes no CSV; give --csv to `obscurance merge`")
         }
-        Error::InvalidField { field: "out", .. } if per_vertex => {
-            flag_error(e, &[("out", "--per-vertex")])
+        e if per_vertex => {
+            let mut flags = FLAGS;
+            flags[2] = ("out", "--per-vertex");
+            flag_error(e, &flags)
         }
         e => flag_error(e, &FLAGS),
     }
@@ -115,8 +120,7 @@ pub fn run(args: &BakeArgs) -> Result<()> {
     let per_vertex = args.per_vertex.is_some();
     // Bad outputs and options fail before the mesh is read.
     check_target(&target, args.shard).map_err(|e| bake_error(e, per_vertex))?;
-    // A second handler cannot be set in one process; a failure only loses the clean stop.
-    let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::Relaxed));
+    check_paths(&args.mesh, &target, args.shard).map_err(|e| bake_error(e, per_vertex))?;
     let sampler = args.sampling.sampler()?;
     let pool = args.backend.pool()?;
     let scene = Scene::load(&args.mesh)?;
@@ -135,8 +139,8 @@ pub fn run(args: &BakeArgs) -> Result<()> {
     let unit = if per_vertex { "vertices" } else { "texels" };
     let len = prepared.items() as u64;
     if !args.quiet {
-        // The work starts now (Ctrl-C is handled from here on): the one line that says so
-        // also shows where the progress bar does not (stderr not a terminal).
+        // The work starts now: the one line that says so also shows where the progress bar
+        // does not (stderr not a terminal).
         let part = args
             .shard
             .map(|s| format!(" (shard {s})"))
@@ -144,7 +148,8 @@ pub fn run(args: &BakeArgs) -> Result<()> {
         eprintln!("baking {len} {unit} of {}{part}", args.mesh.display());
     }
     let bar = progress_bar(len, unit, prepared.rays_per_item(), args.quiet);
-    let result = pool.install(|| prepared.run(&|n| bar.inc(n), &CANCEL));
+    // Signals end the process (see `handle_signals`), so the bake is never cancelled here.
+    let result = pool.install(|| prepared.run(&|n| bar.inc(n), &AtomicBool::new(false)));
     let r = match result {
         Ok(r) => r,
         Err(e) => {

@@ -41,7 +41,13 @@ pub fn run(args: &MergeArgs) -> Result<()> {
         mesh: args.mesh.clone(),
         preview: !args.no_preview,
     };
-    let r = run_merge(&plan).map_err(|e| flag_error(e, &[("out", "--out"), ("csv", "--csv")]))?;
+    let flags = [
+        ("out", "--out"),
+        ("csv", "--csv"),
+        ("mesh", "--mesh"),
+        ("scene", "the mesh the shards record"),
+    ];
+    let r = run_merge(&plan).map_err(|e| flag_error(e, &flags))?;
     if !args.quiet {
         eprintln!(
             "wrote {}: {} shards, {} items",

@@ -51,6 +51,7 @@ pub enum Command {
 
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
+    handle_signals();
     match cli.command {
         Command::Render(args) => render::run(&args),
         Command::Points(args) => points::run(&args),
@@ -59,6 +60,30 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Bake(args) => bake::run(&args),
         Command::Merge(args) => merge::run(&args),
     }
+}
+
+/// From now on SIGINT, SIGTERM and SIGHUP remove the temporaries of every output not yet
+/// renamed into place (waiting for a commit in progress, so an output set is never mixed)
+/// and exit with status 128 + the signal (130, 143, 129), whatever the command is doing.
+fn handle_signals() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    // Registration fails only where the platform has no such signals; then the default
+    // action applies.
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            obscurance::output::remove_temporaries();
+            let name = match signal {
+                SIGINT => "SIGINT",
+                SIGTERM => "SIGTERM",
+                _ => "SIGHUP",
+            };
+            eprintln!("\nerror: interrupted by {name}; no partial output is left");
+            std::process::exit(128 + signal);
+        }
+    });
 }
 
 /// Options every estimating command shares.
@@ -136,16 +161,43 @@ fn parse_vec3(s: &str) -> std::result::Result<Vec3, String> {
 }
 
 /// A library error with the flag that set the field named in it: an
-/// [`Error::InvalidField`] for one of `flags`' fields reads `FLAG VALUE: REASON`.
+/// [`Error::InvalidField`] for one of `flags`' fields reads `FLAG VALUE: REASON`, an
+/// [`Error::SameFile`] names both flags. Fields no flag sets but every command has (the
+/// scene, its sidecar, the PNG preview) are described in words.
 fn flag_error(e: Error, flags: &[(&str, &str)]) -> anyhow::Error {
-    if let Error::InvalidField {
-        field,
-        value,
-        reason,
-    } = &e
-        && let Some((_, flag)) = flags.iter().find(|(f, _)| f == field)
-    {
-        return anyhow!("{flag} {value}: {reason}");
+    let name = |field: &str| {
+        let flag = flags
+            .iter()
+            .find(|(f, _)| *f == field)
+            .map(|(_, flag)| *flag);
+        flag.or(match field {
+            "scene" => Some("the scene"),
+            "sidecar" => Some("the scene's sidecar"),
+            "preview" => Some("the PNG preview"),
+            "parts" => Some("a shard"),
+            _ => None,
+        })
+    };
+    match &e {
+        Error::InvalidField {
+            field,
+            value,
+            reason,
+        } => {
+            if let Some(flag) = name(field) {
+                return anyhow!("{flag} {value}: {reason}");
+            }
+        }
+        Error::SameFile {
+            output,
+            other,
+            path,
+        } => {
+            let output = name(output).unwrap_or(output);
+            let other = name(other).unwrap_or(other);
+            return anyhow!("{output} and {other} are the same file: {}", path.display());
+        }
+        _ => {}
     }
     e.into()
 }

@@ -5,10 +5,13 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use obscurance::jobs::points::{PointsPlan, run_points};
+use obscurance::jobs::points::{PointsPlan, check_paths, run_points};
 use obscurance::scene::Scene;
 
-use super::{BackendArgs, SamplingArgs};
+use super::{BackendArgs, SamplingArgs, flag_error};
+
+/// The flags behind the points plan's fields.
+const FLAGS: [(&str, &str); 2] = [("input", "--input"), ("out", "--out")];
 
 /// `points` options.
 #[derive(Debug, Args)]
@@ -36,6 +39,7 @@ pub struct PointsArgs {
 pub fn run(args: &PointsArgs) -> Result<()> {
     let sampler = args.sampling.sampler()?;
     let pool = args.backend.pool()?;
+    check_paths(&args.scene, &args.input, &args.out).map_err(|e| flag_error(e, &FLAGS))?;
     let scene = Scene::load(&args.scene)?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
     let plan = PointsPlan {
@@ -45,7 +49,9 @@ pub fn run(args: &PointsArgs) -> Result<()> {
         sampling,
         tracing: args.backend.tracing(),
     };
-    let r = pool.install(|| run_points(&plan))?;
+    let r = pool
+        .install(|| run_points(&plan))
+        .map_err(|e| flag_error(e, &FLAGS))?;
     if args.quiet {
         return Ok(());
     }

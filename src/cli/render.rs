@@ -6,7 +6,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 use glam::Vec3;
 
-use obscurance::jobs::render::{RenderPlan, run_render};
+use obscurance::jobs::render::{RenderPlan, check_paths, run_render};
 use obscurance::scene::{CameraSpec, Scene};
 
 use super::{BackendArgs, SamplingArgs, check_size, flag_error, joined, parse_vec3};
@@ -64,6 +64,8 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     let sampler = args.sampling.sampler()?;
     let pool = args.backend.pool()?;
+    check_paths(&args.scene, &args.out, !args.no_preview)
+        .map_err(|e| flag_error(e, &[("out", "--out")]))?;
     let scene = Scene::load(&args.scene)?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
     let size = scene
@@ -91,7 +93,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     };
     let r = pool
         .install(|| run_render(&plan))
-        .map_err(|e| flag_error(e, &[("fov", "--fov")]))?;
+        .map_err(|e| flag_error(e, &[("fov", "--fov"), ("out", "--out")]))?;
     if args.quiet {
         return Ok(());
     }

@@ -82,7 +82,8 @@ fn default_cache() -> Option<PathBuf> {
 }
 
 /// The flags behind the study plan's fields.
-const FLAGS: [(&str, &str); 4] = [
+const FLAGS: [(&str, &str); 5] = [
+    ("out", "--out"),
     ("runs", "--runs"),
     ("series", "--series"),
     ("crop", "--crop"),
@@ -122,6 +123,8 @@ pub fn run(args: &StudyArgs) -> Result<()> {
         bail!("--samplers and --series must each name at least one");
     }
     let pool = args.backend.pool()?;
+    obscurance::jobs::study::check_paths(&args.scene, &args.out, &args.samplers)
+        .map_err(|e| flag_error(e, &[("out", "--out")]))?;
     let scene = Scene::load(&args.scene)?;
     let plan = StudyPlan {
         out: args.out.clone(),

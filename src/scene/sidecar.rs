@@ -73,11 +73,16 @@ pub struct Scene {
     pub defaults: SceneDefaults,
 }
 
+/// The sidecar of the mesh at `mesh`: the same name with `.toml`.
+pub fn sidecar_path(mesh: &Path) -> PathBuf {
+    mesh.with_extension("toml")
+}
+
 impl Scene {
     /// Loads `SCENE.obj` and, when present, `SCENE.toml` beside it.
     pub fn load(path: &Path) -> Result<Scene> {
         let mesh = Arc::new(load_obj(path)?);
-        let sidecar = path.with_extension("toml");
+        let sidecar = sidecar_path(path);
         let defaults = if sidecar.is_file() {
             load_sidecar(&sidecar)?
         } else {

@@ -9,7 +9,7 @@ use std::time::Instant;
 use super::lightmap::{MAX_SUPERSAMPLE, lightmap_work, rasterise};
 use super::shard::{Shard, ShardSpec, shard_path};
 use super::vertex::{VertexNormals, scatter, vertex_normals, vertex_work};
-use super::write::{check_extension, write_lightmap, write_vertex};
+use super::write::{check_extension, check_paths, write_lightmap, write_vertex};
 use super::{WorkList, bake_items};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::{Error, Result};
@@ -157,10 +157,12 @@ pub fn check_target(target: &BakeTarget, shard: Option<ShardSpec>) -> Result<()>
     Ok(())
 }
 
-/// Checks `plan` and prepares its work: hashes the mesh, rasterises the lightmap or computes
-/// the vertex normals, and keeps the part the shard bakes.
+/// Checks `plan` (its target and its files, [`check_paths`]) and prepares its work: hashes
+/// the mesh, rasterises the lightmap or computes the vertex normals, and keeps the part the
+/// shard bakes.
 pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     check_target(&plan.target, plan.shard)?;
+    check_paths(&plan.scene.path, &plan.target, plan.shard)?;
     let mesh_path = &plan.scene.path;
     let mesh_hash = hash_file(mesh_path)?;
     let mesh = &plan.scene.mesh;

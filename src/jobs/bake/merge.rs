@@ -11,7 +11,7 @@ use super::vertex::{scatter, vertex_normals};
 use super::write::{check_extension, write_lightmap, write_vertex};
 use crate::error::{Error, Result};
 use crate::hash::hash_file;
-use crate::output::Provenance;
+use crate::output::{PathCheck, Provenance};
 
 /// The shards to merge and the outputs to write.
 #[derive(Clone, Debug, PartialEq)]
@@ -39,8 +39,35 @@ pub struct MergeResult {
     pub items: u64,
 }
 
-/// Reads, checks and merges `plan.parts` and writes the bake's outputs (all or none).
+/// Checks a merge's files: every output (`out`, `csv`, the PNG beside an `.exr`) can be
+/// written and is none of the shards (`parts`), the mesh (`mesh`, or `scene`: the one the
+/// shards record, once read) or another output (see [`PathCheck`]).
+fn check_paths(plan: &MergePlan, recorded: Option<&Path>) -> Result<()> {
+    let mut check = PathCheck::new();
+    for part in &plan.parts {
+        check = check.input("parts", part);
+    }
+    if let Some(mesh) = &plan.mesh {
+        check = check.input("mesh", mesh);
+    }
+    if let Some(scene) = recorded {
+        check = check.scene("scene", scene);
+    }
+    check = check.output("out", &plan.out);
+    if let Some(csv) = &plan.csv {
+        check = check.output("csv", csv);
+    }
+    if plan.preview && plan.out.extension().is_some_and(|e| e == "exr") {
+        check = check.output("preview", &plan.out.with_extension("png"));
+    }
+    check.check()
+}
+
+/// Reads, checks and merges `plan.parts` and writes the bake's outputs (all or none). The
+/// outputs are checked before anything is read, and again against the mesh the shards
+/// record.
 pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
+    check_paths(plan, None)?;
     let parts = plan
         .parts
         .iter()
@@ -65,6 +92,7 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
         .collect();
     let hash = param("mesh_hash")?;
     let scene = PathBuf::from(param("scene")?);
+    check_paths(plan, Some(&scene))?;
     let mesh_path = plan.mesh.clone().unwrap_or(scene);
     let check_mesh = || -> Result<()> {
         let actual = format!("{:016x}", hash_file(&mesh_path)?);

@@ -19,6 +19,7 @@ pub use job::{
     run_bake,
 };
 pub use merge::{MergePlan, MergeResult, run_merge};
+pub use write::check_paths;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 

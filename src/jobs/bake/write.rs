@@ -6,9 +6,11 @@ use std::sync::atomic::AtomicBool;
 
 use glam::Vec3;
 
+use super::BakeTarget;
 use super::lightmap::lightmap_film;
+use super::shard::{ShardSpec, shard_path};
 use crate::error::{Error, Result};
-use crate::output::{self, OutputSet, Provenance};
+use crate::output::{self, OutputSet, PathCheck, Provenance};
 use crate::scene::TriangleMesh;
 
 /// Fails with an [`Error::InvalidField`] for `field` unless `path` ends in `.ext`.
@@ -21,6 +23,33 @@ pub(crate) fn check_extension(field: &'static str, path: &Path, ext: &str) -> Re
         ));
     }
     Ok(())
+}
+
+/// Checks a bake's files before the mesh is read: every output (the PLY and CSV, the EXR and
+/// PNG preview, or the shard file) can be written, and none is the mesh, its sidecar or
+/// another output (see [`PathCheck`]).
+pub fn check_paths(mesh: &Path, target: &BakeTarget, shard: Option<ShardSpec>) -> Result<()> {
+    let check = PathCheck::new().scene("mesh", mesh);
+    let check = match (target, shard) {
+        (BakeTarget::Vertex { ply: out, .. } | BakeTarget::Lightmap { out, .. }, Some(s)) => {
+            check.output("out", &shard_path(out, s.k(), s.n()))
+        }
+        (BakeTarget::Vertex { ply, csv }, None) => {
+            let check = check.output("out", ply);
+            match csv {
+                Some(csv) => check.output("csv", csv),
+                None => check,
+            }
+        }
+        (BakeTarget::Lightmap { out, preview, .. }, None) => {
+            let check = check.output("out", out);
+            match preview {
+                true => check.output("preview", &out.with_extension("png")),
+                false => check,
+            }
+        }
+    };
+    check.check()
 }
 
 /// Writes a per-vertex bake: `out` (PLY) and, with `csv`, the values as CSV.

@@ -1,7 +1,7 @@
 //! The `points` job: a CSV of positions and normals in, the same rows with their obscurance
 //! out.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use super::estimate_points;
@@ -10,7 +10,7 @@ use crate::error::Result;
 use crate::estimator::SurfacePoint;
 use crate::jobs::dispatch::{Sampled, with_backend_job};
 use crate::jobs::{SamplerJob, Sampling, Tracing};
-use crate::output::{self, PointRow, Provenance};
+use crate::output::{self, PathCheck, PointRow, Provenance};
 use crate::sampling::HemisphereSampler;
 use crate::scene::{Scene, TriangleMesh};
 
@@ -77,8 +77,20 @@ impl SamplerJob for PointsBody<'_> {
     }
 }
 
-/// Reads `plan.input`, estimates every row and writes `plan.out`.
+/// Checks a points job's files before anything is loaded or traced: `out` can be written
+/// and is not the scene, its sidecar or `input` (see [`PathCheck`]).
+pub fn check_paths(scene: &Path, input: &Path, out: &Path) -> Result<()> {
+    PathCheck::new()
+        .scene("scene", scene)
+        .input("input", input)
+        .output("out", out)
+        .check()
+}
+
+/// Checks the files ([`check_paths`]), reads `plan.input`, estimates every row and writes
+/// `plan.out`.
 pub fn run_points(plan: &PointsPlan<'_>) -> Result<PointsResult> {
+    check_paths(&plan.scene.path, &plan.input, &plan.out)?;
     let rows = output::read_points(&plan.input)?;
     let mesh = plan.scene.mesh.clone();
     let body = PointsBody {

@@ -4,7 +4,7 @@
 mod job;
 mod morton;
 
-pub use job::{PointsPlan, PointsResult, points_of_rows, run_points};
+pub use job::{PointsPlan, PointsResult, check_paths, points_of_rows, run_points};
 pub use morton::morton_order;
 
 use glam::Vec2;

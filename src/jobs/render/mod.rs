@@ -4,7 +4,7 @@
 mod camera;
 mod tile;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub use camera::Camera;
@@ -15,7 +15,7 @@ use super::{SamplerJob, Sampling, Tracing};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::Result;
 use crate::film::Film;
-use crate::output::{self, OutputSet, Provenance};
+use crate::output::{self, OutputSet, PathCheck, Provenance};
 use crate::sampling::HemisphereSampler;
 use crate::scene::{CameraSpec, Scene, TriangleMesh};
 
@@ -87,8 +87,24 @@ impl SamplerJob for RenderBody<'_> {
     }
 }
 
-/// Renders `plan` and writes its outputs (all or none).
+/// Checks a render's files before anything is loaded or traced: the EXR `out` and, with
+/// `preview`, the PNG beside it can be written, and neither is the scene, its sidecar or the
+/// other (see [`PathCheck`]).
+pub fn check_paths(scene: &Path, out: &Path, preview: bool) -> Result<()> {
+    let check = PathCheck::new().scene("scene", scene).output("out", out);
+    match preview {
+        true => check.output("preview", &out.with_extension("png")),
+        false => check,
+    }
+    .check()
+}
+
+/// Renders `plan` and writes its outputs (all or none); the outputs are checked first
+/// ([`check_paths`]).
 pub fn run_render(plan: &RenderPlan<'_>) -> Result<RenderResult> {
+    if let Some(out) = &plan.out {
+        check_paths(&plan.scene.path, out, plan.preview)?;
+    }
     let camera = Camera::new(&plan.camera, plan.width, plan.height)?;
     let mesh = plan.scene.mesh.clone();
     let body = RenderBody {

@@ -232,13 +232,43 @@ impl BackendJob for StudyBody<'_> {
     }
 }
 
-/// Runs the study of `plan` on `scene` from its default camera and writes its files.
+/// The files a study writes into its folder.
+pub fn output_names(samplers: &[StudySampler]) -> Vec<String> {
+    let fixed = [
+        "runs.csv",
+        "summary.csv",
+        "mse_vs_time.svg",
+        "mse_vs_time.png",
+    ];
+    let maps = samplers
+        .iter()
+        .flat_map(|s| [format!("mse_map_{s}.png"), format!("variance_map_{s}.png")]);
+    let last = ["crops.png", "report.md"];
+    fixed
+        .into_iter()
+        .map(str::to_owned)
+        .chain(maps)
+        .chain(last.into_iter().map(str::to_owned))
+        .collect()
+}
+
+/// Checks a study's files before the scene is read: the folder `out` is one (or can be
+/// created), and none of the files written into it is the scene or its sidecar (see
+/// [`crate::output::check_folder`]).
+pub fn check_paths(scene: &Path, out: &Path, samplers: &[StudySampler]) -> Result<()> {
+    let inputs = crate::output::PathCheck::new().scene("scene", scene);
+    crate::output::check_folder("out", out, &output_names(samplers), inputs)
+}
+
+/// Runs the study of `plan` on `scene` from its default camera and writes its files (checked
+/// first, [`check_paths`]).
 pub fn run_study(
     plan: &StudyPlan,
     scene: &Scene,
     events: &mut dyn FnMut(StudyEvent<'_>),
 ) -> Result<StudyResult> {
     plan.check()?;
+    check_paths(&scene.path, &plan.out, &plan.sweep.samplers)?;
     let config = &plan.sweep;
     let (width, height) = (config.width, config.height);
     let spec = scene.default_camera();

@@ -14,7 +14,8 @@ pub mod reference;
 pub mod report;
 
 pub use job::{
-    REFERENCE_SAMPLER, REFERENCE_SEED, StudyEvent, StudyPlan, StudyResult, reference_key, run_study,
+    REFERENCE_SAMPLER, REFERENCE_SEED, StudyEvent, StudyPlan, StudyResult, check_paths,
+    output_names, reference_key, run_study,
 };
 
 use std::fmt;

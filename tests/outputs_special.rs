@@ -1,0 +1,258 @@
+//! Outputs that are symlinks, FIFOs and character devices, and signals: every command exits
+//! with 128 + the signal on SIGINT, SIGTERM and SIGHUP, even while it reads its mesh, and
+//! leaves no temporary behind.
+
+use std::io::{Read, Write};
+use std::os::unix::fs::FileTypeExt;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::util::{BIN, ok, s, scene, write};
+
+/// Makes a FIFO at `path` with mkfifo(1).
+fn mkfifo(path: &Path) {
+    let st = Command::new("mkfifo").arg(path).status().expect("mkfifo");
+    assert!(st.success());
+}
+
+/// Sends `signal` (a name such as TERM) to `child` with kill(1).
+fn signal(child: &Child, signal: &str) {
+    let st = Command::new("kill")
+        .arg(format!("-{signal}"))
+        .arg(child.id().to_string())
+        .status()
+        .expect("kill");
+    assert!(st.success());
+}
+
+/// Waits for `child` (killing it after a minute, so that a process ignoring the signal fails
+/// the test rather than hanging it) and returns its exit code and stderr.
+fn finish(mut child: Child) -> (Option<i32>, String) {
+    let start = Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if start.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().expect("output");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Whether `dir` holds one of the outputs' temporaries.
+fn has_temporary(dir: &Path) -> bool {
+    std::fs::read_dir(dir).expect("ls").any(|e| {
+        e.expect("entry")
+            .file_name()
+            .to_string_lossy()
+            .starts_with(".obscurance-")
+    })
+}
+
+#[test]
+fn a_symlink_output_replaces_its_target_and_stays_a_link() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let points = write(d, "p.csv", "0.5,0.5,0.5,0,1,0\n");
+    let target = write(d, "target.csv", "old");
+    let link = d.join("link.csv");
+    std::os::unix::fs::symlink("target.csv", &link).expect("symlink");
+    let box_obj = scene("box.obj");
+    ok(&[
+        "points",
+        &box_obj,
+        "--input",
+        s(&points),
+        "--out",
+        s(&link),
+        "-q",
+    ]);
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .expect("lstat")
+            .file_type()
+            .is_symlink()
+    );
+    let text = std::fs::read_to_string(&target).expect("target");
+    assert!(text.starts_with("x,y,z,nx,ny,nz,obscurance\n"), "{text}");
+    // A symlink to nothing is refused.
+    let dangling = d.join("dangling.csv");
+    std::os::unix::fs::symlink("nothing.csv", &dangling).expect("symlink");
+    let o = crate::util::run(&[
+        "points",
+        &box_obj,
+        "--input",
+        s(&points),
+        "--out",
+        s(&dangling),
+    ]);
+    assert!(!o.status.success());
+    assert!(!d.join("nothing.csv").exists());
+}
+
+#[test]
+fn a_fifo_output_is_written_into_and_stays_a_fifo() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let points = write(d, "p.csv", "0.5,0.5,0.5,0,1,0\n");
+    let fifo = d.join("out.csv");
+    mkfifo(&fifo);
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).expect("read fifo"))
+    };
+    ok(&[
+        "points",
+        &scene("box.obj"),
+        "--input",
+        s(&points),
+        "--out",
+        s(&fifo),
+        "-q",
+    ]);
+    let text = reader.join().expect("reader");
+    assert!(text.starts_with("x,y,z,nx,ny,nz,obscurance\n"), "{text}");
+    assert!(
+        std::fs::metadata(&fifo)
+            .expect("stat")
+            .file_type()
+            .is_fifo()
+    );
+    assert!(!has_temporary(d));
+}
+
+#[test]
+fn a_character_device_output_is_written_into_not_replaced() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let null = dir.path().join("null");
+    // A private null device (root only; elsewhere, and where devices cannot be made, /dev/null
+    // itself is safe to use, as only a bad build would replace it).
+    let made = Command::new("mknod")
+        .args([s(&null), "c", "1", "3"])
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|st| st.success());
+    let null = if made { null } else { "/dev/null".into() };
+    let points = write(dir.path(), "p.csv", "0.5,0.5,0.5,0,1,0\n");
+    ok(&[
+        "points",
+        &scene("box.obj"),
+        "--input",
+        s(&points),
+        "--out",
+        s(&null),
+        "-q",
+    ]);
+    assert!(
+        std::fs::metadata(&null)
+            .expect("stat")
+            .file_type()
+            .is_char_device()
+    );
+}
+
+/// Starts `args` with a FIFO as its mesh, feeds it the first line of an OBJ once the command
+/// opens it (the command is then reading its mesh), sends `sig` and returns the exit code.
+fn signalled_while_loading(args: &[&str], sig: &str) -> (Option<i32>, String) {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mesh = dir.path().join("mesh.obj");
+    mkfifo(&mesh);
+    let out = dir.path().join("out");
+    let args: Vec<String> = args
+        .iter()
+        .map(|a| a.replace("MESH", s(&mesh)).replace("OUT", s(&out)))
+        .collect();
+    let child = Command::new(BIN)
+        .args(&args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    // Opening the FIFO for writing waits for the reader: the command is loading from here on.
+    let mut w = std::fs::OpenOptions::new()
+        .write(true)
+        .open(&mesh)
+        .expect("open fifo");
+    w.write_all(b"v 0 0 0\n").expect("feed");
+    signal(&child, sig);
+    let r = finish(child);
+    drop(w);
+    assert!(!has_temporary(dir.path()));
+    r
+}
+
+#[test]
+fn every_command_exits_on_a_signal_while_it_reads_its_mesh() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let points = write(dir.path(), "p.csv", "0.5,0.5,0.5,0,1,0\n");
+    let bake: &[&str] = &["bake", "MESH", "--per-vertex", "OUT.ply"];
+    let render: &[&str] = &["render", "MESH", "--out", "OUT.exr"];
+    let points: &[&str] = &["points", "MESH", "--input", s(&points), "--out", "OUT.csv"];
+    for (args, sig, code) in [
+        (bake, "TERM", 143),
+        (bake, "INT", 130),
+        (bake, "HUP", 129),
+        (render, "TERM", 143),
+        (points, "INT", 130),
+    ] {
+        let (got, err) = signalled_while_loading(args, sig);
+        assert_eq!(got, Some(code), "{args:?} SIG{sig}: {err}");
+        assert!(err.contains(&format!("interrupted by SIG{sig}")), "{err}");
+    }
+}
+
+#[test]
+fn a_signal_during_the_final_write_leaves_no_temporary_and_the_old_outputs() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    // The PLY goes to a FIFO, which gets its bytes before the CSV's temporary is renamed;
+    // reading a little and then no more holds the command inside its final write.
+    let fifo = d.join("out.ply");
+    mkfifo(&fifo);
+    let csv = write(d, "out.csv", "old");
+    let args = [
+        "bake",
+        &scene("box.obj"),
+        "--per-vertex",
+        s(&fifo),
+        "--csv",
+        s(&csv),
+    ];
+    let child = Command::new(BIN)
+        .args(args)
+        .args(["--samples", "2", "-q"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    let (tx, rx) = std::sync::mpsc::channel();
+    let (done, exited) = std::sync::mpsc::channel::<()>();
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || {
+            let mut f = std::fs::File::open(fifo).expect("open fifo");
+            let mut first = [0u8; 16];
+            f.read_exact(&mut first).expect("read");
+            tx.send(()).expect("send");
+            // Keep the FIFO open, unread, until the command has exited.
+            let _ = exited.recv();
+            drop(f);
+        })
+    };
+    rx.recv_timeout(Duration::from_secs(120))
+        .expect("the bake writes its PLY");
+    assert!(
+        has_temporary(d),
+        "the CSV's temporary exists while the PLY is written"
+    );
+    signal(&child, "TERM");
+    let (code, err) = finish(child);
+    done.send(()).expect("send");
+    assert_eq!(code, Some(143), "{err}");
+    assert!(!has_temporary(d));
+    assert_eq!(std::fs::read(&csv).expect("csv"), b"old");
+    reader.join().expect("reader");
+}
