@@ -114,14 +114,11 @@ fn a_fifo_output_is_written_into_and_stays_a_fifo() {
         s(&fifo),
         "-q",
     ]);
+    // Checked before waiting for the reader, which a replaced FIFO leaves waiting forever.
+    let kind = std::fs::metadata(&fifo).expect("stat").file_type();
+    assert!(kind.is_fifo());
     let text = reader.join().expect("reader");
     assert!(text.starts_with("x,y,z,nx,ny,nz,obscurance\n"), "{text}");
-    assert!(
-        std::fs::metadata(&fifo)
-            .expect("stat")
-            .file_type()
-            .is_fifo()
-    );
     assert!(!has_temporary(d));
 }
 
@@ -242,7 +239,7 @@ fn a_signal_during_the_final_write_leaves_no_temporary_and_the_old_outputs() {
             drop(f);
         })
     };
-    rx.recv_timeout(Duration::from_secs(120))
+    rx.recv_timeout(Duration::from_secs(60))
         .expect("the bake writes its PLY");
     assert!(
         has_temporary(d),

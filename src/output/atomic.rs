@@ -157,10 +157,10 @@ impl PendingFile {
                 let dir = super::paths::folder_of(&target);
                 let temp = Temp::create(dir).map_err(|e| interrupted_or(e, dest))?;
                 let file = temp.file.as_ref().map(|f| f.as_file().try_clone());
-                let file = file.ok_or_else(|| Error::Interrupted)?.map_err(io)?;
+                let file = file.ok_or(Error::Interrupted)?.map_err(io)?;
                 (file, Staged::File { temp, target })
             }
-            Destination::Stream { .. } => {
+            Destination::Stream => {
                 let staged = tempfile::tempfile().map_err(io)?;
                 let file = staged.try_clone().map_err(io)?;
                 (file, Staged::Stream { staged })
