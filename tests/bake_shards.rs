@@ -273,7 +273,8 @@ fn ctrl_c_stops_the_bake_and_leaves_nothing() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("spawns");
-    // The bake's start line comes once the Ctrl-C handler is set and the work begins.
+    // The bake's start line comes once the work begins (the signal handler is set before the
+    // mesh is read).
     let mut err = BufReader::new(child.stderr.take().expect("stderr"));
     let mut seen = String::new();
     loop {
@@ -291,8 +292,8 @@ fn ctrl_c_stops_the_bake_and_leaves_nothing() {
     assert!(kill.expect("kill runs").success());
     err.read_to_string(&mut seen).expect("reads stderr");
     let status = child.wait().expect("waits");
-    assert_eq!(status.code(), Some(1), "{seen}");
-    assert!(seen.contains("interrupted"), "{seen}");
+    assert_eq!(status.code(), Some(130), "{seen}");
+    assert!(seen.contains("interrupted by SIGINT"), "{seen}");
     assert_eq!(
         std::fs::read_dir(dir.path()).expect("ls").count(),
         0,
