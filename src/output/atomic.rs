@@ -233,10 +233,10 @@ impl OutputSet {
 
     /// Puts every file into place, unless `cancel` is set: then nothing is written, every
     /// temporary is removed and the result is [`Error::Interrupted`]. Streams get their bytes
-    /// first; then the temporaries are renamed one after the other while [`COMMIT`] and an
-    /// advisory lock on each folder are held, so a signal's cleanup and another commit into
-    /// the same folder wait for the whole set. On any failure the temporaries left are
-    /// removed.
+    /// first; then, once every destination is checked again, the temporaries are renamed one
+    /// after the other while this process's commit lock and an advisory lock (`flock`) on each
+    /// folder are held, so [`remove_temporaries`] and another commit into the same folder wait
+    /// for the whole set. On any failure the temporaries left are removed.
     pub fn commit(mut self, cancel: &AtomicBool) -> Result<Vec<PathBuf>> {
         if cancel.load(Ordering::Relaxed) {
             return Err(Error::Interrupted);
