@@ -320,7 +320,7 @@ fn bad_input_fails_with_one_clear_line_and_no_output() {
                 "8".into(),
             ],
             1,
-            "x.exr: No such file",
+            "x.exr: the folder",
         ),
         (
             vec![
