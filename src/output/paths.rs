@@ -1,5 +1,5 @@
 //! Where outputs go, decided before anything is computed: each output's kind by an explicit
-//! rule ([`destination`]), its folder's writability, and no output that is one of the job's
+//! rule (see [`super::atomic`]), its folder's writability, and no output that is one of the job's
 //! inputs or another of its outputs ([`PathCheck`]).
 //!
 //! Files are compared as the file system sees them: two existing paths are the same file when
