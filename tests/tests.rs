@@ -6,6 +6,8 @@ mod bake;
 mod bake_shards;
 mod cli;
 mod contact;
+mod outputs;
+mod outputs_special;
 mod stability;
 mod stability_geometry;
 mod study_cli;
