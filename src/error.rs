@@ -26,11 +26,11 @@ pub enum Error {
         message: String,
     },
     /// A text input (CSV, TOML sidecar) was malformed.
-    #[error("{}:{line}: {message}", path.display())]
+    #[error("{}: {message}", location(path, *line))]
     Parse {
         /// The file.
         path: PathBuf,
-        /// The 1-based line, 0 where unknown.
+        /// The 1-based line, 0 where the error is about the whole file.
         line: usize,
         /// What was wrong.
         message: String,
@@ -97,6 +97,23 @@ pub enum Error {
         /// What was wrong.
         message: String,
     },
+    /// The shards of a bake name their mesh by paths that are not one file here (spelled
+    /// differently from another folder, or moved), and the merge was given no mesh to use.
+    #[error(
+        "{}: baked from {theirs}, but {} from {ours}, which is not the same file here; give the mesh to merge with",
+        path.display(),
+        first.display()
+    )]
+    ShardMeshPaths {
+        /// The shard whose path differs.
+        path: PathBuf,
+        /// The shard it differs from.
+        first: PathBuf,
+        /// The mesh path `path` records.
+        theirs: String,
+        /// The mesh path `first` records.
+        ours: String,
+    },
     /// Embree reported an error.
     #[error("embree: {message} (code {code})")]
     Embree {
@@ -121,9 +138,37 @@ pub enum Error {
     /// A job was stopped by its cancellation flag before it finished; nothing was written.
     #[error("interrupted: the job was stopped before it finished; nothing was written")]
     Interrupted,
+    /// A job would need more memory than its limit allows
+    /// ([`BackendConfig::max_memory`](crate::backend::BackendConfig::max_memory)); it stopped
+    /// before allocating its large buffers.
+    #[error(
+        "{job} needs about {} ({detail}), more than {}",
+        crate::jobs::memory::format_bytes(*needs),
+        crate::jobs::memory::describe_limit("the memory limit", *limit, *default)
+    )]
+    Memory {
+        /// The job (`render`, `lightmap bake`, ...).
+        job: &'static str,
+        /// Its estimated peak, in bytes.
+        needs: u64,
+        /// What the estimate comes from (`16384×16384 image`).
+        detail: String,
+        /// The limit, in bytes.
+        limit: u64,
+        /// Whether the limit is the default one (none was set).
+        default: bool,
+    },
     /// The requested backend is not compiled in.
     #[error("backend {0} is not compiled in (enable cargo feature `{0}`)")]
     BackendUnavailable(&'static str),
+}
+
+/// `PATH:LINE`, or `PATH` for line 0 (the whole file).
+fn location(path: &std::path::Path, line: usize) -> String {
+    match line {
+        0 => path.display().to_string(),
+        _ => format!("{}:{line}", path.display()),
+    }
 }
 
 /// The library's result type.

@@ -1,5 +1,8 @@
 //! The image being rendered: obscurance `Y` and coverage `A` per pixel.
 
+/// Largest image edge a render accepts, in pixels.
+pub const MAX_IMAGE_EDGE: u32 = 32768;
+
 /// A `width × height` image, rows top to bottom.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {

@@ -5,6 +5,8 @@ mod backends_agree;
 mod bake;
 mod bake_shards;
 mod cli;
+mod limits;
+mod messages;
 mod stability;
 mod stability_geometry;
 mod study_cli;

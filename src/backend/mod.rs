@@ -93,6 +93,10 @@ pub struct BackendConfig {
     /// (a closed cube's flat-normal vertex bake: 46 of 3.5 million rays escaped, none in robust
     /// mode), at a cost of 25–35% of the trace rate. The Rust backends' tests are exact either way.
     pub robust: bool,
+    /// Most bytes the job may need at its peak, checked against its estimate before its large
+    /// buffers are allocated (see [`crate::jobs::memory`]); `None`: a fraction of the
+    /// machine's memory.
+    pub max_memory: Option<u64>,
 }
 
 /// A description of a built backend.

@@ -58,6 +58,9 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     let scene = Scene::load(&args.scene)?;
     let mesh = scene.mesh.clone();
     let tracing = args.backend.tracing();
+    obscurance::jobs::memory::build_estimate(&mesh, tracing.kind)
+        .check(&tracing.config)
+        .map_err(|e| super::flag_error(e, &[]))?;
     let ((), backend) =
         pool.install(|| with_backend_job(tracing.kind, mesh.clone(), &tracing.config, Build))?;
     let b = mesh.bounds();

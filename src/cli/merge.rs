@@ -2,9 +2,10 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Result, anyhow};
 use clap::Args;
 
+use obscurance::Error;
 use obscurance::jobs::bake::{MergePlan, run_merge};
 
 use super::{flag_error, joined};
@@ -32,6 +33,24 @@ pub struct MergeArgs {
     pub quiet: bool,
 }
 
+/// A merge error in the command line's words: where the shards name their mesh by different
+/// paths, the hint to name it with `--mesh`.
+fn merge_error(e: Error) -> anyhow::Error {
+    match e {
+        Error::ShardMeshPaths {
+            path,
+            first,
+            theirs,
+            ours,
+        } => anyhow!(
+            "{}: baked from {theirs}, but {} from {ours}, which is not the same file here; if both are the mesh, give it with --mesh",
+            path.display(),
+            first.display()
+        ),
+        e => flag_error(e, &[("out", "--out"), ("csv", "--csv")]),
+    }
+}
+
 /// Runs `obscurance merge`.
 pub fn run(args: &MergeArgs) -> Result<()> {
     let plan = MergePlan {
@@ -41,7 +60,7 @@ pub fn run(args: &MergeArgs) -> Result<()> {
         mesh: args.mesh.clone(),
         preview: !args.no_preview,
     };
-    let r = run_merge(&plan).map_err(|e| flag_error(e, &[("out", "--out"), ("csv", "--csv")]))?;
+    let r = run_merge(&plan).map_err(merge_error)?;
     if !args.quiet {
         eprintln!(
             "wrote {}: {} shards, {} items",

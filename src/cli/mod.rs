@@ -16,12 +16,10 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
 use obscurance::Error;
 use obscurance::backend::{BackendConfig, BackendKind};
 use obscurance::estimator::{EstimatorConfig, QueryMode, Rho};
+use obscurance::film::MAX_IMAGE_EDGE;
 use obscurance::jobs::{Sampling, Tracing};
 use obscurance::sampling::{CpMode, SampleCount, SamplerConfig, SamplerKind};
 use obscurance::scene::Scene;
-
-/// Largest image edge accepted.
-const MAX_IMAGE_EDGE: u32 = 32768;
 
 /// Obscurances (generalised ambient occlusion) on Embree 4 or pure Rust.
 #[derive(Debug, Parser)]
@@ -102,6 +100,10 @@ pub struct BackendArgs {
     /// shared edges; costs 25–35% of the trace rate.
     #[arg(long)]
     pub robust: bool,
+    /// Most memory the job may need, e.g. 512M, 8G, 1.5GiB or plain bytes; a job estimated
+    /// to need more is refused before it allocates [default: 80% of the machine's memory].
+    #[arg(long, value_name = "SIZE", value_parser = parse_size)]
+    pub max_memory: Option<u64>,
 }
 
 /// `--backend` values.
@@ -135,9 +137,51 @@ fn parse_vec3(s: &str) -> std::result::Result<Vec3, String> {
     }
 }
 
+/// Parses a size in bytes: a number with an optional unit K, M, G or T (powers of 1024,
+/// optionally followed by `i` and `B`: `512M`, `8G`, `1.5GiB`), or plain bytes.
+fn parse_size(s: &str) -> std::result::Result<u64, String> {
+    let bad = || format!("`{s}` is not a size such as 512M, 8G, 1.5GiB or a number of bytes");
+    let t = s.trim();
+    let end = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(t.len());
+    let (number, unit) = t.split_at(end);
+    let number: f64 = number.parse().map_err(|_| bad())?;
+    let unit = unit.trim().to_ascii_lowercase();
+    let unit = unit.strip_suffix('b').unwrap_or(&unit);
+    let unit = unit.strip_suffix('i').unwrap_or(unit);
+    let power = match unit {
+        "" => 0,
+        "k" => 1,
+        "m" => 2,
+        "g" => 3,
+        "t" => 4,
+        _ => return Err(bad()),
+    };
+    let bytes = number * 1024f64.powi(power);
+    if !(bytes >= 1.0 && bytes < u64::MAX as f64) {
+        return Err(format!("`{s}`: must be at least 1 byte and finite"));
+    }
+    Ok(bytes as u64)
+}
+
 /// A library error with the flag that set the field named in it: an
-/// [`Error::InvalidField`] for one of `flags`' fields reads `FLAG VALUE: REASON`.
+/// [`Error::InvalidField`] for one of `flags`' fields reads `FLAG VALUE: REASON`, and a job
+/// over its memory limit names `--max-memory`.
 fn flag_error(e: Error, flags: &[(&str, &str)]) -> anyhow::Error {
+    if let Error::Memory {
+        job,
+        needs,
+        detail,
+        limit,
+        default,
+    } = &e
+    {
+        use obscurance::jobs::memory::{describe_limit, format_bytes};
+        let limit = describe_limit("--max-memory", *limit, *default);
+        let needs = format_bytes(*needs);
+        return anyhow!("{job} needs about {needs} ({detail}), more than {limit}");
+    }
     if let Error::InvalidField {
         field,
         value,
@@ -169,6 +213,7 @@ impl BackendArgs {
         let config = BackendConfig {
             threads: self.threads,
             robust: self.robust,
+            max_memory: self.max_memory,
         };
         Tracing { kind, config }
     }
@@ -245,4 +290,28 @@ fn progress_bar(len: u64, unit: &str, rays_per_item: f64, quiet: bool) -> Progre
 fn joined(paths: &[std::path::PathBuf]) -> String {
     let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
     names.join(" and ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_size;
+
+    #[test]
+    fn sizes_take_binary_units() {
+        for (text, bytes) in [
+            ("4096", 4096),
+            ("512M", 512 << 20),
+            ("8G", 8 << 30),
+            ("8g", 8 << 30),
+            ("1.5GiB", 3 << 29),
+            ("2 GB", 2 << 30),
+            ("1k", 1024),
+            ("1T", 1 << 40),
+        ] {
+            assert_eq!(parse_size(text), Ok(bytes), "{text}");
+        }
+        for bad in ["", "G", "0", "0.1", "-1G", "1X", "1.2.3M", "nanG", "1e3"] {
+            assert!(parse_size(bad).is_err(), "{bad}");
+        }
+    }
 }

@@ -8,7 +8,7 @@ use clap::Args;
 use obscurance::jobs::points::{PointsPlan, run_points};
 use obscurance::scene::Scene;
 
-use super::{BackendArgs, SamplingArgs};
+use super::{BackendArgs, SamplingArgs, flag_error};
 
 /// `points` options.
 #[derive(Debug, Args)]
@@ -45,7 +45,9 @@ pub fn run(args: &PointsArgs) -> Result<()> {
         sampling,
         tracing: args.backend.tracing(),
     };
-    let r = pool.install(|| run_points(&plan))?;
+    let r = pool
+        .install(|| run_points(&plan))
+        .map_err(|e| flag_error(e, &[]))?;
     if args.quiet {
         return Ok(());
     }

@@ -66,12 +66,15 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let pool = args.backend.pool()?;
     let scene = Scene::load(&args.scene)?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
-    let size = scene
-        .defaults
-        .image
-        .map_or(DEFAULT_SIZE, |s| (s.width, s.height));
-    let width = check_size("width", args.width.unwrap_or(size.0))?;
-    let height = check_size("height", args.height.unwrap_or(size.1))?;
+    let image = scene.defaults.image;
+    let width = check_size(
+        "width",
+        args.width.or(image.width).unwrap_or(DEFAULT_SIZE.0),
+    )?;
+    let height = check_size(
+        "height",
+        args.height.or(image.height).unwrap_or(DEFAULT_SIZE.1),
+    )?;
     let default = scene.default_camera();
     let camera = CameraSpec {
         eye: args.eye.unwrap_or(default.eye),

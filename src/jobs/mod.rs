@@ -9,6 +9,7 @@
 
 pub mod bake;
 mod dispatch;
+pub mod memory;
 pub mod points;
 pub mod render;
 pub mod study;

@@ -19,24 +19,47 @@ pub struct PointRow {
     pub n: Vec3,
 }
 
-/// Reads rows `x,y,z,nx,ny,nz`. Blank lines and lines starting with `#` are ignored; the first
-/// other line may be a header (a line none of whose fields is a number). A malformed row, a
-/// non-finite value or a zero normal is an error naming the file and line.
+/// Reads rows `x,y,z,nx,ny,nz` from `path` ([`parse_points`]).
 pub fn read_points(path: &Path) -> Result<Vec<PointRow>> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_points(path, &text)
+}
+
+/// The lines of a points file that may hold a row or the header: not blank, not a `#`
+/// comment. A caller can count them to size the job before parsing.
+pub fn point_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    text.lines()
+        .enumerate()
+        .map(|(i, line)| (i + 1, line.trim()))
+        .filter(|(_, line)| !line.is_empty() && !line.starts_with('#'))
+}
+
+/// Parses rows `x,y,z,nx,ny,nz` read from `path` (named in errors). A byte-order mark is
+/// skipped; blank lines and lines starting with `#` are ignored; the first other line may be
+/// a header (a line none of whose fields is a number). A malformed row, a line separated by
+/// `;` or tabs instead of commas, a non-finite value, a zero normal or a file without rows is
+/// an error naming the file and line.
+pub fn parse_points(path: &Path, text: &str) -> Result<Vec<PointRow>> {
     let mut rows = Vec::new();
     let mut first = true;
-    for (i, line) in text.lines().enumerate() {
-        let trimmed = line.trim();
-        if trimmed.is_empty() || trimmed.starts_with('#') {
-            continue;
-        }
+    for (line_no, trimmed) in point_lines(text) {
         let err = |message: String| Error::Parse {
             path: path.to_owned(),
-            line: i + 1,
+            line: line_no,
             message,
         };
         let fields: Vec<&str> = trimmed.split(',').map(str::trim).collect();
+        if fields.len() == 1
+            && let Some(sep) = [(';', "`;`"), ('\t', "tabs")]
+                .iter()
+                .find(|(c, _)| trimmed.contains(*c))
+                .map(|(_, name)| name)
+        {
+            return Err(err(format!(
+                "fields separated by {sep}; a points file separates its fields by commas"
+            )));
+        }
         let values: Vec<Option<f32>> = fields.iter().map(|f| f.parse::<f32>().ok()).collect();
         if std::mem::take(&mut first) && fields.iter().all(|f| f.parse::<f64>().is_err()) {
             continue;
@@ -59,18 +82,36 @@ pub fn read_points(path: &Path) -> Result<Vec<PointRow>> {
                 }
             }
         }
-        let n = Vec3::new(v[3], v[4], v[5]);
-        let len = n.length();
-        if !(len > 0.0 && len.is_finite()) {
-            return Err(err("the normal is zero".into()));
-        }
+        let n = unit_normal(Vec3::new(v[3], v[4], v[5]))
+            .ok_or_else(|| err("the normal is zero".into()))?;
         rows.push(PointRow {
             fields: std::array::from_fn(|k| fields[k].to_owned()),
             p: Vec3::new(v[0], v[1], v[2]),
-            n: n / len,
+            n,
+        });
+    }
+    if rows.is_empty() {
+        return Err(Error::Parse {
+            path: path.to_owned(),
+            line: 0,
+            message: "no rows x,y,z,nx,ny,nz".into(),
         });
     }
     Ok(rows)
+}
+
+/// `n` (finite) scaled to unit length; `None` only for the zero vector. A vector whose
+/// squared length overflows or underflows in f32 is first divided by its largest component.
+fn unit_normal(n: Vec3) -> Option<Vec3> {
+    let len = n.length();
+    if len > 0.0 && len.is_finite() {
+        return Some(n / len);
+    }
+    let scale = n.abs().max_element();
+    (scale > 0.0).then(|| {
+        let m = n / scale;
+        m / m.length()
+    })
 }
 
 /// Writes the header `x,y,z,nx,ny,nz,obscurance` and one row per input row, in order, with the
@@ -107,12 +148,47 @@ mod tests {
     }
 
     #[test]
+    fn a_byte_order_mark_is_skipped() {
+        for text in [
+            "\u{feff}1,2,3,0,0,1\n",
+            "\u{feff}x,y,z,nx,ny,nz\n1,2,3,0,0,1\n",
+        ] {
+            let rows = read(text).expect("ok");
+            assert_eq!(rows.len(), 1, "{text:?}");
+            assert_eq!(rows[0].fields[0], "1");
+        }
+    }
+
+    #[test]
+    fn large_and_tiny_normals_are_normalised_and_only_zero_is_refused() {
+        for (n, want) in [
+            ("0,1e30,0", Vec3::Y),
+            ("0,0,-3e38", -Vec3::Z),
+            ("1e-30,0,0", Vec3::X),
+            ("0,0,2", Vec3::Z),
+        ] {
+            let rows = read(&format!("1,2,3,{n}\n")).expect(n);
+            assert_eq!(rows[0].n, want, "{n}");
+        }
+        let err = read("1,2,3,0,0,0\n").unwrap_err().to_string();
+        assert!(err.ends_with(":1: the normal is zero"), "{err}");
+    }
+
+    #[test]
     fn bad_rows_name_the_line() {
         for (text, needle) in [
             ("x,y,z,nx,ny,nz\n1,2,3,0,0,0\n", ":2: the normal is zero"),
             ("1,2,3,0,0,1\n1,2,3,0,1\n", ":2: expected 6 fields"),
             ("1,2,3,0,0,1\n1,2,nan,0,0,1\n", ":2: field 3 `nan`"),
             ("1,2,3,0,0,1\n1,2,abc,0,0,1\n", ":2: field 3 `abc`"),
+            ("1;2;3;0;0;1\n", ":1: fields separated by `;`"),
+            ("# c\n1\t2\t3\t0\t0\t1\n", ":2: fields separated by tabs"),
+            (
+                "x;y;z;nx;ny;nz\n1;2;3;0;0;1\n",
+                ":1: fields separated by `;`",
+            ),
+            ("x,y,z,nx,ny,nz\n", "p.csv: no rows"),
+            ("", "p.csv: no rows"),
         ] {
             let err = read(text).unwrap_err().to_string();
             assert!(err.contains(needle), "{err} lacks {needle}");

@@ -8,7 +8,7 @@ mod ply;
 mod png;
 mod provenance;
 
-pub use self::csv::{PointRow, read_points, write_points};
+pub use self::csv::{PointRow, parse_points, point_lines, read_points, write_points};
 pub use self::exr::{write_exr, write_png_preview};
 pub use self::ply::{write_ply, write_vertex_csv};
 pub use self::png::{PngColor, to_u8, write_png};

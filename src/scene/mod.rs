@@ -6,4 +6,6 @@ mod sidecar;
 
 pub use mesh::TriangleMesh;
 pub use obj::load_obj;
-pub use sidecar::{CameraSpec, DEFAULT_DMAX_FRACTION, ImageSize, Scene, SceneDefaults};
+pub use sidecar::{
+    CameraDefaults, CameraSpec, DEFAULT_DMAX_FRACTION, ImageDefaults, Scene, SceneDefaults,
+};

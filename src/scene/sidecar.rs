@@ -6,9 +6,11 @@ use std::sync::Arc;
 
 use glam::Vec3;
 use serde::Deserialize;
+use toml::Spanned;
 
 use super::{TriangleMesh, load_obj};
 use crate::error::{Error, Result};
+use crate::film::MAX_IMAGE_EDGE;
 
 /// Without a sidecar, dmax defaults to this fraction of the bounding-box diagonal.
 pub const DEFAULT_DMAX_FRACTION: f32 = 0.25;
@@ -40,26 +42,37 @@ fn default_fov() -> f32 {
     DEFAULT_FOV_DEG
 }
 
-/// The sidecar's contents; every field optional.
-#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// The sidecar's contents; every key optional.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct SceneDefaults {
     /// Default dmax.
     pub dmax: Option<f32>,
-    /// Default camera.
-    pub camera: Option<CameraSpec>,
+    /// Default camera: the keys given, the rest from [`Scene::default_camera`]'s own.
+    pub camera: CameraDefaults,
     /// Default image size.
-    pub image: Option<ImageSize>,
+    pub image: ImageDefaults,
 }
 
-/// An image size.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ImageSize {
+/// The sidecar's `[camera]`: each key the sidecar gives.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CameraDefaults {
+    /// Eye position.
+    pub eye: Option<Vec3>,
+    /// Point looked at.
+    pub look_at: Option<Vec3>,
+    /// Up direction.
+    pub up: Option<Vec3>,
+    /// Vertical field of view in degrees.
+    pub fov: Option<f32>,
+}
+
+/// The sidecar's `[image]`: each key the sidecar gives.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ImageDefaults {
     /// Width in pixels.
-    pub width: u32,
+    pub width: Option<u32>,
     /// Height in pixels.
-    pub height: u32,
+    pub height: Option<u32>,
 }
 
 /// A loaded scene.
@@ -77,12 +90,7 @@ impl Scene {
     /// Loads `SCENE.obj` and, when present, `SCENE.toml` beside it.
     pub fn load(path: &Path) -> Result<Scene> {
         let mesh = Arc::new(load_obj(path)?);
-        let sidecar = path.with_extension("toml");
-        let defaults = if sidecar.is_file() {
-            load_sidecar(&sidecar)?
-        } else {
-            SceneDefaults::default()
-        };
+        let defaults = read_sidecar(&path.with_extension("toml"))?.unwrap_or_default();
         Ok(Scene {
             path: path.to_owned(),
             mesh,
@@ -97,60 +105,204 @@ impl Scene {
             .unwrap_or_else(|| DEFAULT_DMAX_FRACTION * self.mesh.bounds().diagonal())
     }
 
-    /// The sidecar's camera, else one outside the bounding box looking at its centre from the
-    /// front (+z), a little above and to the right, with the whole bounding sphere in view.
+    /// The sidecar's camera, each key it lacks from the default one: outside the bounding box
+    /// looking at its centre from the front (+z), a little above and to the right, with the
+    /// whole bounding sphere in view at 40° (the sidecar's `fov` narrows or widens the view
+    /// from there, as `--fov` does).
     pub fn default_camera(&self) -> CameraSpec {
-        if let Some(camera) = self.defaults.camera {
-            return camera;
-        }
         let b = self.mesh.bounds();
         let radius = 0.5 * b.diagonal();
         let half_fov = (0.5 * DEFAULT_FOV_DEG).to_radians();
         let distance = 1.05 * radius / half_fov.sin();
         let dir = Vec3::new(0.35, 0.3, 1.0).normalize();
+        let given = self.defaults.camera;
         CameraSpec {
-            eye: b.center() + dir * distance,
-            look_at: b.center(),
-            up: Vec3::Y,
-            fov: DEFAULT_FOV_DEG,
+            eye: given.eye.unwrap_or(b.center() + dir * distance),
+            look_at: given.look_at.unwrap_or(b.center()),
+            up: given.up.unwrap_or(Vec3::Y),
+            fov: given.fov.unwrap_or(DEFAULT_FOV_DEG),
         }
+    }
+}
+
+impl CameraSpec {
+    /// The unit view direction and the unit right vector, or why the spec has none. Coordinates
+    /// of any finite size are accepted: vectors whose squared length leaves f32's range are
+    /// divided by their largest component first.
+    pub fn basis(&self) -> std::result::Result<(Vec3, Vec3), String> {
+        if !(self.eye.is_finite() && self.look_at.is_finite() && self.up.is_finite()) {
+            return Err("eye, look_at and up must be finite".into());
+        }
+        let d = self.look_at - self.eye;
+        if !d.is_finite() {
+            return Err(format!(
+                "look_at {} is too far from eye {}: their difference overflows",
+                self.look_at, self.eye
+            ));
+        }
+        if d == Vec3::ZERO {
+            return Err("eye and look_at must differ".into());
+        }
+        if self.up == Vec3::ZERO {
+            return Err("up must not be zero".into());
+        }
+        let unit = |v: Vec3| {
+            let n = v.normalize_or_zero();
+            if n != Vec3::ZERO {
+                return n;
+            }
+            let m = v / v.abs().max_element();
+            m.normalize_or_zero()
+        };
+        let forward = unit(d);
+        let right = forward.cross(self.up).normalize_or_zero();
+        let right = if right == Vec3::ZERO {
+            forward.cross(unit(self.up)).normalize_or_zero()
+        } else {
+            right
+        };
+        if right == Vec3::ZERO || !right.is_finite() {
+            return Err("up must not be parallel to the view direction".into());
+        }
+        Ok((forward, right))
+    }
+}
+
+/// The sidecar as written, with where each value is, for errors that name their line.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawDefaults {
+    dmax: Option<Spanned<f32>>,
+    camera: Option<RawCamera>,
+    image: Option<RawImage>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCamera {
+    eye: Option<Spanned<Vec3>>,
+    look_at: Option<Spanned<Vec3>>,
+    up: Option<Spanned<Vec3>>,
+    fov: Option<Spanned<f32>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawImage {
+    width: Option<Spanned<u32>>,
+    height: Option<Spanned<u32>>,
+}
+
+/// Reads the sidecar `path` when it exists; it must be a file.
+fn read_sidecar(path: &Path) -> Result<Option<SceneDefaults>> {
+    match std::fs::metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(Error::io(path, e)),
+        Ok(m) if m.is_dir() => Err(Error::Parse {
+            path: path.to_owned(),
+            line: 0,
+            message: "a directory where the scene's TOML sidecar is looked for".into(),
+        }),
+        Ok(_) => load_sidecar(path).map(Some),
     }
 }
 
 fn load_sidecar(path: &Path) -> Result<SceneDefaults> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let defaults: SceneDefaults = toml::from_str(&text).map_err(|e| {
-        let line = e.span().map_or(0, |s| {
-            text[..s.start.min(text.len())].matches('\n').count() + 1
-        });
-        Error::Parse {
-            path: path.to_owned(),
-            line,
-            message: e.message().to_owned(),
-        }
-    })?;
-    let invalid = |message: String| Error::Parse {
+    let line_of =
+        |span: std::ops::Range<usize>| text[..span.start.min(text.len())].matches('\n').count() + 1;
+    let raw: RawDefaults = toml::from_str(&text).map_err(|e| Error::Parse {
         path: path.to_owned(),
-        line: 0,
+        line: e.span().map_or(0, line_of),
+        message: e.message().to_owned(),
+    })?;
+    let invalid = |span: std::ops::Range<usize>, message: String| Error::Parse {
+        path: path.to_owned(),
+        line: line_of(span),
         message,
     };
-    if let Some(d) = defaults.dmax
-        && !(d.is_finite() && d > 0.0)
+    let v = |p: Vec3| format!("[{}, {}, {}]", p.x, p.y, p.z);
+    if let Some(d) = &raw.dmax
+        && !(d.get_ref().is_finite() && *d.get_ref() > 0.0)
     {
-        return Err(invalid(format!(
-            "dmax = {d}: must be finite and greater than 0"
-        )));
+        let message = format!("dmax = {}: must be finite and greater than 0", d.get_ref());
+        return Err(invalid(d.span(), message));
     }
-    if let Some(c) = defaults.camera {
-        if !(c.fov > 0.0 && c.fov < 180.0) {
-            return Err(invalid(format!(
-                "camera.fov = {}: must be in (0, 180)",
-                c.fov
-            )));
+    let mut camera = CameraDefaults::default();
+    if let Some(c) = &raw.camera {
+        for (key, value) in [("eye", &c.eye), ("look_at", &c.look_at), ("up", &c.up)] {
+            if let Some(p) = value
+                && !p.get_ref().is_finite()
+            {
+                let message = format!("camera.{key} = {}: must be finite", v(*p.get_ref()));
+                return Err(invalid(p.span(), message));
+            }
         }
-        if !(c.eye.is_finite() && c.look_at.is_finite() && c.up.is_finite()) {
-            return Err(invalid("camera: coordinates must be finite".into()));
+        if let Some(up) = &c.up
+            && *up.get_ref() == Vec3::ZERO
+        {
+            return Err(invalid(up.span(), "camera.up: must not be zero".into()));
         }
+        if let Some(fov) = &c.fov
+            && !(*fov.get_ref() > 0.0 && *fov.get_ref() < 180.0)
+        {
+            let message = format!(
+                "camera.fov = {}: must be in (0, 180) degrees",
+                fov.get_ref()
+            );
+            return Err(invalid(fov.span(), message));
+        }
+        if let (Some(eye), Some(look_at)) = (&c.eye, &c.look_at) {
+            // Without `up` here the command line may give one: only an up the sidecar
+            // gives can be parallel to the view.
+            let ups =
+                c.up.as_ref()
+                    .map_or(vec![Vec3::Y, Vec3::X], |u| vec![*u.get_ref()]);
+            let spec = |up| CameraSpec {
+                eye: *eye.get_ref(),
+                look_at: *look_at.get_ref(),
+                up,
+                fov: DEFAULT_FOV_DEG,
+            };
+            if let Some(reason) = ups
+                .into_iter()
+                .map(|up| spec(up).basis())
+                .reduce(|a, b| a.or(b))
+                .and_then(Result::err)
+            {
+                let message = format!("camera: {reason}");
+                return Err(invalid(look_at.span(), message));
+            }
+        }
+        let get = |s: &Option<Spanned<Vec3>>| s.as_ref().map(|s| *s.get_ref());
+        camera = CameraDefaults {
+            eye: get(&c.eye),
+            look_at: get(&c.look_at),
+            up: get(&c.up),
+            fov: c.fov.as_ref().map(|f| *f.get_ref()),
+        };
     }
-    Ok(defaults)
+    let mut image = ImageDefaults::default();
+    if let Some(i) = &raw.image {
+        for (key, value) in [("width", &i.width), ("height", &i.height)] {
+            if let Some(e) = value
+                && !(1..=MAX_IMAGE_EDGE).contains(e.get_ref())
+            {
+                let message = format!(
+                    "image.{key} = {}: must be between 1 and {MAX_IMAGE_EDGE}",
+                    e.get_ref()
+                );
+                return Err(invalid(e.span(), message));
+            }
+        }
+        image = ImageDefaults {
+            width: i.width.as_ref().map(|w| *w.get_ref()),
+            height: i.height.as_ref().map(|h| *h.get_ref()),
+        };
+    }
+    Ok(SceneDefaults {
+        dmax: raw.dmax.map(Spanned::into_inner),
+        camera,
+        image,
+    })
 }

@@ -15,7 +15,7 @@ use crate::backend::{BackendInfo, RayBackend};
 use crate::error::{Error, Result};
 use crate::hash::hash_file;
 use crate::jobs::dispatch::{Sampled, with_backend_job};
-use crate::jobs::{Progress, SamplerJob, Sampling, Tracing};
+use crate::jobs::{Progress, SamplerJob, Sampling, Tracing, memory};
 use crate::output::{self, OutputSet, Provenance};
 use crate::sampling::HemisphereSampler;
 use crate::scene::{Scene, TriangleMesh};
@@ -164,6 +164,7 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     let mesh_path = &plan.scene.path;
     let mesh_hash = hash_file(mesh_path)?;
     let mesh = &plan.scene.mesh;
+    let (kind, config) = (plan.tracing.kind, &plan.tracing.config);
     let prepare = Instant::now();
     let mut warnings = Vec::new();
     let (work, normals) = match &plan.target {
@@ -173,7 +174,15 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
             skip_degenerate_uvs,
             ..
         } => {
+            // Checked before rasterising with the coverage the UV area implies, then with
+            // the texels actually covered before the work list is built.
+            let estimate =
+                |covered| memory::lightmap_estimate(mesh, kind, *size, *supersample, covered);
+            if let Some(guess) = memory::lightmap_coverage_guess(mesh, *size) {
+                estimate(guess).check(config)?;
+            }
             let cov = rasterise(mesh, mesh_path, *size, *skip_degenerate_uvs)?;
+            estimate(cov.texels.len() as u64).check(config)?;
             warnings.extend(
                 [
                     BakeWarning::OverlappingTexels(cov.overlapping_texels),
@@ -186,6 +195,7 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
             (lightmap_work(mesh, &cov, *supersample), None)
         }
         BakeTarget::Vertex { .. } => {
+            memory::vertex_estimate(mesh, kind).check(config)?;
             let normals = vertex_normals(mesh);
             if normals.unused > 0 {
                 warnings.push(BakeWarning::UnusedVertices(normals.unused));

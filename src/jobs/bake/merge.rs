@@ -39,13 +39,44 @@ pub struct MergeResult {
     pub items: u64,
 }
 
+/// Fails unless every part records the first part's scene path, or a path that resolves to the
+/// same file.
+fn check_scene_paths(parts: &[(PathBuf, Shard)]) -> Result<()> {
+    let Some((first, shard)) = parts.first() else {
+        return Ok(());
+    };
+    let ours = shard.param("scene").unwrap_or_default();
+    for (path, shard) in &parts[1..] {
+        let theirs = shard.param("scene").unwrap_or_default();
+        let same = theirs == ours
+            || matches!(
+                (Path::new(theirs).canonicalize(), Path::new(ours).canonicalize()),
+                (Ok(a), Ok(b)) if a == b
+            );
+        if !same {
+            return Err(Error::ShardMeshPaths {
+                path: path.clone(),
+                first: first.clone(),
+                theirs: theirs.to_owned(),
+                ours: ours.to_owned(),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Reads, checks and merges `plan.parts` and writes the bake's outputs (all or none).
+/// The shards must name one mesh file: the same path, or paths that resolve to one file here,
+/// unless `plan.mesh` says which file to read (its hash is checked either way).
 pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
     let parts = plan
         .parts
         .iter()
         .map(|p| Ok((p.clone(), Shard::read(p)?)))
         .collect::<Result<Vec<_>>>()?;
+    if plan.mesh.is_none() {
+        check_scene_paths(&parts)?;
+    }
     let merged = merge(parts)?;
     let first = plan.parts.first().map_or(Path::new(""), PathBuf::as_path);
     let shard_error = |message: String| Error::Shard {

@@ -208,9 +208,26 @@ pub fn shard_path(out: &Path, k: u32, n: u32) -> PathBuf {
     PathBuf::from(name)
 }
 
-/// Merges shards read from the given files into one bake's parameters, indices and values,
-/// in item order. Every shard must carry the same parameters and split, and each part
-/// `0..N` must be given exactly once.
+/// The first parameter, by key, whose value differs between `a` and `b` or that only one has:
+/// (key, `b`'s value, `a`'s value). The scene's path is not compared: the mesh hash is, and
+/// [`super::run_merge`] checks that the paths name one file.
+fn differing_param<'a>(
+    a: &'a Shard,
+    b: &'a Shard,
+) -> Option<(&'a str, Option<&'a str>, Option<&'a str>)> {
+    a.params
+        .iter()
+        .chain(&b.params)
+        .map(|(k, _)| k.as_str())
+        .filter(|&k| k != "scene")
+        .find(|&k| a.param(k) != b.param(k))
+        .map(|k| (k, b.param(k), a.param(k)))
+}
+
+/// Merges shards read from the given files into one bake's parameters (shard 0's), indices
+/// and values, in item order. Every shard must carry the same parameters (the scene's path
+/// aside, see [`super::run_merge`]) and split, and each part `0..N` must be given exactly
+/// once.
 pub fn merge(parts: Vec<(PathBuf, Shard)>) -> Result<Shard> {
     let fail = |m: String| Err(Error::InvalidConfig(m));
     let Some((first_path, first)) = parts.first() else {
@@ -230,18 +247,14 @@ pub fn merge(parts: Vec<(PathBuf, Shard)>) -> Result<Shard> {
                 first.items
             ));
         }
-        if let Some((k, v)) = first
-            .params
-            .iter()
-            .zip(&shard.params)
-            .find(|(a, b)| a != b)
-            .map(|(a, _)| a)
-        {
+        if let Some((k, theirs, ours)) = differing_param(first, shard) {
+            let unset = "not set";
             return fail(format!(
-                "{}: {k} differs from {}'s ({} vs {v})",
+                "{}: {k} differs from {}'s ({} vs {})",
                 path.display(),
                 first_path.display(),
-                shard.param(k).unwrap_or("missing"),
+                theirs.unwrap_or(unset),
+                ours.unwrap_or(unset),
             ));
         }
         if shard.params.len() != first.params.len() {
@@ -265,11 +278,13 @@ pub fn merge(parts: Vec<(PathBuf, Shard)>) -> Result<Shard> {
     if let Some(k) = slots.iter().position(Option::is_none) {
         return fail(format!("shard {k} of {n} is missing"));
     }
+    // Shard 0's parameters: the same as every part's but for how the scene's path is spelled.
+    let params = slots[0].map_or_else(Vec::new, |(_, s)| s.params.clone());
     let mut merged = Shard {
         shard: 0,
         shards: 1,
         items: first.items,
-        params: first.params.clone(),
+        params,
         indices: Vec::with_capacity(first.items as usize),
         values: Vec::with_capacity(first.items as usize),
     };
@@ -329,6 +344,18 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert_eq!(err, "p1: seed differs from p0's (8 vs 7)");
+        // A parameter only one part has is named, whichever part has it.
+        let mut robust = part(1, vec![5, 6]);
+        robust.1.params.push(("robust".into(), "true".into()));
+        let err = merge(vec![part(0, vec![0, 2]), robust.clone()])
+            .unwrap_err()
+            .to_string();
+        assert_eq!(err, "p1: robust differs from p0's (true vs not set)");
+        let mut fast = part(0, vec![0, 2]);
+        fast.1.params.insert(1, ("robust".into(), "true".into()));
+        robust.1.params.remove(2);
+        let err = merge(vec![fast, robust]).unwrap_err().to_string();
+        assert_eq!(err, "p1: robust differs from p0's (not set vs true)");
     }
 
     #[test]

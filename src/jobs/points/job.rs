@@ -6,10 +6,10 @@ use std::time::Instant;
 
 use super::estimate_points;
 use crate::backend::{BackendInfo, RayBackend};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::estimator::SurfacePoint;
 use crate::jobs::dispatch::{Sampled, with_backend_job};
-use crate::jobs::{SamplerJob, Sampling, Tracing};
+use crate::jobs::{SamplerJob, Sampling, Tracing, memory};
 use crate::output::{self, PointRow, Provenance};
 use crate::sampling::HemisphereSampler;
 use crate::scene::{Scene, TriangleMesh};
@@ -79,8 +79,17 @@ impl SamplerJob for PointsBody<'_> {
 
 /// Reads `plan.input`, estimates every row and writes `plan.out`.
 pub fn run_points(plan: &PointsPlan<'_>) -> Result<PointsResult> {
-    let rows = output::read_points(&plan.input)?;
+    let input = &plan.input;
+    let (kind, config) = (plan.tracing.kind, &plan.tracing.config);
     let mesh = plan.scene.mesh.clone();
+    // The text is checked by its size before it is read, its rows before they are parsed.
+    let text_bytes = std::fs::metadata(input).map_or(0, |m| m.len());
+    memory::points_estimate(&mesh, kind, text_bytes, 0).check(config)?;
+    let text = std::fs::read_to_string(input).map_err(|e| Error::io(input, e))?;
+    let lines = output::point_lines(&text).count() as u64;
+    memory::points_estimate(&mesh, kind, text.len() as u64, lines).check(config)?;
+    let rows = output::parse_points(input, &text)?;
+    drop(text);
     let body = PointsBody {
         mesh: &mesh,
         sampling: plan.sampling,

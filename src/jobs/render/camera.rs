@@ -19,20 +19,11 @@ pub struct Camera {
 
 impl Camera {
     /// A camera from a spec; the eye must differ from the look-at point and `up` must not be
-    /// parallel to the view direction.
+    /// parallel to the view direction ([`CameraSpec::basis`]).
     pub fn new(spec: &CameraSpec, width: u32, height: u32) -> Result<Self> {
-        let forward = (spec.look_at - spec.eye).normalize_or_zero();
-        if forward == Vec3::ZERO {
-            return Err(Error::InvalidConfig(
-                "camera: eye and look_at must differ".into(),
-            ));
-        }
-        let right = forward.cross(spec.up).normalize_or_zero();
-        if right == Vec3::ZERO || !right.is_finite() {
-            return Err(Error::InvalidConfig(
-                "camera: up must not be parallel to the view direction".into(),
-            ));
-        }
+        let (forward, right) = spec
+            .basis()
+            .map_err(|reason| Error::InvalidConfig(format!("camera: {reason}")))?;
         if !(spec.fov > 0.0 && spec.fov < 180.0) {
             return Err(Error::invalid_field(
                 "fov",

@@ -11,7 +11,7 @@ pub use camera::Camera;
 pub use tile::{TILE_SIZE, render};
 
 use super::dispatch::{Sampled, with_backend_job};
-use super::{SamplerJob, Sampling, Tracing};
+use super::{SamplerJob, Sampling, Tracing, memory};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::Result;
 use crate::film::Film;
@@ -90,6 +90,9 @@ impl SamplerJob for RenderBody<'_> {
 /// Renders `plan` and writes its outputs (all or none).
 pub fn run_render(plan: &RenderPlan<'_>) -> Result<RenderResult> {
     let camera = Camera::new(&plan.camera, plan.width, plan.height)?;
+    let kind = plan.tracing.kind;
+    memory::render_estimate(&plan.scene.mesh, kind, plan.width, plan.height)
+        .check(&plan.tracing.config)?;
     let mesh = plan.scene.mesh.clone();
     let body = RenderBody {
         mesh: &mesh,
