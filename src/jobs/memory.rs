@@ -249,7 +249,8 @@ pub fn vertex_estimate(mesh: &TriangleMesh, kind: BackendKind) -> MemoryEstimate
 const POINT_ROW_BYTES: u64 = 6 * 48 + 24 + size_of::<SurfacePoint>() as u64 + 24;
 
 /// A points job's peak over `rows` rows read from `text_bytes` of CSV: the text, the rows and
-/// their work; with the mesh and its BVH.
+/// their work; with the mesh and its BVH. With `rows` 0 (the text not yet read), the text
+/// alone.
 pub fn points_estimate(
     mesh: &TriangleMesh,
     kind: BackendKind,
@@ -259,7 +260,10 @@ pub fn points_estimate(
     MemoryEstimate {
         job: "points",
         bytes: mesh_bytes(mesh, kind) + text_bytes + rows * POINT_ROW_BYTES,
-        detail: format!("{rows} points"),
+        detail: match rows {
+            0 => format!("{} of CSV", format_bytes(text_bytes)),
+            _ => format!("{rows} points"),
+        },
     }
 }
 
