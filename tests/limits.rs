@@ -62,6 +62,10 @@ fn jobs_over_the_memory_limit_are_refused_with_their_estimate() {
             ],
             "points needs about",
         ),
+        (
+            vec!["info", &box_obj, "--max-memory", "1M"],
+            "the BVH build needs about",
+        ),
     ] {
         let mut args = args;
         if !args.contains(&"--max-memory") {
@@ -74,11 +78,41 @@ fn jobs_over_the_memory_limit_are_refused_with_their_estimate() {
     assert!(stderr(&o).contains("is not a size such as 512M"));
 }
 
-/// Runs the binary with `args` and returns its peak resident memory in bytes (wait4's
-/// `ru_maxrss`), checking that it succeeded.
-#[expect(clippy::zombie_processes, reason = "the child is reaped by wait4")]
+/// The variable that makes [`peak_rss_of_child`] run a job: its arguments, separated by
+/// the unit separator U+001F.
+const PEAK_ARGS: &str = "OBSCURANCE_TEST_PEAK_ARGS";
+
+/// Runs the binary with `args` and returns its peak resident memory in bytes. A child's
+/// `ru_maxrss` also counts the memory of the process it was spawned from (Linux carries the
+/// old address space's peak across exec), so the job is spawned by a fresh copy of this test
+/// binary running only [`peak_rss_of_child`], whose own memory is small.
 fn peak_rss(args: &[&str]) -> u64 {
-    let child = Command::new(BIN).args(args).spawn().expect("spawns");
+    let exe = std::env::current_exe().expect("test binary");
+    let o = Command::new(exe)
+        .args([
+            "--exact",
+            "limits::peak_rss_of_child",
+            "--ignored",
+            "--nocapture",
+        ])
+        .env(PEAK_ARGS, args.join("\u{1f}"))
+        .output()
+        .expect("runs");
+    let out = String::from_utf8_lossy(&o.stdout);
+    let peak = out.lines().find_map(|l| l.strip_prefix("peak_rss="));
+    let peak = peak.unwrap_or_else(|| panic!("{args:?}: {out} {}", stderr(&o)));
+    peak.parse().expect("bytes")
+}
+
+/// With [`PEAK_ARGS`] set (by [`peak_rss`]), runs the binary with those arguments and prints
+/// its peak resident memory (wait4's `ru_maxrss`) as `peak_rss=BYTES`.
+#[test]
+#[ignore = "run by peak_rss in a fresh process"]
+#[expect(clippy::zombie_processes, reason = "the child is reaped by wait4")]
+fn peak_rss_of_child() {
+    let args = std::env::var(PEAK_ARGS).expect("run by peak_rss");
+    let args: Vec<&str> = args.split('\u{1f}').collect();
+    let child = Command::new(BIN).args(&args).spawn().expect("spawns");
     let pid = child.id() as libc::pid_t;
     let mut status = 0;
     // SAFETY: `rusage` is plain data, for which all zeros is a valid value.
@@ -91,7 +125,8 @@ fn peak_rss(args: &[&str]) -> u64 {
         libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
         "{args:?}"
     );
-    u64::try_from(usage.ru_maxrss).expect("non-negative") * 1024
+    let peak = u64::try_from(usage.ru_maxrss).expect("non-negative") * 1024;
+    println!("peak_rss={peak}");
 }
 
 /// Whether `estimate` is within a factor of two of `peak`.
@@ -114,6 +149,11 @@ fn estimates_are_within_a_factor_of_two_of_the_peak() {
     args.extend(quick);
     let peak = peak_rss(&args);
     assert!(near(estimate.bytes, peak), "{estimate:?}, peak {peak}");
+    eprintln!(
+        "RATIO {} {peak} {}",
+        estimate.bytes,
+        estimate.bytes as f64 / peak as f64
+    );
     // A 1024² render of the box.
     let b = Scene::load(scene("box.obj").as_ref()).expect("scene");
     let estimate = render_estimate(&b.mesh, kind, 1024, 1024);
@@ -123,6 +163,11 @@ fn estimates_are_within_a_factor_of_two_of_the_peak() {
     args.extend(quick);
     let peak = peak_rss(&args);
     assert!(near(estimate.bytes, peak), "{estimate:?}, peak {peak}");
+    eprintln!(
+        "RATIO {} {peak} {}",
+        estimate.bytes,
+        estimate.bytes as f64 / peak as f64
+    );
 }
 
 /// A field of `/proc/self/status` in bytes (`VmRSS`, `VmHWM`).
