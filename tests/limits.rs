@@ -6,7 +6,7 @@ use std::process::Command;
 
 use obscurance::backend::{BackendConfig, BackendKind};
 use obscurance::jobs::bake::lightmap::rasterise;
-use obscurance::jobs::memory::{lightmap_estimate, render_estimate};
+use obscurance::jobs::memory::{lightmap_estimate, load_estimate, render_estimate};
 use obscurance::scene::Scene;
 
 use crate::util::{BIN, run, s, scene, stderr, write};
@@ -33,7 +33,14 @@ fn jobs_over_the_memory_limit_are_refused_with_their_estimate() {
     let out = |name: &str| s(&d.join(name)).to_owned();
     let (exr, ply, csv) = (out("r.exr"), out("v.ply"), out("o.csv"));
     let (box_obj, box_uv) = (scene("box.obj"), scene("box_uv.obj"));
-    let points = write(d, "p.csv", "0.5,0.3,0.5,0,1,0\n");
+    let kitchen = scene("kitchen.obj");
+    let rows = "0.5,0.3,0.5,0,1,0\n".repeat(20_000);
+    let points = write(d, "p.csv", &rows);
+    // A limit the box's load fits in, but not its jobs: each adds its BVH or buffers.
+    let load = load_estimate(box_obj.as_ref())
+        .expect("size")
+        .bytes
+        .to_string();
     for (args, needle) in [
         (
             vec![
@@ -46,7 +53,14 @@ fn jobs_over_the_memory_limit_are_refused_with_their_estimate() {
             "lightmap bake needs about",
         ),
         (
-            vec!["bake", &box_obj, "--per-vertex", &ply, "--max-memory", "1M"],
+            vec![
+                "bake",
+                &box_obj,
+                "--per-vertex",
+                &ply,
+                "--max-memory",
+                &load,
+            ],
             "per-vertex bake needs about",
         ),
         (
@@ -58,13 +72,24 @@ fn jobs_over_the_memory_limit_are_refused_with_their_estimate() {
                 "--out",
                 &csv,
                 "--max-memory",
-                "1M",
+                &load,
             ],
             "points needs about",
         ),
         (
-            vec!["info", &box_obj, "--max-memory", "1M"],
+            vec![
+                "info",
+                &box_obj,
+                "--backend",
+                "obvhs",
+                "--max-memory",
+                &load,
+            ],
             "the BVH build needs about",
+        ),
+        (
+            vec!["info", &kitchen, "--max-memory", "50M"],
+            "(a 18.7 MiB OBJ), more than --max-memory 50.0 MiB",
         ),
     ] {
         let mut args = args;

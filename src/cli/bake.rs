@@ -10,7 +10,6 @@ use clap::Args;
 use obscurance::Error;
 use obscurance::jobs::bake::shard::ShardSpec;
 use obscurance::jobs::bake::{BakePlan, BakeTarget, check_target, prepare_bake};
-use obscurance::scene::Scene;
 
 use super::{BackendArgs, SamplingArgs, flag_error, joined, progress_bar};
 
@@ -119,7 +118,7 @@ pub fn run(args: &BakeArgs) -> Result<()> {
     let _ = ctrlc::set_handler(|| CANCEL.store(true, Ordering::Relaxed));
     let sampler = args.sampling.sampler()?;
     let pool = args.backend.pool()?;
-    let scene = Scene::load(&args.mesh)?;
+    let scene = super::load_scene(&args.mesh, &args.backend)?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
     let plan = BakePlan {
         scene: &scene,

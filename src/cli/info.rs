@@ -7,7 +7,6 @@ use clap::Args;
 
 use obscurance::backend::{BackendInfo, RayBackend};
 use obscurance::jobs::{BackendJob, with_backend_job};
-use obscurance::scene::Scene;
 
 use super::BackendArgs;
 
@@ -55,7 +54,7 @@ impl BackendJob for Build {
 /// Loads the scene, builds the backend and prints what `info` reports.
 pub fn run(args: &InfoArgs) -> Result<()> {
     let pool = args.backend.pool()?;
-    let scene = Scene::load(&args.scene)?;
+    let scene = super::load_scene(&args.scene, &args.backend)?;
     let mesh = scene.mesh.clone();
     let tracing = args.backend.tracing();
     obscurance::jobs::memory::build_estimate(&mesh, tracing.kind)

@@ -225,6 +225,15 @@ impl BackendArgs {
     }
 }
 
+/// Loads the scene `path` unless loading it would need more than `--max-memory`.
+fn load_scene(path: &std::path::Path, backend: &BackendArgs) -> Result<Scene> {
+    if let Some(estimate) = obscurance::jobs::memory::load_estimate(path) {
+        let config = backend.tracing().config;
+        estimate.check(&config).map_err(|e| flag_error(e, &[]))?;
+    }
+    Ok(Scene::load(path)?)
+}
+
 impl SamplingArgs {
     /// The sampler the flags choose.
     fn sampler(&self) -> Result<SamplerConfig> {

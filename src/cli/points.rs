@@ -6,7 +6,6 @@ use anyhow::Result;
 use clap::Args;
 
 use obscurance::jobs::points::{PointsPlan, run_points};
-use obscurance::scene::Scene;
 
 use super::{BackendArgs, SamplingArgs, flag_error};
 
@@ -36,7 +35,7 @@ pub struct PointsArgs {
 pub fn run(args: &PointsArgs) -> Result<()> {
     let sampler = args.sampling.sampler()?;
     let pool = args.backend.pool()?;
-    let scene = Scene::load(&args.scene)?;
+    let scene = super::load_scene(&args.scene, &args.backend)?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
     let plan = PointsPlan {
         scene: &scene,

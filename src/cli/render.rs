@@ -7,7 +7,7 @@ use clap::Args;
 use glam::Vec3;
 
 use obscurance::jobs::render::{RenderPlan, run_render};
-use obscurance::scene::{CameraSpec, Scene};
+use obscurance::scene::CameraSpec;
 
 use super::{BackendArgs, SamplingArgs, check_size, flag_error, joined, parse_vec3};
 
@@ -64,7 +64,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     let sampler = args.sampling.sampler()?;
     let pool = args.backend.pool()?;
-    let scene = Scene::load(&args.scene)?;
+    let scene = super::load_scene(&args.scene, &args.backend)?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
     let image = scene.defaults.image;
     let width = check_size(

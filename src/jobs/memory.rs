@@ -10,6 +10,7 @@
 //! (tested against a child process's peak on a mid-size job).
 
 use std::mem::size_of;
+use std::path::Path;
 
 use crate::backend::{BackendConfig, BackendKind};
 use crate::error::{Error, Result};
@@ -145,6 +146,25 @@ pub fn format_bytes(bytes: u64) -> String {
         None if bytes == 1 => "1 byte".into(),
         None => format!("{bytes} bytes"),
     }
+}
+
+/// Bytes at a mesh load's peak per byte of OBJ text: the text, tobj's buffers and its index
+/// map, and the mesh built from them. The peak resident size of a load alone (`printf
+/// '0,0,0,0,0,0\n' > zero.csv; /usr/bin/time -f %M obscurance points MESH --input zero.csv
+/// --out o.csv`, which fails on the CSV after loading) is 5.4 times the file on the kitchen
+/// (19.6 MB, flat normals) and 3.5 times on a 320,000-triangle grid with `vt` and `vn`
+/// (22.7 MB).
+const OBJ_LOAD_BYTES_PER_BYTE: u64 = 5;
+
+/// Loading the OBJ `path` ([`crate::scene::Scene::load`]), from its size; `None` where the
+/// size cannot be read (the load then reports why).
+pub fn load_estimate(path: &Path) -> Option<MemoryEstimate> {
+    let bytes = std::fs::metadata(path).ok()?.len();
+    Some(MemoryEstimate {
+        job: "loading the mesh",
+        bytes: BASE_BYTES + OBJ_LOAD_BYTES_PER_BYTE * bytes,
+        detail: format!("a {} OBJ", format_bytes(bytes)),
+    })
 }
 
 /// The mesh's buffers and the BVH `kind` builds over it.
