@@ -10,7 +10,6 @@ use clap::Args;
 use obscurance::Error;
 use obscurance::jobs::bake::shard::ShardSpec;
 use obscurance::jobs::bake::{BakePlan, BakeTarget, check_paths, check_target, prepare_bake};
-use obscurance::scene::Scene;
 
 use super::{BackendArgs, SamplingArgs, flag_error, joined, progress_bar};
 
@@ -123,7 +122,7 @@ pub fn run(args: &BakeArgs) -> Result<()> {
     check_paths(&args.mesh, &target, args.shard).map_err(|e| bake_error(e, per_vertex))?;
     let sampler = args.sampling.sampler()?;
     let pool = args.backend.pool()?;
-    let scene = Scene::load(&args.mesh)?;
+    let scene = super::load_scene(&args.mesh, &args.backend)?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
     let plan = BakePlan {
         scene: &scene,

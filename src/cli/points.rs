@@ -6,7 +6,6 @@ use anyhow::Result;
 use clap::Args;
 
 use obscurance::jobs::points::{PointsPlan, check_paths, run_points};
-use obscurance::scene::Scene;
 
 use super::{BackendArgs, SamplingArgs, flag_error};
 
@@ -40,7 +39,7 @@ pub fn run(args: &PointsArgs) -> Result<()> {
     let sampler = args.sampling.sampler()?;
     let pool = args.backend.pool()?;
     check_paths(&args.scene, &args.input, &args.out).map_err(|e| flag_error(e, &FLAGS))?;
-    let scene = Scene::load(&args.scene)?;
+    let scene = super::load_scene(&args.scene, &args.backend)?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
     let plan = PointsPlan {
         scene: &scene,

@@ -7,7 +7,7 @@ use clap::Args;
 use glam::Vec3;
 
 use obscurance::jobs::render::{RenderPlan, check_paths, run_render};
-use obscurance::scene::{CameraSpec, Scene};
+use obscurance::scene::CameraSpec;
 
 use super::{BackendArgs, SamplingArgs, check_size, flag_error, joined, parse_vec3};
 
@@ -66,14 +66,17 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let pool = args.backend.pool()?;
     check_paths(&args.scene, &args.out, !args.no_preview)
         .map_err(|e| flag_error(e, &[("out", "--out")]))?;
-    let scene = Scene::load(&args.scene)?;
+    let scene = super::load_scene(&args.scene, &args.backend)?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
-    let size = scene
-        .defaults
-        .image
-        .map_or(DEFAULT_SIZE, |s| (s.width, s.height));
-    let width = check_size("width", args.width.unwrap_or(size.0))?;
-    let height = check_size("height", args.height.unwrap_or(size.1))?;
+    let image = scene.defaults.image;
+    let width = check_size(
+        "width",
+        args.width.or(image.width).unwrap_or(DEFAULT_SIZE.0),
+    )?;
+    let height = check_size(
+        "height",
+        args.height.or(image.height).unwrap_or(DEFAULT_SIZE.1),
+    )?;
     let default = scene.default_camera();
     let camera = CameraSpec {
         eye: args.eye.unwrap_or(default.eye),

@@ -14,7 +14,7 @@ mod png;
 mod provenance;
 
 pub use self::atomic::{OutputSet, PendingFile, TEMP_PREFIX, remove_temporaries, write_atomically};
-pub use self::csv::{PointRow, read_points, write_points};
+pub use self::csv::{PointRow, parse_points, point_lines, read_points, write_points};
 pub use self::exr::{write_exr, write_png_preview};
 pub use self::paths::{PathCheck, check_folder};
 pub use self::ply::{write_ply, write_vertex_csv};

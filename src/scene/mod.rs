@@ -10,5 +10,6 @@ pub use contact::{CONTACT_MIN_ANGLE_DEG, ContactIndex};
 pub use mesh::TriangleMesh;
 pub use obj::load_obj;
 pub use sidecar::{
-    CameraSpec, DEFAULT_DMAX_FRACTION, ImageSize, Scene, SceneDefaults, sidecar_path,
+    CameraDefaults, CameraSpec, DEFAULT_DMAX_FRACTION, ImageDefaults, Scene, SceneDefaults,
+    sidecar_path,
 };

@@ -11,7 +11,7 @@ pub use camera::Camera;
 pub use tile::{TILE_SIZE, render};
 
 use super::dispatch::{Sampled, with_backend_job};
-use super::{SamplerJob, Sampling, Tracing};
+use super::{SamplerJob, Sampling, Tracing, memory};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::Result;
 use crate::film::Film;
@@ -106,6 +106,9 @@ pub fn run_render(plan: &RenderPlan<'_>) -> Result<RenderResult> {
         check_paths(&plan.scene.path, out, plan.preview)?;
     }
     let camera = Camera::new(&plan.camera, plan.width, plan.height)?;
+    let kind = plan.tracing.kind;
+    memory::render_estimate(&plan.scene.mesh, kind, plan.width, plan.height)
+        .check(&plan.tracing.config)?;
     let mesh = plan.scene.mesh.clone();
     let body = RenderBody {
         mesh: &mesh,
