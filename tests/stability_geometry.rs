@@ -14,6 +14,7 @@ use crate::stability::{estimate, mean_se, replicates, sampler};
 use crate::util::boxes;
 use crate::util::quad;
 use crate::util::{SE_TOLERANCE, each_backend};
+use crate::util::{last_column, run, s, scene, stderr, write};
 
 /// W at `point` (replicated `reps` times) for every sampler, on every backend; checks each
 /// mean against `exact` within 4 standard errors plus `tol`.
@@ -203,4 +204,65 @@ fn dmax_to_zero_gives_one_and_dmax_beyond_the_scene_sees_everything() {
         );
         assert!(v.iter().all(|&w| w == 1.0), "{}: {v:?}", b.name());
     });
+}
+
+#[test]
+fn a_scaled_box_bakes_to_the_same_values_over_the_supported_range() {
+    // Before the unit scale: at 2^36 the welded normals' lengths overflowed (mean 0.171
+    // against 0.818, with thousands of vertices called unused), at 2^-32 a fifth of the
+    // triangles were called degenerate.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let text = std::fs::read_to_string(scene("box.obj")).expect("box.obj");
+    let bake = |k: i32, extra: &[&str]| {
+        let f = 2f64.powi(k);
+        let scaled: String = text
+            .lines()
+            .map(|l| match l.strip_prefix("v ") {
+                Some(v) => {
+                    let c: Vec<f64> = v
+                        .split(' ')
+                        .map(|x| x.parse::<f64>().expect("v") * f)
+                        .collect();
+                    format!("v {:e} {:e} {:e}\n", c[0], c[1], c[2])
+                }
+                None => format!("{l}\n"),
+            })
+            .collect();
+        let mesh = write(dir.path(), "scaled.obj", &scaled);
+        let (ply, csv) = (dir.path().join("s.ply"), dir.path().join("s.csv"));
+        let dmax = format!("{:e}", 0.5 * f);
+        let args = [
+            "bake",
+            s(&mesh),
+            "--per-vertex",
+            s(&ply),
+            "--csv",
+            s(&csv),
+            "--samples",
+            "2x2",
+            "--dmax",
+            &dmax,
+            "-q",
+        ];
+        let o = run(&[&args[..], extra].concat());
+        o.status
+            .success()
+            .then(|| last_column(&csv))
+            .ok_or_else(|| stderr(&o))
+    };
+    for extra in [&[][..], &["--backend", "obvhs"][..]] {
+        let unit = bake(0, extra).expect("unit scale");
+        for k in [-28, -16, 16, 36, 40] {
+            let got = bake(k, extra).unwrap_or_else(|e| panic!("2^{k}: {e}"));
+            let same = got
+                .iter()
+                .zip(&unit)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "2^{k} {extra:?}: values differ");
+        }
+        for k in [-30, 42] {
+            let e = bake(k, extra).expect_err("refused");
+            assert!(e.contains("rescale the mesh"), "2^{k}: {e}");
+        }
+    }
 }

@@ -20,6 +20,27 @@ pub struct TriangleMesh {
     bounds: Bounds,
     skipped_degenerate: usize,
     contacts: OnceLock<ContactIndex>,
+    scale: f32,
+}
+
+/// The least magnitude of a mesh's coordinates (its largest absolute coordinate) that gives
+/// the same bytes as the mesh at unit scale: 2^-28. The per-vertex bake of `scenes/box.obj`
+/// scaled by 2^k gives the same values as at k = 0 for every k from -30 to 44 on Embree and
+/// from -24 to 40 on obvhs (steps of 4 and 8); below, the backends' f32 products underflow.
+pub const MIN_MAGNITUDE: f32 = 1.0 / (1u64 << 28) as f32;
+
+/// The greatest magnitude of a mesh's coordinates that gives the same bytes as at unit scale:
+/// 2^40 (measured as [`MIN_MAGNITUDE`] is; above 2^44 the backends' f32 products overflow).
+pub const MAX_MAGNITUDE: f32 = (1u64 << 40) as f32;
+
+/// The power of two that brings `magnitude` into [1, 2): edges multiplied by it give cross
+/// products of size about 1 at any scale, and since multiplying by a power of two is exact,
+/// the normals they give have the same bits at every scale (no overflow at 2^40, no underflow
+/// at 2^-40) and the same bits as unscaled arithmetic wherever that neither overflows nor
+/// underflows.
+pub fn unit_scale(magnitude: f32) -> f32 {
+    let exponent = ((magnitude.to_bits() >> 23) & 0xff) as i32 - 127;
+    f32::from_bits(((127 - exponent.clamp(-126, 126)) as u32) << 23)
 }
 
 impl TriangleMesh {
@@ -35,13 +56,17 @@ impl TriangleMesh {
         let mut indices = Vec::with_capacity(triangles.len());
         let mut face_normals = Vec::with_capacity(triangles.len());
         let mut skipped = 0;
+        let magnitude = positions
+            .iter()
+            .fold(0.0f32, |m, p| m.max(p.abs().max_element()));
+        let scale = unit_scale(magnitude);
         for tri in triangles {
             if tri.iter().any(|&i| i as usize >= positions.len()) {
                 skipped += 1;
                 continue;
             }
             let [a, b, c] = tri.map(|i| positions[i as usize]);
-            let cross = (b - a).cross(c - a);
+            let cross = ((b - a) * scale).cross((c - a) * scale);
             let len = cross.length();
             if !(len > 0.0 && len.is_finite()) {
                 skipped += 1;
@@ -63,6 +88,7 @@ impl TriangleMesh {
         flat.push(0.0);
         let vertex_normals = vertex_normals.filter(|n| n.len() == positions.len());
         TriangleMesh {
+            scale,
             positions: flat,
             indices,
             face_normals,
@@ -171,6 +197,24 @@ impl TriangleMesh {
         crate::geom::spawn::SpawnRule::for_bounds(self.bounds)
     }
 
+    /// Why the mesh's coordinates are out of the range where results are scale invariant
+    /// ([`MIN_MAGNITUDE`] to [`MAX_MAGNITUDE`]), if they are.
+    pub fn scale_error(&self) -> Option<String> {
+        let m = self.bounds.magnitude();
+        (!(MIN_MAGNITUDE..=MAX_MAGNITUDE).contains(&m)).then(|| {
+            format!(
+                "coordinates up to {m:e} in size: obscurance needs the largest between 2^-28 \
+                 ({MIN_MAGNITUDE:e}) and 2^40 ({MAX_MAGNITUDE:e}); rescale the mesh (other units)"
+            )
+        })
+    }
+
+    /// The power of two that brings the largest coordinate magnitude into [1, 2)
+    /// ([`unit_scale`]): what edges are multiplied by before cross products.
+    pub fn unit_scale(&self) -> f32 {
+        self.scale
+    }
+
     /// The mesh's contact index, built on first use.
     pub fn contacts(&self) -> &ContactIndex {
         self.contacts.get_or_init(|| ContactIndex::new(self))
@@ -189,6 +233,50 @@ impl TriangleMesh {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unit_scales_are_powers_of_two_into_one_to_two() {
+        for m in [1.0f32, 1.5, 3.0, 1e-9, 7e11, 0.75] {
+            let s = unit_scale(m);
+            assert_eq!(s.to_bits() & 0x7f_ffff, 0, "{m}");
+            assert!((1.0..2.0).contains(&(m * s)), "{m}: {s}");
+        }
+    }
+
+    #[test]
+    fn face_normals_have_the_same_bits_at_every_scale() {
+        // A thin, tilted triangle: its f32 cross product underflows at 2^-32 and its squared
+        // length overflows at 2^36 without the unit scale.
+        let p = [
+            Vec3::new(0.1, 0.2, 0.3),
+            Vec3::new(0.9, 0.25, 0.31),
+            Vec3::new(0.5, 0.9, 0.1),
+        ];
+        let at = |k: i32| {
+            let s = 2f32.powi(k);
+            let mesh = TriangleMesh::new(p.iter().map(|&v| v * s).collect(), vec![[0, 1, 2]], None);
+            assert_eq!(mesh.num_triangles(), 1, "2^{k}");
+            mesh.face_normal(0).to_array().map(f32::to_bits)
+        };
+        let unit = at(0);
+        for k in [-40, -32, -28, 20, 36, 44] {
+            assert_eq!(at(k), unit, "2^{k}");
+        }
+        let tiny = TriangleMesh::new(
+            p.iter().map(|&v| v * 2f32.powi(-30)).collect(),
+            vec![[0, 1, 2]],
+            None,
+        );
+        assert!(tiny.scale_error().is_some());
+        let huge = TriangleMesh::new(
+            p.iter().map(|&v| v * 2f32.powi(42)).collect(),
+            vec![[0, 1, 2]],
+            None,
+        );
+        assert!(huge.scale_error().is_some());
+        let fine = TriangleMesh::new(p.to_vec(), vec![[0, 1, 2]], None);
+        assert_eq!(fine.scale_error(), None);
+    }
 
     #[test]
     fn degenerate_triangles_are_skipped_and_counted() {

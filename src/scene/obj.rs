@@ -99,6 +99,13 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
             skipped: mesh.skipped_degenerate(),
         });
     }
+    if let Some(message) = mesh.scale_error() {
+        return Err(Error::Parse {
+            path: path.to_owned(),
+            line: 0,
+            message,
+        });
+    }
     Ok(mesh)
 }
 

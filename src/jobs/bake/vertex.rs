@@ -46,9 +46,11 @@ pub fn vertex_normals(mesh: &TriangleMesh) -> VertexNormals {
     let nv = mesh.num_vertices();
     let mut own = vec![Vec3::ZERO; nv];
     let mut own_len = vec![0.0f32; nv];
+    // Edges at unit scale, so the sums neither overflow nor underflow at any mesh scale.
+    let scale = mesh.unit_scale();
     for tri in mesh.indices() {
         let [a, b, c] = tri.map(|i| mesh.vertex(i));
-        let cross = (b - a).cross(c - a);
+        let cross = ((b - a) * scale).cross((c - a) * scale);
         let len = cross.length();
         for &i in tri {
             own[i as usize] += cross;
