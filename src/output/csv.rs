@@ -101,11 +101,12 @@ pub fn parse_points(path: &Path, text: &str) -> Result<Vec<PointRow>> {
 }
 
 /// `n` (finite) scaled to unit length; `None` only for the zero vector. A vector whose
-/// squared length overflows or underflows in f32 is first divided by its largest component.
+/// squared length overflows or is subnormal in f32 (where its square root loses precision:
+/// (3e-23, 0, 0) would come out of length 0.80) is first divided by its largest component.
 fn unit_normal(n: Vec3) -> Option<Vec3> {
-    let len = n.length();
-    if len > 0.0 && len.is_finite() {
-        return Some(n / len);
+    let square = n.length_squared();
+    if square >= f32::MIN_POSITIVE && square.is_finite() {
+        return Some(n / square.sqrt());
     }
     let scale = n.abs().max_element();
     (scale > 0.0).then(|| {
@@ -165,11 +166,19 @@ mod tests {
             ("0,1e30,0", Vec3::Y),
             ("0,0,-3e38", -Vec3::Z),
             ("1e-30,0,0", Vec3::X),
+            ("3e-23,0,0", Vec3::X),
             ("0,0,2", Vec3::Z),
         ] {
             let rows = read(&format!("1,2,3,{n}\n")).expect(n);
             assert_eq!(rows[0].n, want, "{n}");
         }
+        // A subnormal squared length: unit length and the right direction, to an ulp.
+        let rows = read("1,2,3,0,4e-22,3e-22\n").expect("tiny");
+        assert!(
+            (rows[0].n - Vec3::new(0.0, 0.8, 0.6)).length() < 1e-6,
+            "{}",
+            rows[0].n
+        );
         let err = read("1,2,3,0,0,0\n").unwrap_err().to_string();
         assert!(err.ends_with(":1: the normal is zero"), "{err}");
     }
