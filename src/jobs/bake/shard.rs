@@ -17,6 +17,7 @@
 //! u64 FNV-1a hash of every byte before it     (detects truncation and corruption)
 //! ```
 
+use std::collections::BTreeMap;
 use std::fmt;
 use std::io::Write;
 use std::ops::Range;
@@ -155,7 +156,11 @@ impl Shard {
         let header = std::str::from_utf8(&body[MAGIC.len()..=end]).map_err(|_| bad())?;
         let mut fields = Vec::new();
         for line in header.lines() {
-            let (k, v) = line.split_once('=').ok_or_else(bad)?;
+            // The rules `to_bytes` writes by: a key is not empty (nor holds `=` or a newline).
+            let (k, v) = line
+                .split_once('=')
+                .filter(|(k, _)| !k.is_empty())
+                .ok_or_else(bad)?;
             fields.push((k.to_owned(), v.to_owned()));
         }
         let number = |key: &str, at: usize| -> std::result::Result<u64, String> {
@@ -164,12 +169,13 @@ impl Shard {
                 _ => Err(bad()),
             }
         };
-        let shard = number("shard", 0)? as u32;
-        let shards = number("shards", 1)? as u32;
+        let small = |n: u64| u32::try_from(n).map_err(|_| bad());
+        let shard = small(number("shard", 0)?)?;
+        let shards = small(number("shards", 1)?)?;
         let items = number("items", 2)?;
-        let count = number("count", 3)? as usize;
+        let count = number("count", 3)?;
         let pairs = &body[end + 2..];
-        if pairs.len() != count * 8 || shard >= shards {
+        if Some(pairs.len() as u64) != count.checked_mul(8) || shard >= shards {
             return Err(bad());
         }
         let word = |c: &[u8]| [c[0], c[1], c[2], c[3]];
@@ -217,9 +223,10 @@ pub fn merge(parts: Vec<(PathBuf, Shard)>) -> Result<Shard> {
         return fail("merge: no shard files given".into());
     };
     let n = first.shards;
-    let mut slots: Vec<Option<&(PathBuf, Shard)>> = vec![None; n as usize];
+    // By part number; a map, not a table of N slots: N comes from the file.
+    let mut slots: BTreeMap<u32, &(PathBuf, Shard)> = BTreeMap::new();
     for part @ (path, shard) in &parts {
-        if shard.shards != n || shard.items != first.items {
+        if shard.shards != n || shard.items != first.items || shard.shard >= n {
             return fail(format!(
                 "{}: part of a split into {} shards of {} items, but {} is part of {} shards of {} items",
                 path.display(),
@@ -251,8 +258,7 @@ pub fn merge(parts: Vec<(PathBuf, Shard)>) -> Result<Shard> {
                 first_path.display()
             ));
         }
-        let slot = &mut slots[shard.shard as usize];
-        if let Some((other, _)) = slot {
+        if let Some((other, _)) = slots.insert(shard.shard, part) {
             return fail(format!(
                 "shard {} of {n} given twice: {} and {}",
                 shard.shard,
@@ -260,20 +266,27 @@ pub fn merge(parts: Vec<(PathBuf, Shard)>) -> Result<Shard> {
                 path.display()
             ));
         }
-        *slot = Some(part);
     }
-    if let Some(k) = slots.iter().position(Option::is_none) {
+    // The first part number absent: where the sorted keys first skip one, else past the last.
+    let missing = (0..n)
+        .zip(slots.keys())
+        .find(|&(k, &got)| k != got)
+        .map(|(k, _)| k)
+        .or_else(|| (slots.len() < n as usize).then_some(slots.len() as u32));
+    if let Some(k) = missing {
         return fail(format!("shard {k} of {n} is missing"));
     }
+    // Sized by what the parts hold, not by the header's item count.
+    let held = slots.values().map(|(_, s)| s.indices.len()).sum();
     let mut merged = Shard {
         shard: 0,
         shards: 1,
         items: first.items,
         params: first.params.clone(),
-        indices: Vec::with_capacity(first.items as usize),
-        values: Vec::with_capacity(first.items as usize),
+        indices: Vec::with_capacity(held),
+        values: Vec::with_capacity(held),
     };
-    for (path, shard) in slots.into_iter().flatten() {
+    for (path, shard) in slots.into_values() {
         let ascending = shard
             .indices
             .first()
@@ -342,6 +355,54 @@ mod tests {
                 format!("`{bad}` is not K/N with 0 <= K < N (e.g. 0/4)")
             );
         }
+    }
+
+    /// `header` and `pairs` framed as a shard file, with its checksum.
+    fn file(header: &str, pairs: &[u8]) -> Vec<u8> {
+        let mut bytes = format!("{MAGIC}{header}\n").into_bytes();
+        bytes.extend_from_slice(pairs);
+        let mut hash = Fnv64::default();
+        hash.update(&bytes);
+        bytes.extend_from_slice(&hash.finish().to_le_bytes());
+        bytes
+    }
+
+    /// What `fuzz/` found (target `shard`), each with a correct checksum: a header line with an
+    /// empty key (read, but refused by the writer), part numbers past u32 (read truncated) and
+    /// a count whose bytes overflow (a panic with overflow checks, else a shard of no pairs).
+    #[test]
+    fn headers_the_writer_would_refuse_or_that_overflow_are_refused() {
+        let pair = [2, 0, 0, 0, 0, 0, 0x80, 0x3f];
+        let good = file("shard=1\nshards=2\nitems=4\ncount=1\nbake=vertex\n", &pair);
+        assert!(Shard::from_bytes(&good).is_ok());
+        for (header, pairs) in [
+            ("shard=1\nshards=2\nitems=4\ncount=1\n=0.4nt\n", &pair[..]),
+            ("shard=1\nshards=4294967298\nitems=4\ncount=1\n", &pair[..]),
+            ("shard=4294967296\nshards=2\nitems=4\ncount=1\n", &pair[..]),
+            (
+                "shard=0\nshards=1\nitems=4\ncount=2305843009213693952\n",
+                &[][..],
+            ),
+        ] {
+            let err = Shard::from_bytes(&file(header, pairs)).unwrap_err();
+            assert!(err.contains("truncated or corrupt"), "{header:?}: {err}");
+        }
+    }
+
+    /// A merge sizes nothing by the header's numbers: a lone part of 2^32 - 1 shards of
+    /// 2^64 - 1 items is a missing part, not a table of 2^32 slots or a vector of 2^64 items.
+    #[test]
+    fn merge_allocates_by_what_the_parts_hold() {
+        let mut lone = shard(0, vec![0]);
+        (lone.shards, lone.items) = (u32::MAX, u64::MAX);
+        let err = merge(vec![(PathBuf::from("p0"), lone.clone())]).unwrap_err();
+        assert_eq!(err.to_string(), "shard 1 of 4294967295 is missing");
+        (lone.shards, lone.shard) = (1, 0);
+        let err = merge(vec![(PathBuf::from("p0"), lone)]).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "the shards hold 1 items, the bake has 18446744073709551615"
+        );
     }
 
     use proptest::prelude::*;

@@ -91,9 +91,10 @@ fn parse(rest: &[u8], key: &ReferenceKey) -> Option<Option<Film>> {
         Some(u32::from_le_bytes(b.get(i..i + 4)?.try_into().ok()?))
     };
     let (width, height) = (u32_at(rest, 0)?, u32_at(rest, 4)?);
-    let n = width as usize * height as usize;
+    // A size whose pixels could not fit in the file is damage, found before any allocation.
+    let n = (width as usize).checked_mul(height as usize)?;
     let data = rest.get(8..)?;
-    if data.len() != 8 * n {
+    if Some(data.len()) != n.checked_mul(8) {
         return None;
     }
     let floats: Vec<f32> = data
@@ -180,5 +181,37 @@ mod tests {
         }
         std::fs::write(&path, &good).expect("write");
         assert_eq!(load(dir.path(), &key), Cached::Hit(film));
+    }
+
+    /// A checksummed file whose size overflows (width × height × 8 bytes past `usize`) is
+    /// damage, not a panic or a huge allocation: found by `fuzz/` (target `reference`).
+    #[test]
+    fn a_size_past_usize_is_damage() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let key = ReferenceKey::default().with("scene", "box");
+        let path = key.path_in(dir.path());
+        // 2^31 × 2^30 pixels: 8 bytes each wrap to 0, the empty pixel data that follows; the
+        // fuzzer's find: a key's text read as the size ("scen" × "e=bo").
+        let text = |b: &[u8; 4]| u32::from_le_bytes(*b);
+        let sizes = [
+            (1u32 << 31, 1u32 << 30),
+            (u32::MAX, u32::MAX),
+            (text(b"scen"), text(b"e=bo")),
+        ];
+        for (width, height) in sizes {
+            let mut bytes = MAGIC.to_vec();
+            bytes.extend_from_slice(key.text().as_bytes());
+            bytes.push(0);
+            bytes.extend_from_slice(&width.to_le_bytes());
+            bytes.extend_from_slice(&height.to_le_bytes());
+            let sum = fnv1a64(&bytes);
+            bytes.extend_from_slice(&sum.to_le_bytes());
+            std::fs::write(&path, &bytes).expect("write");
+            assert_eq!(
+                load(dir.path(), &key),
+                Cached::Damaged(path.clone()),
+                "{width}x{height}"
+            );
+        }
     }
 }
