@@ -26,8 +26,15 @@ spec:
             - >-
               exec obscurance bake /data/assets/ship.obj
               --lightmap 4096 --out /data/out/ship.exr --padding 4
-              --samples 16x16 --seed 0 --quiet
+              --samples 16x16 --seed 0 --quiet --threads "${CPUS}"
               --shard "${JOB_COMPLETION_INDEX}/16"
+          env:
+            # One thread per requested CPU (without it, one per core of the node).
+            - name: CPUS
+              valueFrom:
+                resourceFieldRef:
+                  resource: requests.cpu
+                  divisor: "1"
           resources:
             requests:
               cpu: "32"
