@@ -5,6 +5,7 @@ mod backends_agree;
 mod bake;
 mod bake_shards;
 mod cli;
+mod roundtrip;
 mod stability;
 mod stability_geometry;
 mod study_cli;
