@@ -15,6 +15,13 @@ use crate::error::{Error, Result};
 /// degenerate triangles are skipped and counted.
 pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    if let Some((line, index)) = first_huge_face_index(&bytes) {
+        return Err(Error::Parse {
+            path: path.to_owned(),
+            line,
+            message: format!("malformed OBJ: face index {index} is out of range"),
+        });
+    }
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
@@ -100,6 +107,39 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
         });
     }
     Ok(mesh)
+}
+
+/// The first face line (1-based) with an index beyond ±u32::MAX, and that index. No mesh has
+/// that many elements, and tobj's index arithmetic overflows on such numbers (texture and
+/// normal indices past 2^62 wrap, and can wrap back in bounds: a silently wrong normal),
+/// so they are refused before tobj sees them. Only lines with a run of ten or more digits
+/// are split into fields, so the scan costs one pass over the bytes.
+fn first_huge_face_index(bytes: &[u8]) -> Option<(usize, String)> {
+    let long_number = |line: &[u8]| {
+        let mut run = 0;
+        line.iter().any(|b| {
+            run = if b.is_ascii_digit() { run + 1 } else { 0 };
+            run >= 10
+        })
+    };
+    bytes
+        .split(|&b| b == b'\n')
+        .enumerate()
+        .filter(|(_, line)| long_number(line))
+        .find_map(|(i, line)| {
+            // As tobj reads it: a line of text (it stops at one that is not UTF-8), words
+            // split at whitespace, `v/vt/vn` corners of `isize`.
+            let mut words = std::str::from_utf8(line).ok()?.split_whitespace();
+            (words.next() == Some("f"))
+                .then(|| {
+                    words.flat_map(|w| w.split('/')).find(|part| {
+                        part.parse::<isize>()
+                            .is_ok_and(|x| x.unsigned_abs() > u32::MAX as usize)
+                    })
+                })
+                .flatten()
+                .map(|part| (i + 1, part.to_owned()))
+        })
 }
 
 /// tobj reports no line numbers; find the first line its error is about.
@@ -217,6 +257,42 @@ mod tests {
         let err = load_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nvt nan 0\nvt 1 1\nf 1/1 2/2 3/3\n")
             .unwrap_err();
         assert!(err.to_string().contains(":5: texture coordinate"), "{err}");
+    }
+
+    /// Indices that overflow tobj's arithmetic (found by `fuzz/`, target `obj`): a texture
+    /// index of -1666…, a panic with overflow checks; a normal index that wraps back in
+    /// bounds without them (3 × (2^64 / 3 + 1) ≡ 2), a wrong normal read silently.
+    #[test]
+    fn face_indices_past_u32_are_refused() {
+        let head = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 1\nvn 1 0 0\nvn 0 1 0\n";
+        for (face, index) in [
+            (
+                "f 1/1/1 2/2/1 3/-1666666666666666666",
+                "-1666666666666666666",
+            ),
+            ("f 1//6148914691236517207 2//1 3//1", "6148914691236517207"),
+            (
+                "f 1//1 2//1 3//-6148914691236517207",
+                "-6148914691236517207",
+            ),
+            ("f 1 2 4294967296", "4294967296"),
+        ] {
+            let err = load_text(&format!("{head}{face}\n"))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.ends_with(&format!(
+                    ":8: malformed OBJ: face index {index} is out of range"
+                )),
+                "{err}"
+            );
+        }
+        // Ten digits and more elsewhere, and small indices written long, still load.
+        let mesh = load_text(&format!(
+            "{head}v 0.1234567890123 1 1\nf 0000000001//1 2//1 0000000003//2\n"
+        ))
+        .expect("loads");
+        assert_eq!(mesh.num_triangles(), 1);
     }
 
     #[test]
