@@ -15,11 +15,11 @@ use crate::error::{Error, Result};
 /// degenerate triangles are skipped and counted.
 pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    if let Some((line, index)) = first_huge_face_index(&bytes) {
+    if let Some((line, message)) = first_bad_face_index(&bytes) {
         return Err(Error::Parse {
             path: path.to_owned(),
             line,
-            message: format!("malformed OBJ: face index {index} is out of range"),
+            message,
         });
     }
     let options = tobj::LoadOptions {
@@ -109,37 +109,55 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
     Ok(mesh)
 }
 
-/// The first face line (1-based) with an index beyond ±u32::MAX, and that index. No mesh has
-/// that many elements, and tobj's index arithmetic overflows on such numbers (texture and
-/// normal indices past 2^62 wrap, and can wrap back in bounds: a silently wrong normal),
-/// so they are refused before tobj sees them. Only lines with a run of ten or more digits
-/// are split into fields, so the scan costs one pass over the bytes.
-fn first_huge_face_index(bytes: &[u8]) -> Option<(usize, String)> {
-    let long_number = |line: &[u8]| {
+/// The first face line (1-based) with an index that tobj's arithmetic cannot take, and what
+/// is wrong with it: a relative (negative) index reaching before the first element of its
+/// kind, or an index beyond ±u32::MAX (more elements than a mesh can have). tobj 4 computes
+/// such texture and normal offsets with overflowing arithmetic: a panic with overflow checks,
+/// otherwise a wrap that can land back in bounds (a wrong normal read silently). The scan
+/// follows tobj's reading (lines of text, words split at whitespace, elements counted as
+/// they come, stopping at a line that is not UTF-8) and splits only face lines with a `-` or
+/// a run of ten digits, so it costs one pass over the bytes.
+fn first_bad_face_index(bytes: &[u8]) -> Option<(usize, String)> {
+    const KINDS: [&str; 3] = ["vertex", "texture coordinate", "normal"];
+    let mut counts = [0usize; 3];
+    let suspect = |line: &str| {
         let mut run = 0;
-        line.iter().any(|b| {
+        line.bytes().any(|b| {
             run = if b.is_ascii_digit() { run + 1 } else { 0 };
-            run >= 10
+            b == b'-' || run >= 10
         })
     };
-    bytes
-        .split(|&b| b == b'\n')
-        .enumerate()
-        .filter(|(_, line)| long_number(line))
-        .find_map(|(i, line)| {
-            // As tobj reads it: a line of text (it stops at one that is not UTF-8), words
-            // split at whitespace, `v/vt/vn` corners of `isize`.
-            let mut words = std::str::from_utf8(line).ok()?.split_whitespace();
-            (words.next() == Some("f"))
-                .then(|| {
-                    words.flat_map(|w| w.split('/')).find(|part| {
-                        part.parse::<isize>()
-                            .is_ok_and(|x| x.unsigned_abs() > u32::MAX as usize)
-                    })
-                })
-                .flatten()
-                .map(|part| (i + 1, part.to_owned()))
-        })
+    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line = std::str::from_utf8(line).ok()?;
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => counts[0] += 1,
+            Some("vt") => counts[1] += 1,
+            Some("vn") => counts[2] += 1,
+            Some("f") if suspect(line) => {
+                for corner in words {
+                    for (k, part) in corner.split('/').take(3).enumerate() {
+                        let Ok(x) = part.parse::<isize>() else {
+                            continue;
+                        };
+                        let problem = if x.unsigned_abs() > u32::MAX as usize {
+                            format!("face index {x} is out of range")
+                        } else if x < 0 && x.unsigned_abs() > counts[k] {
+                            format!(
+                                "face index {x} reaches before the first {} ({} so far)",
+                                KINDS[k], counts[k]
+                            )
+                        } else {
+                            continue;
+                        };
+                        return Some((i + 1, format!("malformed OBJ: {problem}")));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    None
 }
 
 /// tobj reports no line numbers; find the first line its error is about.
@@ -260,36 +278,48 @@ mod tests {
     }
 
     /// Indices that overflow tobj's arithmetic (found by `fuzz/`, target `obj`): a texture
-    /// index of -1666…, a panic with overflow checks; a normal index that wraps back in
-    /// bounds without them (3 × (2^64 / 3 + 1) ≡ 2), a wrong normal read silently.
+    /// index of -166666666 with 2 texture coordinates, a panic with overflow checks; a normal
+    /// index that wraps back in bounds without them (3 × (⌊2^64 / 3⌋ + 1) ≡ 2), a wrong normal
+    /// read silently.
     #[test]
-    fn face_indices_past_u32_are_refused() {
+    fn face_indices_tobj_cannot_take_are_refused() {
         let head = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 1\nvn 1 0 0\nvn 0 1 0\n";
-        for (face, index) in [
+        let range = |x: &str| format!("face index {x} is out of range");
+        for (face, problem) in [
             (
-                "f 1/1/1 2/2/1 3/-1666666666666666666",
-                "-1666666666666666666",
+                "f 1/1/1 2/2/1 3/-166666666",
+                "face index -166666666 reaches before the first texture coordinate (2 so far)"
+                    .to_owned(),
             ),
-            ("f 1//6148914691236517207 2//1 3//1", "6148914691236517207"),
+            (
+                "f -4 -3 -2",
+                "face index -4 reaches before the first vertex (3 so far)".to_owned(),
+            ),
+            (
+                "f 1//-3 2//1 3//1",
+                "face index -3 reaches before the first normal (2 so far)".to_owned(),
+            ),
+            (
+                "f 1//6148914691236517207 2//1 3//1",
+                range("6148914691236517207"),
+            ),
             (
                 "f 1//1 2//1 3//-6148914691236517207",
-                "-6148914691236517207",
+                range("-6148914691236517207"),
             ),
-            ("f 1 2 4294967296", "4294967296"),
+            ("f 1 2 4294967296", range("4294967296")),
         ] {
             let err = load_text(&format!("{head}{face}\n"))
                 .unwrap_err()
                 .to_string();
             assert!(
-                err.ends_with(&format!(
-                    ":8: malformed OBJ: face index {index} is out of range"
-                )),
+                err.ends_with(&format!(":8: malformed OBJ: {problem}")),
                 "{err}"
             );
         }
-        // Ten digits and more elsewhere, and small indices written long, still load.
+        // Relative indices in range, ten digits elsewhere and small indices written long load.
         let mesh = load_text(&format!(
-            "{head}v 0.1234567890123 1 1\nf 0000000001//1 2//1 0000000003//2\n"
+            "{head}v 0.1234567890123 1 -1\nf -3/-2/-1 -2/-1/-2 0000000004//2\n"
         ))
         .expect("loads");
         assert_eq!(mesh.num_triangles(), 1);
