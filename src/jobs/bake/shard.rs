@@ -155,7 +155,8 @@ impl Shard {
         let end = body.windows(2).position(|w| w == b"\n\n").ok_or_else(bad)?;
         let header = std::str::from_utf8(&body[MAGIC.len()..=end]).map_err(|_| bad())?;
         let mut fields = Vec::new();
-        for line in header.lines() {
+        // Split at `\n` only, as written: `lines()` would also eat a value's trailing `\r`.
+        for line in header.split_terminator('\n') {
             // The rules `to_bytes` writes by: a key is not empty (nor holds `=` or a newline).
             let (k, v) = line
                 .split_once('=')

@@ -80,6 +80,16 @@ fn headers_the_writer_would_refuse_or_that_overflow_are_refused() {
     }
 }
 
+/// A value ending in `\r` (a path may) reads back as written (found by `fuzz/`, target
+/// `shard`: the reader split lines with `lines()`, which drops the `\r` of a `\r\n`).
+#[test]
+fn a_value_ending_in_carriage_return_round_trips() {
+    let mut s = shard(0, vec![0, 1]);
+    s.params.push(("scene".into(), "ship.obj\r".into()));
+    let back = Shard::from_bytes(&s.to_bytes().expect("storable")).expect("reads");
+    assert_eq!(back.params, s.params);
+}
+
 /// A merge sizes nothing by the header's numbers: a lone part of 2^32 - 1 shards of
 /// 2^64 - 1 items is a missing part, not a table of 2^32 slots or a vector of 2^64 items;
 /// a part numbered past its split (only a `Shard` built in code can be) is refused, not an
