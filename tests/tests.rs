@@ -10,6 +10,7 @@ mod limits;
 mod messages;
 mod outputs;
 mod outputs_special;
+mod roundtrip;
 mod stability;
 mod stability_geometry;
 mod study_cli;

@@ -17,6 +17,7 @@
 //! u64 FNV-1a hash of every byte before it     (detects truncation and corruption)
 //! ```
 
+use std::collections::BTreeMap;
 use std::fmt;
 use std::io::Write;
 use std::ops::Range;
@@ -154,8 +155,13 @@ impl Shard {
         let end = body.windows(2).position(|w| w == b"\n\n").ok_or_else(bad)?;
         let header = std::str::from_utf8(&body[MAGIC.len()..=end]).map_err(|_| bad())?;
         let mut fields = Vec::new();
-        for line in header.lines() {
-            let (k, v) = line.split_once('=').ok_or_else(bad)?;
+        // Split at `\n` only, as written: `lines()` would also eat a value's trailing `\r`.
+        for line in header.split_terminator('\n') {
+            // The rules `to_bytes` writes by: a key is not empty (nor holds `=` or a newline).
+            let (k, v) = line
+                .split_once('=')
+                .filter(|(k, _)| !k.is_empty())
+                .ok_or_else(bad)?;
             fields.push((k.to_owned(), v.to_owned()));
         }
         let number = |key: &str, at: usize| -> std::result::Result<u64, String> {
@@ -164,12 +170,13 @@ impl Shard {
                 _ => Err(bad()),
             }
         };
-        let shard = number("shard", 0)? as u32;
-        let shards = number("shards", 1)? as u32;
+        let small = |n: u64| u32::try_from(n).map_err(|_| bad());
+        let shard = small(number("shard", 0)?)?;
+        let shards = small(number("shards", 1)?)?;
         let items = number("items", 2)?;
-        let count = number("count", 3)? as usize;
+        let count = number("count", 3)?;
         let pairs = &body[end + 2..];
-        if pairs.len() != count * 8 || shard >= shards {
+        if Some(pairs.len() as u64) != count.checked_mul(8) || shard >= shards {
             return Err(bad());
         }
         let word = |c: &[u8]| [c[0], c[1], c[2], c[3]];
@@ -234,8 +241,17 @@ pub fn merge(parts: Vec<(PathBuf, Shard)>) -> Result<Shard> {
         return fail("merge: no shard files given".into());
     };
     let n = first.shards;
-    let mut slots: Vec<Option<&(PathBuf, Shard)>> = vec![None; n as usize];
+    // By part number; a map, not a table of N slots: N comes from the file.
+    let mut slots: BTreeMap<u32, &(PathBuf, Shard)> = BTreeMap::new();
     for part @ (path, shard) in &parts {
+        if shard.shard >= shard.shards {
+            return fail(format!(
+                "{}: part {} of a split into {} shards",
+                path.display(),
+                shard.shard,
+                shard.shards
+            ));
+        }
         if shard.shards != n || shard.items != first.items {
             return fail(format!(
                 "{}: part of a split into {} shards of {} items, but {} is part of {} shards of {} items",
@@ -264,8 +280,7 @@ pub fn merge(parts: Vec<(PathBuf, Shard)>) -> Result<Shard> {
                 first_path.display()
             ));
         }
-        let slot = &mut slots[shard.shard as usize];
-        if let Some((other, _)) = slot {
+        if let Some((other, _)) = slots.insert(shard.shard, part) {
             return fail(format!(
                 "shard {} of {n} given twice: {} and {}",
                 shard.shard,
@@ -273,22 +288,29 @@ pub fn merge(parts: Vec<(PathBuf, Shard)>) -> Result<Shard> {
                 path.display()
             ));
         }
-        *slot = Some(part);
     }
-    if let Some(k) = slots.iter().position(Option::is_none) {
+    // The first part number absent: where the sorted keys first skip one, else past the last.
+    let missing = (0..n)
+        .zip(slots.keys())
+        .find(|&(k, &got)| k != got)
+        .map(|(k, _)| k)
+        .or_else(|| (slots.len() < n as usize).then_some(slots.len() as u32));
+    if let Some(k) = missing {
         return fail(format!("shard {k} of {n} is missing"));
     }
     // Shard 0's parameters: the same as every part's but for how the scene's path is spelled.
-    let params = slots[0].map_or_else(Vec::new, |(_, s)| s.params.clone());
+    let params = slots.get(&0).map_or_else(Vec::new, |(_, s)| s.params.clone());
+    // Sized by what the parts hold, not by the header's item count.
+    let held = slots.values().map(|(_, s)| s.indices.len()).sum();
     let mut merged = Shard {
         shard: 0,
         shards: 1,
         items: first.items,
         params,
-        indices: Vec::with_capacity(first.items as usize),
-        values: Vec::with_capacity(first.items as usize),
+        indices: Vec::with_capacity(held),
+        values: Vec::with_capacity(held),
     };
-    for (path, shard) in slots.into_iter().flatten() {
+    for (path, shard) in slots.into_values() {
         let ascending = shard
             .indices
             .first()
@@ -311,112 +333,4 @@ pub fn merge(parts: Vec<(PathBuf, Shard)>) -> Result<Shard> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn shard(k: u32, indices: Vec<u32>) -> Shard {
-        let values = indices.iter().map(|&i| i as f32 * 0.5).collect();
-        Shard {
-            shard: k,
-            shards: 2,
-            items: 4,
-            params: vec![
-                ("kind".into(), "vertex".into()),
-                ("seed".into(), "7".into()),
-            ],
-            indices,
-            values,
-        }
-    }
-
-    #[test]
-    fn merge_needs_every_part_once_with_the_same_parameters() {
-        let part = |k, i| (PathBuf::from(format!("p{k}")), shard(k, i));
-        let merged = merge(vec![part(1, vec![5, 6]), part(0, vec![0, 2])]).expect("merges");
-        assert_eq!(merged.indices, vec![0, 2, 5, 6]);
-        let err = merge(vec![part(0, vec![0, 2])]).unwrap_err().to_string();
-        assert_eq!(err, "shard 1 of 2 is missing");
-        let err = merge(vec![part(0, vec![0, 2]), part(0, vec![0, 2])]).unwrap_err();
-        assert!(err.to_string().contains("given twice"), "{err}");
-        let mut other = part(1, vec![5, 6]);
-        other.1.params[1].1 = "8".into();
-        let err = merge(vec![part(0, vec![0, 2]), other])
-            .unwrap_err()
-            .to_string();
-        assert_eq!(err, "p1: seed differs from p0's (8 vs 7)");
-        // A parameter only one part has is named, whichever part has it.
-        let mut robust = part(1, vec![5, 6]);
-        robust.1.params.push(("robust".into(), "true".into()));
-        let err = merge(vec![part(0, vec![0, 2]), robust.clone()])
-            .unwrap_err()
-            .to_string();
-        assert_eq!(err, "p1: robust differs from p0's (true vs not set)");
-        let mut fast = part(0, vec![0, 2]);
-        fast.1.params.insert(1, ("robust".into(), "true".into()));
-        robust.1.params.remove(2);
-        let err = merge(vec![fast, robust]).unwrap_err().to_string();
-        assert_eq!(err, "p1: robust differs from p0's (not set vs true)");
-    }
-
-    #[test]
-    fn shard_specs_parse_k_of_n() {
-        assert_eq!("2/5".parse(), Ok(ShardSpec { k: 2, n: 5 }));
-        assert_eq!(" 0 / 1 ".parse(), Ok(ShardSpec { k: 0, n: 1 }));
-        for bad in ["3/3", "0/0", "1", "1/2/3", "-1/2", "a/2", ""] {
-            let err = bad.parse::<ShardSpec>().unwrap_err();
-            assert_eq!(
-                err,
-                format!("`{bad}` is not K/N with 0 <= K < N (e.g. 0/4)")
-            );
-        }
-    }
-
-    use proptest::prelude::*;
-
-    proptest! {
-        #![proptest_config(ProptestConfig::with_cases(128))]
-
-        /// `K/N` prints and parses back exactly when `K < N`.
-        #[test]
-        fn shard_specs_round_trip(k: u32, n: u32) {
-            let spec = ShardSpec::new(k, n);
-            prop_assert_eq!(spec.is_some(), k < n);
-            prop_assert_eq!(format!("{k}/{n}").parse::<ShardSpec>().ok(), spec);
-            if let Some(spec) = spec {
-                prop_assert_eq!(spec.to_string().parse(), Ok(spec));
-            }
-        }
-
-        /// Any parameters, indices and values (NaNs included, compared by bits) survive
-        /// writing and reading; a truncated file is refused, and so is one with any bit
-        /// flipped: FNV-1a maps a change of one byte to a different hash.
-        #[test]
-        fn shard_files_round_trip_and_refuse_a_flipped_bit(
-            (shards, shard) in (1u32..64).prop_flat_map(|n| (Just(n), 0..n)),
-            items: u64,
-            params in prop::collection::vec(("[a-z_]{1,8}", "\\PC{0,10}"), 0..6),
-            pairs in prop::collection::vec((any::<u32>(), any::<u32>()), 0..40),
-            flip: (prop::sample::Index, u8),
-        ) {
-            let s = Shard {
-                shard,
-                shards,
-                items,
-                params,
-                indices: pairs.iter().map(|p| p.0).collect(),
-                values: pairs.iter().map(|p| f32::from_bits(p.1)).collect(),
-            };
-            let mut bytes = s.to_bytes().expect("storable");
-            let back = Shard::from_bytes(&bytes).expect("reads back");
-            prop_assert_eq!((back.shard, back.shards, back.items), (shard, shards, items));
-            prop_assert_eq!(&back.params, &s.params);
-            prop_assert_eq!(&back.indices, &s.indices);
-            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            prop_assert_eq!(bits(&back.values), bits(&s.values));
-            prop_assert!(Shard::from_bytes(&bytes[..bytes.len() - 1]).is_err());
-            let at = flip.0.index(bytes.len());
-            bytes[at] ^= 1 << (flip.1 % 8);
-            prop_assert!(Shard::from_bytes(&bytes).is_err(), "byte {} flipped", at);
-        }
-    }
-}
+mod tests;
