@@ -299,7 +299,9 @@ pub fn merge(parts: Vec<(PathBuf, Shard)>) -> Result<Shard> {
         return fail(format!("shard {k} of {n} is missing"));
     }
     // Shard 0's parameters: the same as every part's but for how the scene's path is spelled.
-    let params = slots.get(&0).map_or_else(Vec::new, |(_, s)| s.params.clone());
+    let params = slots
+        .get(&0)
+        .map_or_else(Vec::new, |(_, s)| s.params.clone());
     // Sized by what the parts hold, not by the header's item count.
     let held = slots.values().map(|(_, s)| s.indices.len()).sum();
     let mut merged = Shard {
