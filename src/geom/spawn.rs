@@ -9,6 +9,8 @@
 //! - **The side**: which way the leave direction points. [`facing`] turns a face normal to
 //!   the side a ray came from (render, points); [`leave_dir`] keeps a preferred direction
 //!   where it lies on the front of a fallback one (vertex and lightmap bakes).
+//! - **The contacts**: where a point lies on another surface besides its own ([`OwnSurface`]
+//!   says which is its own), [`crate::scene::ContactIndex::origin`] moves the origin off it.
 
 use glam::Vec3;
 

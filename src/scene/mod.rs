@@ -7,7 +7,7 @@ mod obj;
 mod sidecar;
 
 pub use contact::{CONTACT_MIN_ANGLE_DEG, ContactIndex};
-pub use mesh::{TriangleMesh, unit_scale};
+pub use mesh::{MAX_MAGNITUDE, MIN_MAGNITUDE, TriangleMesh, unit_scale};
 pub use obj::load_obj;
 pub use sidecar::{
     CameraDefaults, CameraSpec, DEFAULT_DMAX_FRACTION, ImageDefaults, Scene, SceneDefaults,
