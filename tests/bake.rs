@@ -1,7 +1,7 @@
 //! `obscurance bake`: lightmap texels against `points` and vertices, padding, and leaks at
 //! corners (shards, determinism, bad input and Ctrl-C are in `bake_shards.rs`).
 
-use crate::util::{last_column, ok, read_exr, s, scene, write};
+use crate::util::{backend_modes, last_column, ok, read_exr, s, scene, write};
 
 /// A unit floor in y = 0 (2×2 quads, UVs (x, z)/2) and a wall in z = 0 facing +z (UVs in the
 /// atlas's right half), so the floor's obscurance varies.
@@ -260,12 +260,7 @@ fn rays_from_corner_and_edge_vertices_do_not_leak_out_of_a_closed_box() {
         "--output",
         s(&out),
     ];
-    let mut modes = vec![vec!["--backend", "obvhs"]];
-    if cfg!(feature = "embree") {
-        modes.push(vec!["--backend", "embree"]);
-        modes.push(vec!["--robust"]);
-    }
-    for mode in modes {
+    for mode in backend_modes() {
         ok(&[&args[..], &flags[..], &mode[..]].concat());
         let at = last_column(&out);
         assert!(at.iter().all(|&v| v == 0.0), "{mode:?}: {at:?}");

@@ -6,16 +6,6 @@ use std::path::Path;
 
 use crate::util::*;
 
-/// The backends and modes every contact case runs in.
-fn modes() -> Vec<Vec<&'static str>> {
-    let mut m = vec![vec!["--backend", "obvhs"]];
-    if cfg!(feature = "embree") {
-        m.push(vec!["--backend", "embree"]);
-        m.push(vec!["--backend", "embree", "--robust"]);
-    }
-    m
-}
-
 /// A floor (y = 0, 8 × 8, facing up) and a wall (x = 0, facing +x, 4 wide, 2 high) standing on
 /// it,
 /// sharing no vertices; nothing else.
@@ -51,7 +41,7 @@ fn a_wall_foot_reads_one_half_for_every_rho() {
     let out = dir.path().join("o.csv");
     let mesh = write(dir.path(), "wall.obj", WALL_ON_FLOOR);
     for rho in ["step", "linear", "sqrt", "exp:4"] {
-        for mode in modes() {
+        for mode in backend_modes() {
             let args = [
                 "points",
                 s(&mesh),
@@ -86,7 +76,7 @@ fn a_wall_foot_vertex_reads_one_half_in_a_bake() {
     let dir = tempfile::tempdir().expect("tempdir");
     let mesh = write(dir.path(), "wall.obj", WALL_ON_FLOOR);
     let (ply, csv) = (dir.path().join("w.ply"), dir.path().join("w.csv"));
-    for mode in modes() {
+    for mode in backend_modes() {
         let args = [
             "bake",
             s(&mesh),
@@ -190,7 +180,7 @@ fn the_box_blocks_bottom_vertices_read_what_points_just_above_them_read() {
     // mode and on obvhs (every ray stopped at it), against 0.417 just above.
     let dir = tempfile::tempdir().expect("tempdir");
     let mut at = Vec::new();
-    for mode in modes() {
+    for mode in backend_modes() {
         let (n, baked, above) = contact_means(dir.path(), &scene("box.obj"), "16x16", &mode);
         assert_eq!(n, 104, "{mode:?}");
         // Just above, rays into the floor travel up to 1e-4 / cos: ρ = sqrt of that is

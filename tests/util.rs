@@ -82,6 +82,17 @@ pub fn last_column(path: &Path) -> Vec<f32> {
         .collect()
 }
 
+/// The CLI flags of every compiled-in backend and mode: obvhs, then Embree fast and robust
+/// where Embree is built.
+pub fn backend_modes() -> Vec<Vec<&'static str>> {
+    let mut m = vec![vec!["--backend", "obvhs"]];
+    if cfg!(feature = "embree") {
+        m.push(vec!["--backend", "embree"]);
+        m.push(vec!["--backend", "embree", "--robust"]);
+    }
+    m
+}
+
 /// The library's worker pool (FTZ/DAZ set in every worker, as in every job), shared by the
 /// tests.
 pub fn pool() -> &'static rayon::ThreadPool {

@@ -37,6 +37,8 @@ struct SceneInfo {
     default_dmax: f32,
     dmax_source: &'static str,
     mesh_bytes: usize,
+    /// Bytes held by the mesh's contact index.
+    contact_bytes: usize,
     backend: BackendInfo,
 }
 
@@ -79,6 +81,7 @@ pub fn run(args: &InfoArgs) -> Result<()> {
             "0.25 x bounding-box diagonal"
         },
         mesh_bytes: mesh.memory_bytes(),
+        contact_bytes: mesh.contacts().memory_bytes(),
         backend,
     };
     if args.json {
@@ -134,6 +137,11 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     println!(
         "mesh memory         {:.1} MiB",
         info.mesh_bytes as f64 / (1 << 20) as f64
+    );
+    println!(
+        "contact index       {:.1} MiB ({:.1} bytes per triangle)",
+        info.contact_bytes as f64 / (1 << 20) as f64,
+        info.contact_bytes as f64 / info.triangles.max(1) as f64
     );
     Ok(())
 }

@@ -2,7 +2,8 @@
 //! their centroids, split where the codes' highest differing bit changes (octree cells, as in
 //! a linear BVH), with leaves of at most [`LEAF`] references. Triangles longer than a piece
 //! ([`SPLIT_FRACTION`]) are split into several references first (early split clipping), so a
-//! wall does not inflate every box above it. About 12 bytes per triangle.
+//! wall does not inflate every box above it. `obscurance info` prints its size: 27 bytes per
+//! triangle on the kitchen, 65 on the box (whose long wall triangles are split).
 
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
