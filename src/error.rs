@@ -25,6 +25,14 @@ pub enum Error {
         /// What was wrong.
         message: String,
     },
+    /// A file is not in a format the mesh loader reads (or is empty).
+    #[error("{}: {message}", path.display())]
+    UnsupportedFormat {
+        /// The file.
+        path: PathBuf,
+        /// Which format it is, and the supported ones.
+        message: String,
+    },
     /// A text input (CSV, TOML sidecar) was malformed.
     #[error("{}: {message}", location(path, *line))]
     Parse {

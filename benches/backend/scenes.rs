@@ -6,14 +6,14 @@ use std::path::Path;
 use glam::Vec3;
 use obscurance::geom::RayStream;
 use obscurance::internals::testing::surface_rays;
-use obscurance::scene::{TriangleMesh, load_obj};
+use obscurance::scene::{TriangleMesh, load_mesh};
 
 /// `scenes/NAME`, or `None` (with a note) where it is missing.
 pub fn bundled(name: &str) -> Option<TriangleMesh> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenes")
         .join(name);
-    match load_obj(&path) {
+    match load_mesh(&path, &Default::default()).map(|l| l.mesh) {
         Ok(mesh) => Some(mesh),
         Err(e) => {
             println!("{name}: skipped ({e})");

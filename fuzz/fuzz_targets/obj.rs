@@ -2,12 +2,12 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use obscurance::scene::load_obj;
+use obscurance::scene::load_mesh;
 use obscurance_fuzz::scratch_file;
 
 fuzz_target!(|data: &[u8]| {
     let path = scratch_file("m.obj", data);
-    if let Ok(mesh) = load_obj(&path) {
+    if let Ok(mesh) = load_mesh(&path, &Default::default()).map(|l| l.mesh) {
         let n = mesh.num_vertices();
         assert!(mesh.num_triangles() > 0);
         assert!(mesh.indices().iter().flatten().all(|&i| (i as usize) < n));

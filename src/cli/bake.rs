@@ -16,8 +16,12 @@ use super::{BackendArgs, SamplingArgs, flag_error, joined, progress_bar};
 /// `bake` options.
 #[derive(Debug, Args)]
 pub struct BakeArgs {
-    /// The mesh (an OBJ; MESH.toml beside it supplies the default dmax).
+    /// The mesh (OBJ, glTF/GLB, PLY or STL; MESH.toml beside it supplies the default dmax).
     pub mesh: PathBuf,
+    /// The texture-coordinate set a lightmap is baked over (glTF `TEXCOORD_N`; OBJ and PLY
+    /// have only set 0).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub uv_set: usize,
     /// Bake per vertex into this PLY (binary; float `obscurance`, grey vertex colours).
     #[arg(long, value_name = "OUT.ply", required_unless_present = "lightmap")]
     pub per_vertex: Option<PathBuf>,
@@ -122,7 +126,10 @@ pub fn run(args: &BakeArgs) -> Result<()> {
     check_paths(&args.mesh, &target, args.shard).map_err(|e| bake_error(e, per_vertex))?;
     let sampler = args.sampling.sampler()?;
     let pool = args.backend.pool()?;
-    let scene = super::load_scene(&args.mesh, &args.backend)?;
+    let options = obscurance::scene::LoadOptions {
+        uv_set: args.uv_set,
+    };
+    let scene = super::load_scene(&args.mesh, &args.backend, &options)?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
     let plan = BakePlan {
         scene: &scene,

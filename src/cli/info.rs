@@ -13,7 +13,7 @@ use super::BackendArgs;
 /// `info` options.
 #[derive(Debug, Args)]
 pub struct InfoArgs {
-    /// The scene (an OBJ).
+    /// The scene (OBJ, glTF/GLB, PLY or STL).
     pub scene: PathBuf,
     /// Print JSON instead of text.
     #[arg(long)]
@@ -56,7 +56,7 @@ impl BackendJob for Build {
 /// Loads the scene, builds the backend and prints what `info` reports.
 pub fn run(args: &InfoArgs) -> Result<()> {
     let pool = args.backend.pool()?;
-    let scene = super::load_scene(&args.scene, &args.backend)?;
+    let scene = super::load_scene(&args.scene, &args.backend, &Default::default())?;
     let mesh = scene.mesh.clone();
     let tracing = args.backend.tracing();
     obscurance::jobs::memory::build_estimate(&mesh, tracing.kind)
@@ -96,7 +96,7 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     println!(
         "vertex normals      {}",
         if info.vertex_normals {
-            "from the OBJ"
+            "from the file"
         } else {
             "flat"
         }

@@ -277,13 +277,22 @@ impl BackendArgs {
     }
 }
 
-/// Loads the scene `path` unless loading it would need more than `--max-memory`.
-fn load_scene(path: &std::path::Path, backend: &BackendArgs) -> Result<Scene> {
+/// Loads the scene `path` unless loading it would need more than `--max-memory`, and prints
+/// the loader's warnings (one line each, on stderr).
+fn load_scene(
+    path: &std::path::Path,
+    backend: &BackendArgs,
+    options: &obscurance::scene::LoadOptions,
+) -> Result<Scene> {
     if let Some(estimate) = obscurance::jobs::memory::load_estimate(path) {
         let config = backend.tracing().config;
         estimate.check(&config).map_err(|e| flag_error(e, &[]))?;
     }
-    Ok(Scene::load(path)?)
+    let scene = Scene::load_with(path, options)?;
+    for w in &scene.asset.warnings {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    Ok(scene)
 }
 
 impl SamplingArgs {

@@ -15,7 +15,7 @@ const FLAGS: [(&str, &str); 2] = [("input", "--input"), ("out", "--out")];
 /// `points` options.
 #[derive(Debug, Args)]
 pub struct PointsArgs {
-    /// The scene (an OBJ).
+    /// The scene (OBJ, glTF/GLB, PLY or STL).
     pub scene: PathBuf,
     /// Input CSV with rows x,y,z,nx,ny,nz.
     #[arg(long)]
@@ -39,7 +39,7 @@ pub fn run(args: &PointsArgs) -> Result<()> {
     let sampler = args.sampling.sampler()?;
     let pool = args.backend.pool()?;
     check_paths(&args.scene, &args.input, &args.out).map_err(|e| flag_error(e, &FLAGS))?;
-    let scene = super::load_scene(&args.scene, &args.backend)?;
+    let scene = super::load_scene(&args.scene, &args.backend, &Default::default())?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
     let plan = PointsPlan {
         scene: &scene,

@@ -17,7 +17,7 @@ const DEFAULT_SIZE: (u32, u32) = (640, 480);
 /// `render` options.
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// The scene (an OBJ; SCENE.toml beside it supplies defaults).
+    /// The scene (OBJ, glTF/GLB, PLY or STL; SCENE.toml beside it supplies defaults).
     pub scene: PathBuf,
     /// Output EXR; the preview goes to the same name with .png.
     #[arg(long, visible_alias = "output")]
@@ -66,7 +66,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let pool = args.backend.pool()?;
     check_paths(&args.scene, &args.out, !args.no_preview)
         .map_err(|e| flag_error(e, &[("out", "--out")]))?;
-    let scene = super::load_scene(&args.scene, &args.backend)?;
+    let scene = super::load_scene(&args.scene, &args.backend, &Default::default())?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
     let image = scene.defaults.image;
     let width = check_size(

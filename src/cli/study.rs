@@ -17,7 +17,7 @@ use super::{BackendArgs, check_size, estimator, flag_error};
 /// `study` options.
 #[derive(Debug, Args)]
 pub struct StudyArgs {
-    /// The scene (an OBJ; SCENE.toml beside it supplies the camera and dmax).
+    /// The scene (OBJ, glTF/GLB, PLY or STL; SCENE.toml beside it supplies the camera and dmax).
     pub scene: PathBuf,
     /// Output folder (created if missing).
     #[arg(long, visible_alias = "output")]

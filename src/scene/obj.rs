@@ -5,6 +5,7 @@ use std::path::Path;
 use glam::{Vec2, Vec3};
 
 use super::TriangleMesh;
+use super::asset::{AssetInfo, LoadOptions, LoadedMesh, MeshFormat};
 use crate::error::{Error, Result};
 
 /// Loads every object of an OBJ file into one mesh: polygons are triangulated, the file's
@@ -13,9 +14,12 @@ use crate::error::{Error, Result};
 /// materials are ignored. A missing or malformed file, a non-finite coordinate or a
 /// file without any usable triangle is an error naming the file (and the line, where known);
 /// degenerate triangles are skipped and counted.
-pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    if let Some((line, message)) = first_bad_face_index(&bytes) {
+pub(super) fn load_obj_bytes(
+    path: &Path,
+    bytes: &[u8],
+    _options: &LoadOptions,
+) -> Result<LoadedMesh> {
+    if let Some((line, message)) = first_bad_face_index(bytes) {
         return Err(Error::Parse {
             path: path.to_owned(),
             line,
@@ -28,11 +32,11 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
         ignore_points: true,
         ignore_lines: true,
     };
-    let mut reader = std::io::Cursor::new(&bytes);
+    let mut reader = std::io::Cursor::new(bytes);
     let (models, _) = tobj::load_obj_buf(&mut reader, &options, |_| {
         Ok((Vec::new(), Default::default()))
     })
-    .map_err(|e| located_error(path, &bytes, e))?;
+    .map_err(|e| located_error(path, bytes, e))?;
 
     let mut positions = Vec::new();
     let mut normals = Vec::new();
@@ -71,7 +75,7 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
         );
     }
     if positions.iter().any(|p| !p.is_finite()) {
-        let line = first_line(&bytes, "v", |fields| {
+        let line = first_line(bytes, "v", |fields| {
             fields
                 .iter()
                 .take(3)
@@ -84,7 +88,7 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
         });
     }
     if all_have_uvs && uvs.iter().any(|t| !t.is_finite()) {
-        let line = first_line(&bytes, "vt", |fields| {
+        let line = first_line(bytes, "vt", |fields| {
             fields
                 .iter()
                 .take(2)
@@ -97,23 +101,21 @@ pub fn load_obj(path: &Path) -> Result<TriangleMesh> {
         });
     }
     let mut mesh = TriangleMesh::new(positions, triangles, all_have_normals.then_some(normals));
-    if all_have_uvs && !models.is_empty() {
+    let has_uvs = all_have_uvs && !models.is_empty();
+    if has_uvs {
         mesh = mesh.with_uvs(uvs);
     }
-    if mesh.num_triangles() == 0 {
-        return Err(Error::EmptyScene {
-            path: path.to_owned(),
-            skipped: mesh.skipped_degenerate(),
-        });
-    }
-    if let Some(message) = mesh.scale_error() {
-        return Err(Error::Parse {
-            path: path.to_owned(),
-            line: 0,
-            message,
-        });
-    }
-    Ok(mesh)
+    let mut info = AssetInfo::new(MeshFormat::Obj);
+    info.objects = models.len();
+    info.primitives = models.len();
+    info.normals = mesh.has_vertex_normals();
+    info.uv_sets = usize::from(has_uvs);
+    info.uv_set = has_uvs.then_some(0);
+    Ok(LoadedMesh {
+        mesh,
+        info,
+        gltf: None,
+    })
 }
 
 /// The first face line (1-based) with an index that tobj's arithmetic cannot take, and what
@@ -254,7 +256,7 @@ mod tests {
         let dir = tempfile::tempdir().expect("tempdir");
         let path = dir.path().join("t.obj");
         std::fs::write(&path, text).expect("write");
-        load_obj(&path)
+        crate::scene::load_mesh(&path, &LoadOptions::default()).map(|l| l.mesh)
     }
 
     #[test]

@@ -8,7 +8,8 @@ use glam::Vec3;
 use serde::Deserialize;
 use toml::Spanned;
 
-use super::{TriangleMesh, load_obj};
+use super::gltf::GltfSource;
+use super::{AssetInfo, LoadOptions, TriangleMesh, load_mesh};
 use crate::error::{Error, Result};
 use crate::film::MAX_IMAGE_EDGE;
 
@@ -78,10 +79,14 @@ pub struct ImageDefaults {
 /// A loaded scene.
 #[derive(Clone, Debug)]
 pub struct Scene {
-    /// The OBJ's path.
+    /// The mesh file's path.
     pub path: PathBuf,
     /// The geometry.
     pub mesh: Arc<TriangleMesh>,
+    /// What the loader learnt about the file (format, objects, ignored elements, warnings).
+    pub asset: AssetInfo,
+    /// The glTF document, when the mesh was glTF (outputs that keep the asset use it).
+    pub gltf: Option<Arc<GltfSource>>,
     /// The sidecar's defaults (all `None` without one).
     pub defaults: SceneDefaults,
 }
@@ -92,13 +97,21 @@ pub fn sidecar_path(mesh: &Path) -> PathBuf {
 }
 
 impl Scene {
-    /// Loads `SCENE.obj` and, when present, `SCENE.toml` beside it.
+    /// Loads the mesh file `path` (any format [`load_mesh`] reads) and, when present,
+    /// `SCENE.toml` beside it.
     pub fn load(path: &Path) -> Result<Scene> {
-        let mesh = Arc::new(load_obj(path)?);
+        Scene::load_with(path, &LoadOptions::default())
+    }
+
+    /// [`Scene::load`] with load options (which texture-coordinate set to read).
+    pub fn load_with(path: &Path, options: &LoadOptions) -> Result<Scene> {
+        let loaded = load_mesh(path, options)?;
         let defaults = read_sidecar(&sidecar_path(path))?.unwrap_or_default();
         Ok(Scene {
             path: path.to_owned(),
-            mesh,
+            mesh: Arc::new(loaded.mesh),
+            asset: loaded.info,
+            gltf: loaded.gltf,
             defaults,
         })
     }

@@ -141,7 +141,7 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
         "vertex" => {
             check_extension("out", &plan.out, "ply")?;
             check_mesh()?;
-            let mesh = crate::scene::load_obj(&mesh_path)?;
+            let mesh = crate::scene::load_mesh(&mesh_path, &Default::default())?.mesh;
             let nv = mesh.num_vertices();
             if merged.indices.last().is_some_and(|&i| i as usize >= nv) {
                 return Err(Error::Shard {

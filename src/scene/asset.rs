@@ -1,0 +1,398 @@
+//! One mesh loader for every supported format, chosen by the file's content (the extension
+//! only breaks ties), and what the loader learnt about the asset.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use super::TriangleMesh;
+use super::gltf::GltfSource;
+use crate::error::{Error, Result};
+
+/// The formats [`load_mesh`] reads, as the one-line refusal of anything else lists them.
+pub const SUPPORTED_FORMATS: &str =
+    "OBJ, glTF 2.0 (.gltf, .glb), PLY (ASCII or binary), STL (ASCII or binary)";
+
+/// A mesh file format the loader reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MeshFormat {
+    /// Wavefront OBJ (text).
+    Obj,
+    /// glTF 2.0, JSON with external or embedded buffers.
+    Gltf,
+    /// glTF 2.0, binary container.
+    Glb,
+    /// PLY, ASCII.
+    PlyAscii,
+    /// PLY, binary little-endian.
+    PlyBinaryLittleEndian,
+    /// PLY, binary big-endian.
+    PlyBinaryBigEndian,
+    /// STL, ASCII.
+    StlAscii,
+    /// STL, binary.
+    StlBinary,
+}
+
+impl MeshFormat {
+    /// The format's name as messages and `info` print it.
+    pub fn name(self) -> &'static str {
+        match self {
+            MeshFormat::Obj => "OBJ",
+            MeshFormat::Gltf => "glTF 2.0 (JSON)",
+            MeshFormat::Glb => "glTF 2.0 (GLB)",
+            MeshFormat::PlyAscii => "PLY (ASCII)",
+            MeshFormat::PlyBinaryLittleEndian => "PLY (binary little-endian)",
+            MeshFormat::PlyBinaryBigEndian => "PLY (binary big-endian)",
+            MeshFormat::StlAscii => "STL (ASCII)",
+            MeshFormat::StlBinary => "STL (binary)",
+        }
+    }
+}
+
+/// What loading found besides the triangles, for `info` and for outputs that keep the asset.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct AssetInfo {
+    /// The format read.
+    pub format: MeshFormat,
+    /// Objects: OBJ `o`/`g` groups with faces, glTF nodes instancing a mesh; 1 for PLY and STL.
+    pub objects: usize,
+    /// Primitives: glTF mesh primitives with triangles (per instancing node); OBJ and PLY
+    /// count 1 per object, STL 1.
+    pub primitives: usize,
+    /// Whether the file gave vertex normals for every vertex (else the mesh is flat-shaded).
+    pub normals: bool,
+    /// Number of texture-coordinate sets the file has (OBJ, PLY: 0 or 1).
+    pub uv_sets: usize,
+    /// The texture-coordinate set loaded into the mesh, where it has one.
+    pub uv_set: Option<usize>,
+    /// Line elements ignored (OBJ `l` segments, glTF line primitives).
+    pub lines_ignored: usize,
+    /// Point elements ignored (OBJ `p` points, glTF point primitives).
+    pub points_ignored: usize,
+    /// What was loaded differently from the file, one line each (printed as warnings).
+    pub warnings: Vec<String>,
+}
+
+impl AssetInfo {
+    /// The info of a `format` file of one object and one primitive, nothing ignored.
+    pub fn new(format: MeshFormat) -> Self {
+        AssetInfo {
+            format,
+            objects: 1,
+            primitives: 1,
+            normals: false,
+            uv_sets: 0,
+            uv_set: None,
+            lines_ignored: 0,
+            points_ignored: 0,
+            warnings: Vec::new(),
+        }
+    }
+}
+
+/// How to load.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// The texture-coordinate set to load (glTF `TEXCOORD_n`; OBJ and PLY have only 0).
+    pub uv_set: usize,
+}
+
+/// A loaded mesh file.
+#[derive(Clone, Debug)]
+pub struct LoadedMesh {
+    /// The triangles, in world space.
+    pub mesh: TriangleMesh,
+    /// What the loader learnt.
+    pub info: AssetInfo,
+    /// The glTF document and buffers, when the file was glTF (outputs that keep the asset).
+    pub gltf: Option<Arc<GltfSource>>,
+}
+
+/// Loads the mesh file `path`, whatever its supported format: detected by content
+/// ([`detect_format`]), then read by that format's reader. Every error names the file (and
+/// line, JSON path or byte offset where known).
+pub fn load_mesh(path: &Path, options: &LoadOptions) -> Result<LoadedMesh> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let format = detect_format(path, &bytes)?;
+    let loaded = match format {
+        MeshFormat::Obj => super::obj::load_obj_bytes(path, &bytes, options)?,
+        MeshFormat::Gltf | MeshFormat::Glb => super::gltf::load_gltf(path, bytes, options)?,
+        MeshFormat::PlyAscii
+        | MeshFormat::PlyBinaryLittleEndian
+        | MeshFormat::PlyBinaryBigEndian => super::ply::load_ply(path, &bytes, options)?,
+        MeshFormat::StlAscii | MeshFormat::StlBinary => super::stl::load_stl(path, &bytes)?,
+    };
+    finish(path, loaded)
+}
+
+/// The checks every format shares: at least one usable triangle, coordinates within the
+/// range that gives scale-independent bytes.
+fn finish(path: &Path, loaded: LoadedMesh) -> Result<LoadedMesh> {
+    if loaded.mesh.num_triangles() == 0 {
+        return Err(Error::EmptyScene {
+            path: path.to_owned(),
+            skipped: loaded.mesh.skipped_degenerate(),
+        });
+    }
+    if let Some(message) = loaded.mesh.scale_error() {
+        return Err(Error::Parse {
+            path: path.to_owned(),
+            line: 0,
+            message,
+        });
+    }
+    Ok(loaded)
+}
+
+/// The format of the mesh file `path` with contents `bytes`, from the content: GLB's magic,
+/// a JSON object, PLY's `ply` line and its `format` line, a binary STL's size (80-byte header,
+/// count, 50 bytes a triangle: a binary STL may begin with `solid` too), an ASCII STL's
+/// `solid … facet`, OBJ's keywords. A file in a format the loader does not read (FBX, 3DS,
+/// OFF, COLLADA, …) is refused naming that format; an empty or unrecognised one likewise.
+pub fn detect_format(path: &Path, bytes: &[u8]) -> Result<MeshFormat> {
+    let refuse = |what: String| Error::UnsupportedFormat {
+        path: path.to_owned(),
+        message: format!("{what} (supported: {SUPPORTED_FORMATS})"),
+    };
+    if bytes.is_empty() {
+        return Err(refuse("empty file (0 bytes), not a mesh".into()));
+    }
+    if bytes.starts_with(b"glTF") {
+        return Ok(MeshFormat::Glb);
+    }
+    let text = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    let trimmed = trim_start(text);
+    if trimmed.starts_with(b"{") {
+        return Ok(MeshFormat::Gltf);
+    }
+    if let Some(format) = ply_format(bytes) {
+        return format.map_err(|m| Error::Parse {
+            path: path.to_owned(),
+            line: 2,
+            message: m,
+        });
+    }
+    if binary_stl_size_matches(bytes) {
+        return Ok(MeshFormat::StlBinary);
+    }
+    if starts_with_word(trimmed, b"solid") {
+        return Ok(MeshFormat::StlAscii);
+    }
+    if let Some(name) = foreign_format(bytes, trimmed) {
+        return Err(refuse(format!("{name} is not a supported mesh format")));
+    }
+    if looks_like_obj(bytes) {
+        return Ok(MeshFormat::Obj);
+    }
+    if bytes.len() >= 84 && has_extension(path, "stl") {
+        // A binary STL whose size does not match its count: the reader says how.
+        return Ok(MeshFormat::StlBinary);
+    }
+    Err(refuse("not a mesh format obscurance recognises".into()))
+}
+
+fn has_extension(path: &Path, ext: &str) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext))
+}
+
+fn trim_start(bytes: &[u8]) -> &[u8] {
+    let n = bytes
+        .iter()
+        .position(|b| !b.is_ascii_whitespace())
+        .unwrap_or(bytes.len());
+    &bytes[n..]
+}
+
+fn starts_with_word(bytes: &[u8], word: &[u8]) -> bool {
+    bytes.starts_with(word)
+        && bytes
+            .get(word.len())
+            .is_none_or(|b| b.is_ascii_whitespace())
+}
+
+/// `Some` where `bytes` is a PLY (its first line is `ply`): the format its `format` line
+/// names, or why that line is not one.
+fn ply_format(bytes: &[u8]) -> Option<std::result::Result<MeshFormat, String>> {
+    let mut lines = bytes
+        .split(|&b| b == b'\n')
+        .map(|l| l.strip_suffix(b"\r").unwrap_or(l));
+    if lines.next()? != b"ply" {
+        return None;
+    }
+    let line = lines.find(|l| !l.starts_with(b"comment") && !l.starts_with(b"obj_info"));
+    let words: Vec<&[u8]> = line
+        .unwrap_or_default()
+        .split(|b| b.is_ascii_whitespace())
+        .filter(|w| !w.is_empty())
+        .collect();
+    Some(match words.as_slice() {
+        [b"format", b"ascii", _] => Ok(MeshFormat::PlyAscii),
+        [b"format", b"binary_little_endian", _] => Ok(MeshFormat::PlyBinaryLittleEndian),
+        [b"format", b"binary_big_endian", _] => Ok(MeshFormat::PlyBinaryBigEndian),
+        _ => Err("malformed PLY: the line after `ply` must be `format ascii|binary_little_endian|binary_big_endian 1.0`".into()),
+    })
+}
+
+/// A binary STL: 80-byte header, a little-endian triangle count, 50 bytes per triangle, and
+/// exactly that size.
+fn binary_stl_size_matches(bytes: &[u8]) -> bool {
+    let Some(count) = bytes.get(80..84) else {
+        return false;
+    };
+    let count = u32::from_le_bytes([count[0], count[1], count[2], count[3]]) as u64;
+    84 + 50 * count == bytes.len() as u64
+}
+
+/// The name of a mesh or scene format the loader does not read, recognised by its signature.
+fn foreign_format(bytes: &[u8], text: &[u8]) -> Option<&'static str> {
+    let signatures: [(&[u8], &str); 9] = [
+        (b"Kaydara FBX Binary", "FBX (binary)"),
+        (b"BLENDER", "Blender (.blend)"),
+        (b"PK\x03\x04", "a ZIP archive (3MF, USDZ, …)"),
+        (b"PXR-USDC", "USD (binary)"),
+        (b"#usda", "USD (ASCII)"),
+        (b"xof ", "DirectX (.x)"),
+        (b"#Inventor", "Open Inventor"),
+        (b"#VRML", "VRML"),
+        (b"ISO-10303-21", "STEP"),
+    ];
+    if let Some((_, name)) = signatures.iter().find(|(s, _)| bytes.starts_with(s)) {
+        return Some(name);
+    }
+    if text.starts_with(b"; FBX") {
+        return Some("FBX (ASCII)");
+    }
+    if bytes.len() >= 6 && bytes[0..2] == [0x4D, 0x4D] {
+        // 3DS: the main chunk's id 0x4D4D and its length, the file's size.
+        let len = u32::from_le_bytes([bytes[2], bytes[3], bytes[4], bytes[5]]) as usize;
+        if len == bytes.len() {
+            return Some("3DS");
+        }
+    }
+    let first_line = text.split(|&b| b == b'\n').next().unwrap_or_default();
+    let first_line = first_line.strip_suffix(b"\r").unwrap_or(first_line);
+    if [
+        b"OFF".as_slice(),
+        b"COFF",
+        b"NOFF",
+        b"STOFF",
+        b"4OFF",
+        b"nOFF",
+    ]
+    .iter()
+    .any(|w| first_line.trim_ascii_end() == *w)
+    {
+        return Some("OFF");
+    }
+    if text.starts_with(b"<") {
+        let head = &text[..text.len().min(4096)];
+        let has = |s: &[u8]| head.windows(s.len()).any(|w| w == s);
+        return Some(if has(b"<COLLADA") {
+            "COLLADA (.dae)"
+        } else if has(b"<X3D") {
+            "X3D"
+        } else if has(b"<amf") {
+            "AMF"
+        } else {
+            "XML"
+        });
+    }
+    None
+}
+
+/// Text whose lines start with OBJ keywords: the first 64 lines that are neither blank nor
+/// comments each begin with a keyword OBJ defines (a file of only comments counts).
+fn looks_like_obj(bytes: &[u8]) -> bool {
+    const KEYWORDS: [&[u8]; 22] = [
+        b"v", b"vt", b"vn", b"vp", b"f", b"l", b"p", b"o", b"g", b"s", b"mtllib", b"usemtl",
+        b"cstype", b"deg", b"curv", b"curv2", b"surf", b"parm", b"end", b"mg", b"fo", b"bevel",
+    ];
+    let mut seen = 0;
+    for line in bytes.split(|&b| b == b'\n') {
+        let line = trim_start(line);
+        if line.is_empty() || line.starts_with(b"#") {
+            continue;
+        }
+        let word = line
+            .split(|b| b.is_ascii_whitespace())
+            .next()
+            .unwrap_or_default();
+        if !KEYWORDS.contains(&word) && !word.starts_with(b"\\") {
+            return false;
+        }
+        seen += 1;
+        if seen == 64 {
+            break;
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn detect(name: &str, bytes: &[u8]) -> std::result::Result<MeshFormat, String> {
+        detect_format(Path::new(name), bytes).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn formats_are_told_by_content_whatever_the_extension() {
+        assert_eq!(detect("a.obj", b"glTF\x02\0\0\0"), Ok(MeshFormat::Glb));
+        assert_eq!(
+            detect("a.bin", b"\xEF\xBB\xBF  {\"asset\":{}}"),
+            Ok(MeshFormat::Gltf)
+        );
+        assert_eq!(
+            detect("a.stl", b"ply\r\nformat binary_big_endian 1.0\n"),
+            Ok(MeshFormat::PlyBinaryBigEndian)
+        );
+        assert_eq!(
+            detect("a", b"ply\ncomment x\nformat ascii 1.0\n"),
+            Ok(MeshFormat::PlyAscii)
+        );
+        let mut binary = b"solid but binary".to_vec();
+        binary.resize(80, 0);
+        binary.extend_from_slice(&1u32.to_le_bytes());
+        binary.resize(134, 0);
+        assert_eq!(detect("a.obj", &binary), Ok(MeshFormat::StlBinary));
+        assert_eq!(
+            detect("a.ply", b"solid x\n facet normal 0 0 1\n"),
+            Ok(MeshFormat::StlAscii)
+        );
+        assert_eq!(
+            detect("a.stl", b"# c\xe9\nv 0 0 0\nf 1 1 1\n"),
+            Ok(MeshFormat::Obj)
+        );
+    }
+
+    #[test]
+    fn other_formats_are_refused_by_name() {
+        for (bytes, name) in [
+            (b"Kaydara FBX Binary  \0".as_slice(), "FBX (binary)"),
+            (b"OFF\n3 1 0\n", "OFF"),
+            (b"<?xml version=\"1.0\"?>\n<COLLADA>", "COLLADA (.dae)"),
+            (b"MM\x06\0\0\0", "3DS"),
+        ] {
+            let err = detect("m.obj", bytes).unwrap_err();
+            assert!(
+                err.starts_with(&format!(
+                    "m.obj: {name} is not a supported mesh format (supported: OBJ, glTF"
+                )),
+                "{err}"
+            );
+        }
+        let err = detect("m.obj", b"").unwrap_err();
+        assert!(err.starts_with("m.obj: empty file (0 bytes)"), "{err}");
+        let err = detect("m.obj", b"\x00\x01binary junk").unwrap_err();
+        assert!(
+            err.contains("not a mesh format obscurance recognises"),
+            "{err}"
+        );
+        let err = detect("m.ply", b"ply\nformat binary 1.0\n").unwrap_err();
+        assert!(err.starts_with("m.ply:2: malformed PLY"), "{err}");
+    }
+}
