@@ -181,10 +181,15 @@ fn info_reports_the_scene_and_backend() {
     assert_eq!(v["triangles"], 9792);
     assert_eq!(v["skipped_degenerate"], 0);
     assert_eq!(v["default_dmax"], 0.5);
+    assert_eq!(v["asset"]["format"], "obj");
+    assert_eq!(v["asset"]["uv_sets"], 0);
+    assert_eq!(v["asset"]["lines_ignored"], 0);
     // A build of 9792 triangles takes measurable time: a zero would mean it was not timed.
     assert!(v["backend"]["build_secs"].as_f64().expect("secs") > 0.0);
     let o = run(&["info", &scene("box.obj")]);
-    assert!(String::from_utf8_lossy(&o.stdout).contains("triangles           9792"));
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(text.contains("triangles           9792"), "{text}");
+    assert!(text.contains("format              OBJ"), "{text}");
 }
 
 /// Runs a failing command and checks: the exit code, one line on stderr containing

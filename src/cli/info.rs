@@ -27,6 +27,8 @@ pub struct InfoArgs {
 #[derive(serde::Serialize)]
 struct SceneInfo {
     scene: String,
+    /// What the loader learnt: format, objects, primitives, normals, UV sets, ignored elements.
+    asset: obscurance::scene::AssetInfo,
     triangles: usize,
     vertices: usize,
     skipped_degenerate: usize,
@@ -67,6 +69,7 @@ pub fn run(args: &InfoArgs) -> Result<()> {
     let b = mesh.bounds();
     let info = SceneInfo {
         scene: args.scene.display().to_string(),
+        asset: scene.asset.clone(),
         triangles: mesh.num_triangles(),
         vertices: mesh.num_vertices(),
         skipped_degenerate: mesh.skipped_degenerate(),
@@ -89,9 +92,17 @@ pub fn run(args: &InfoArgs) -> Result<()> {
         return Ok(());
     }
     let v = |a: [f32; 3]| format!("({}, {}, {})", a[0], a[1], a[2]);
+    let a = &info.asset;
     println!("scene               {}", info.scene);
+    println!("format              {}", a.format.name());
+    println!("objects             {}", a.objects);
+    println!("primitives          {}", a.primitives);
     println!("triangles           {}", info.triangles);
     println!("skipped degenerate  {}", info.skipped_degenerate);
+    println!(
+        "ignored             {} line segment(s), {} point(s)",
+        a.lines_ignored, a.points_ignored
+    );
     println!("vertices            {}", info.vertices);
     println!(
         "vertex normals      {}",
@@ -99,6 +110,14 @@ pub fn run(args: &InfoArgs) -> Result<()> {
             "from the file"
         } else {
             "flat"
+        }
+    );
+    println!(
+        "uv sets             {}{}",
+        a.uv_sets,
+        match a.uv_set {
+            Some(n) => format!(" (set {n} loaded)"),
+            None => String::new(),
         }
     );
     println!(
