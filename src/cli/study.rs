@@ -10,7 +10,6 @@ use obscurance::estimator::Rho;
 use obscurance::jobs::study::chart::Crop;
 use obscurance::jobs::study::{StudyEvent, StudyPlan, StudySampler, SweepConfig, run_study};
 use obscurance::sampling::SampleCount;
-use obscurance::scene::Scene;
 
 use super::{BackendArgs, check_size, estimator, flag_error};
 
@@ -125,7 +124,7 @@ pub fn run(args: &StudyArgs) -> Result<()> {
     let pool = args.backend.pool()?;
     obscurance::jobs::study::check_paths(&args.scene, &args.out, &args.samplers)
         .map_err(|e| flag_error(e, &[("out", "--out")]))?;
-    let scene = Scene::load(&args.scene)?;
+    let scene = super::load_scene(&args.scene, &args.backend, &Default::default())?;
     let plan = StudyPlan {
         out: args.out.clone(),
         cache: args
