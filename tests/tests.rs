@@ -6,6 +6,8 @@ mod bake;
 mod bake_shards;
 mod cli;
 mod contact;
+mod convert;
+mod formats;
 mod limits;
 mod messages;
 mod outputs;
