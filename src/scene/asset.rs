@@ -66,6 +66,10 @@ pub struct AssetInfo {
     pub uv_sets: usize,
     /// The texture-coordinate set loaded into the mesh, where it has one.
     pub uv_set: Option<usize>,
+    /// Why the mesh has no texture coordinates, where the reader can say more than that it
+    /// has none (glTF: the set asked for is missing from some or all primitives, with the
+    /// sets they have); a lightmap bake refuses with this message.
+    pub missing_uvs: Option<String>,
     /// Line elements ignored (OBJ `l` segments, glTF line primitives).
     pub lines_ignored: usize,
     /// Point elements ignored (OBJ `p` points, glTF point primitives).
@@ -84,6 +88,7 @@ impl AssetInfo {
             normals: false,
             uv_sets: 0,
             uv_set: None,
+            missing_uvs: None,
             lines_ignored: 0,
             points_ignored: 0,
             warnings: Vec::new(),

@@ -183,6 +183,13 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
             if let Some(guess) = memory::lightmap_coverage_guess(mesh, *size) {
                 estimate(guess).check(config)?;
             }
+            if let (None, Some(why)) = (mesh.uvs(), &plan.scene.asset.missing_uvs) {
+                // The loader knows more than that the mesh has none (glTF: which set).
+                return Err(Error::Uv {
+                    path: mesh_path.clone(),
+                    message: why.clone(),
+                });
+            }
             let cov = rasterise(mesh, mesh_path, *size, *skip_degenerate_uvs)?;
             estimate(cov.texels.len() as u64).check(config)?;
             warnings.extend(
