@@ -8,6 +8,7 @@ mod cli;
 mod contact;
 mod convert;
 mod formats;
+mod gltf_input;
 mod limits;
 mod messages;
 mod outputs;
