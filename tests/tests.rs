@@ -8,6 +8,7 @@ mod cli;
 mod contact;
 mod limits;
 mod messages;
+mod obj_input;
 mod outputs;
 mod outputs_special;
 mod roundtrip;

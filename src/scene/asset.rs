@@ -311,9 +311,13 @@ fn looks_like_obj(bytes: &[u8]) -> bool {
         b"cstype", b"deg", b"curv", b"curv2", b"surf", b"parm", b"end", b"mg", b"fo", b"bevel",
     ];
     let mut seen = 0;
+    let mut continued = false;
     for line in bytes.split(|&b| b == b'\n') {
+        // A line after one ending in `\` continues it, whatever its first word.
+        let was_continued =
+            std::mem::replace(&mut continued, line.trim_ascii_end().ends_with(b"\\"));
         let line = trim_start(line);
-        if line.is_empty() || line.starts_with(b"#") {
+        if was_continued || line.is_empty() || line.starts_with(b"#") {
             continue;
         }
         let word = line

@@ -1,11 +1,11 @@
 //! The per-vertex bake's points: every vertex of the mesh that a triangle uses, with its smooth
 //! normal.
 //!
-//! "Per vertex" means per vertex of the loaded mesh. The OBJ loader (tobj with `single_index`)
-//! splits an OBJ vertex wherever its corners carry different normals or texture coordinates,
-//! so one OBJ position can be several mesh vertices; their geometric normals are *welded by
-//! position* (identical coordinates), so every copy along a UV seam gets the same smooth
-//! normal and the same value, and the seam does not show.
+//! "Per vertex" means per vertex of the loaded mesh. The OBJ loader (one vertex per distinct
+//! `v/vt/vn` corner of each object) splits an OBJ vertex wherever its corners carry different
+//! normals or texture coordinates, so one OBJ position can be several mesh vertices; their
+//! geometric normals are *welded by position* (identical coordinates), so every copy along a
+//! UV seam gets the same smooth normal and the same value, and the seam does not show.
 //!
 //! - The **geometric normal** of a vertex is the area-weighted average of the normals of all
 //!   triangles around its position (the sum of their unnormalised cross products). Where those
