@@ -187,3 +187,37 @@ fn refusals_are_one_line_naming_the_file_and_line() {
         assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
     }
 }
+
+/// The third-party files this reader was written for (Debian's assimp-testmodels, unpacked
+/// by `scripts/corpus` at `OBSCURANCE_CORPUS`, else `.corpus/x`): the 66-corner ring with a
+/// bridge edge is 64 triangles that cover its area once (a fan's overlapping triangles cover
+/// more), a Latin-1 file and one with a broken `.mtl` load.
+#[test]
+fn corpus_obj_files_load_as_blender_does() {
+    let root = std::env::var_os("OBSCURANCE_CORPUS").map_or_else(
+        || Path::new(env!("CARGO_MANIFEST_DIR")).join(".corpus/x"),
+        Into::into,
+    );
+    let dir = root.join("usr/share/assimp/models/OBJ");
+    if !dir.is_dir() {
+        println!("skipped: no corpus at {}", root.display());
+        return;
+    }
+    let ring = load(&dir.join("concave_polygon.obj"));
+    assert_eq!(ring.mesh.num_triangles(), 64);
+    let m = &ring.mesh;
+    let (mut unsigned, mut signed) = (0.0f64, Vec3::ZERO.as_dvec3());
+    for t in m.indices() {
+        let [a, b, c] = t.map(|i| m.vertex(i).as_dvec3());
+        let n = (b - a).cross(c - a) / 2.0;
+        unsigned += n.length();
+        signed += n;
+    }
+    assert!(
+        (unsigned - signed.length()).abs() < 1e-6 * unsigned,
+        "{unsigned} vs {signed}"
+    );
+    for name in ["regr01.obj", "empty_mat.obj"] {
+        assert!(load(&dir.join(name)).mesh.num_triangles() > 0);
+    }
+}

@@ -6,17 +6,18 @@ use glam::{Vec2, Vec3};
 
 use super::{build, parse};
 
-/// The mesh tobj 4 builds (`triangulate`, `single_index`), assembled as this reader's
-/// predecessor did: models in order, each model's normals kept only where it has one per
-/// vertex, texture coordinates likewise.
-fn tobj_mesh(
-    text: &str,
-) -> (
+/// Positions, triangles, normals and texture coordinates.
+type Mesh = (
     Vec<Vec3>,
     Vec<[u32; 3]>,
     Option<Vec<Vec3>>,
     Option<Vec<Vec2>>,
-) {
+);
+
+/// The mesh tobj 4 builds (`triangulate`, `single_index`), assembled as this reader's
+/// predecessor did: models in order, each model's normals kept only where it has one per
+/// vertex, texture coordinates likewise.
+fn tobj_mesh(text: &str) -> Mesh {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,

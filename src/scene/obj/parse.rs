@@ -184,13 +184,11 @@ pub(super) fn parse(bytes: &[u8]) -> Result<Parsed, LineError> {
             b"l" => parsed.lines_ignored += words.count().saturating_sub(1),
             b"p" => parsed.points_ignored += words.count(),
             b"curv" | b"curv2" | b"surf" => parsed.free_form_ignored += 1,
-            b"o" | b"g" => {
-                // A new object or group starts a new object where the current one has faces
-                // (each object's vertices are numbered on their own, in first-use order).
-                if object_has_faces {
-                    object += 1;
-                    object_has_faces = false;
-                }
+            // A new object or group starts a new object where the current one has faces
+            // (each object's vertices are numbered on their own, in first-use order).
+            b"o" | b"g" if object_has_faces => {
+                object += 1;
+                object_has_faces = false;
             }
             b"mtllib" => {
                 let rest = trim(&text[keyword_end(text)..]);
