@@ -164,12 +164,12 @@ pub fn format_bytes(bytes: u64) -> String {
     }
 }
 
-/// Bytes at a mesh load's peak per byte of OBJ text: the text, tobj's buffers and its index
-/// map, and the mesh built from them. The peak resident size of a load alone (`printf
-/// '0,0,0,0,0,0\n' > zero.csv; /usr/bin/time -f %M obscurance points MESH --input zero.csv
-/// --out o.csv`, which fails on the CSV after loading) is 5.4 times the file on the kitchen
-/// (19.6 MB, flat normals) and 3.5 times on a 320,000-triangle grid with `vt` and `vn`
-/// (22.7 MB).
+/// Bytes at a mesh load's peak per byte of OBJ text: the text, the parsed elements and face
+/// corners, the per-object vertex numbering, and the mesh built from them. The peak resident
+/// size of a load alone (`printf '0,0,0,0,0,0\n' > zero.csv; /usr/bin/time -f %M obscurance
+/// points MESH --input zero.csv --out o.csv`, which fails on the CSV after loading) is 4.4
+/// times the file on the kitchen (19.6 MB, flat normals) and 2.7 times on a 320,000-triangle
+/// grid with `vt` and `vn` (25.3 MB).
 const OBJ_LOAD_BYTES_PER_BYTE: u64 = 5;
 
 /// Loading the OBJ `path` ([`crate::scene::Scene::load`]), from its size; `None` where the

@@ -9,7 +9,7 @@ use glam::{DVec2, DVec3, Vec3};
 /// Point-in-triangle tests one file may spend on ear clipping: about a second of work. A
 /// polygon that would take more (tens of thousands of reflex corners) is refused rather than
 /// left to run for minutes.
-pub(super) const EAR_TEST_BUDGET: u64 = 1_000_000_000;
+pub(super) const EAR_TEST_BUDGET: u64 = 300_000_000;
 
 /// The polygon needs more ear tests than the budget has left.
 #[derive(Debug, PartialEq, Eq)]
