@@ -11,6 +11,7 @@ mod formats;
 mod gltf_input;
 mod limits;
 mod messages;
+mod obj_input;
 mod outputs;
 mod outputs_special;
 mod roundtrip;
