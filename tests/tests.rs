@@ -1,6 +1,7 @@
 //! The integration tests, built as one binary.
 
 mod analytic;
+mod assets_util;
 mod backends_agree;
 mod bake;
 mod bake_shards;
@@ -10,6 +11,7 @@ mod limits;
 mod messages;
 mod outputs;
 mod outputs_special;
+mod ply_stl_input;
 mod roundtrip;
 mod stability;
 mod stability_geometry;
