@@ -7,6 +7,7 @@ mod bake;
 mod bake_shards;
 mod cli;
 mod contact;
+mod corpus;
 mod limits;
 mod messages;
 mod outputs;

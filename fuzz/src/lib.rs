@@ -29,3 +29,20 @@ pub fn mode(data: &[u8]) -> (u8, &[u8]) {
         None => (0, data),
     }
 }
+
+/// The invariants of every loaded mesh: triangles, each indexing the mesh's vertices, finite
+/// positions, one UV and one normal per vertex where there are any, finite bounds.
+pub fn check_mesh(mesh: &obscurance::scene::TriangleMesh) {
+    let n = mesh.num_vertices();
+    assert!(mesh.num_triangles() > 0);
+    assert!(mesh.indices().iter().flatten().all(|&i| (i as usize) < n));
+    assert!((0..n as u32).all(|i| mesh.vertex(i).is_finite()));
+    if let Some(uvs) = mesh.uvs() {
+        assert_eq!(uvs.len(), n);
+        assert!(uvs.iter().all(|t| t.is_finite()));
+    }
+    if let Some(normals) = mesh.vertex_normals() {
+        assert_eq!(normals.len(), n);
+    }
+    assert!(mesh.bounds().diagonal().is_finite());
+}
