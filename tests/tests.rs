@@ -1,6 +1,7 @@
 //! The integration tests, built as one binary.
 
 mod analytic;
+mod assets_util;
 mod backends_agree;
 mod bake;
 mod bake_shards;
@@ -9,11 +10,13 @@ mod contact;
 mod convert;
 mod formats;
 mod gltf_input;
+mod corpus;
 mod limits;
 mod messages;
 mod obj_input;
 mod outputs;
 mod outputs_special;
+mod ply_stl_input;
 mod roundtrip;
 mod stability;
 mod stability_geometry;
