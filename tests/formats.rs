@@ -5,7 +5,8 @@
 
 use std::path::PathBuf;
 
-use crate::convert::{self, Soup};
+use crate::assets_util::{MeshData, PlyEncoding, ply_bytes, stl_ascii, stl_binary};
+use crate::convert;
 use crate::util::*;
 
 /// The box scene written in every format, in a temporary directory.
@@ -13,12 +14,25 @@ fn every_format(dir: &std::path::Path) -> Vec<PathBuf> {
     let mesh = obscurance::scene::load_mesh(scene("box.obj").as_ref(), &Default::default())
         .expect("box loads")
         .mesh;
-    let soup = Soup::of(&mesh);
-    vec![
-        convert::write_obj(&soup, &dir.join("box.obj")),
-        convert::write_gltf(&soup, &dir.join("box.gltf")),
-        convert::write_glb(&soup, &dir.join("box.glb")),
-    ]
+    let data = MeshData::from_mesh(&mesh);
+    let gltf = convert::gltf_of(&data);
+    let mut files = vec![
+        convert::write_obj(&data, &dir.join("box.obj")),
+        gltf.write_external(dir, "box"),
+        gltf.write_data_uri(dir, "box-data-uri"),
+        gltf.write_glb(dir, "box"),
+    ];
+    for (name, bytes) in [
+        ("box-ascii.ply", ply_bytes(&data, PlyEncoding::Ascii)),
+        ("box-le.ply", ply_bytes(&data, PlyEncoding::LittleEndian)),
+        ("box-be.ply", ply_bytes(&data, PlyEncoding::BigEndian)),
+        ("box-ascii.stl", stl_ascii(&data, "box")),
+        ("box-binary.stl", stl_binary(&data, b"solid box, binary")),
+    ] {
+        std::fs::write(dir.join(name), bytes).expect("write");
+        files.push(dir.join(name));
+    }
+    files
 }
 
 /// Surface rows of the box: triangle centroids and corners, including points where a block
