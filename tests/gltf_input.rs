@@ -50,11 +50,17 @@ fn transformed_nodes_give_world_bounds_and_every_buffer_kind_the_same_mesh() {
             assert_eq!(v[k], infos[0][k]);
         }
     }
-    // The per-vertex bake gives the same bytes from each.
+    // The per-vertex bake gives the same bytes from each (after the header, which names the
+    // scene).
     let bake = |p: &Path, out: &str| {
         let ply = dir.path().join(out);
         ok(&["bake", s(p), "--per-vertex", s(&ply), "--seed", "3"]);
-        std::fs::read(ply).expect("ply")
+        let bytes = std::fs::read(ply).expect("ply");
+        let end = bytes
+            .windows(11)
+            .position(|w| w == b"end_header\n")
+            .expect("header");
+        bytes[end..].to_vec()
     };
     let first = bake(&files[0], "a.ply");
     assert_eq!(bake(&files[1], "b.ply"), first);
@@ -68,7 +74,7 @@ fn refused_files_give_one_line_and_no_output() {
     b.node(json!({"mesh": 0}));
     let doc = b.json(BufferAt::DataUri);
     let out = dir.path().join("out.ply");
-    let mut write = |name: &str, edit: &dyn Fn(&mut Value)| {
+    let write = |name: &str, edit: &dyn Fn(&mut Value)| {
         let mut d = doc.clone();
         edit(&mut d);
         let path = dir.path().join(name);
