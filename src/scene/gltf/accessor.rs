@@ -162,7 +162,8 @@ fn slice<'b>(
         0 => Some(offset as u64),
         _ => (stride as u64)
             .checked_mul(count as u64 - 1)
-            .and_then(|b| b.checked_add(offset as u64 + element as u64)),
+            .and_then(|b| b.checked_add(offset as u64))
+            .and_then(|b| b.checked_add(element as u64)),
     };
     let length = view.length() as u64;
     match end {

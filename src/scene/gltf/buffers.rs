@@ -62,13 +62,13 @@ pub(super) fn read_buffers(
         let (offset, length) = (view.offset() as u64, view.length() as u64);
         let buffer = view.buffer();
         let size = buffer.length() as u64;
-        if offset + length > size {
+        if offset.saturating_add(length) > size {
             return Err(refuse(
                 path,
                 format!(
                     "bufferViews[{}]: bytes {offset}..{} lie beyond buffers[{}] ({size} bytes)",
                     view.index(),
-                    offset + length,
+                    offset.saturating_add(length),
                     buffer.index()
                 ),
             ));

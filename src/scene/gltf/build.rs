@@ -62,10 +62,18 @@ pub(super) fn build(
                 Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => {
                     drawn.push((p.node, mesh.index(), primitive.index()));
                 }
-                Mode::Points => info.points_ignored += elements,
-                Mode::Lines => info.lines_ignored += elements / 2,
-                Mode::LineStrip => info.lines_ignored += elements.saturating_sub(1),
-                Mode::LineLoop => info.lines_ignored += if elements >= 2 { elements } else { 0 },
+                // Counts from the file: saturating, as a lying count must not overflow.
+                Mode::Points => info.points_ignored = info.points_ignored.saturating_add(elements),
+                Mode::Lines => info.lines_ignored = info.lines_ignored.saturating_add(elements / 2),
+                Mode::LineStrip => {
+                    info.lines_ignored = info
+                        .lines_ignored
+                        .saturating_add(elements.saturating_sub(1))
+                }
+                Mode::LineLoop => {
+                    let n = if elements >= 2 { elements } else { 0 };
+                    info.lines_ignored = info.lines_ignored.saturating_add(n)
+                }
             }
         }
     }

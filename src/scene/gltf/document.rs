@@ -10,6 +10,54 @@ use gltf::json::{self, validation::Validate};
 use super::refuse;
 use crate::error::{Error, Result};
 
+/// What the crate's "index out of bounds" lacks: the index and how many there are. The
+/// crate's path (`meshes[0].primitives[1].indices`) is read back from the JSON.
+fn index_out_of_range(json: &serde_json::Value, path: &str) -> String {
+    let pointer: String = path
+        .replace("[\"", "/")
+        .replace("\"]", "")
+        .replace('[', "/")
+        .replace(']', "")
+        .split('.')
+        .map(|s| format!("/{s}"))
+        .collect();
+    let pointer = pointer.replace("//", "/");
+    let Some(index) = json.pointer(&pointer).and_then(|v| v.as_u64()) else {
+        return "index out of range".into();
+    };
+    let field = path
+        .rsplit(['.', '['])
+        .next()
+        .unwrap_or_default()
+        .trim_matches(['"', ']']);
+    let collection = match field {
+        "indices" | "inverseBindMatrices" | "input" | "output" => "accessors",
+        "bufferView" => "bufferViews",
+        "buffer" => "buffers",
+        "mesh" => "meshes",
+        "skin" => "skins",
+        "camera" => "cameras",
+        "material" => "materials",
+        "sampler" => "samplers",
+        "source" => "images",
+        "scene" => "scenes",
+        "skeleton" | "node" => "nodes",
+        _ if path.contains(".attributes[") || path.contains(".targets[") => "accessors",
+        _ if path.contains(".children[")
+            || path.contains(".joints[")
+            || path.contains(".nodes[") =>
+        {
+            "nodes"
+        }
+        _ => return format!("index {index} out of range"),
+    };
+    let n = json
+        .get(collection)
+        .and_then(|v| v.as_array())
+        .map_or(0, Vec::len);
+    format!("index {index} out of range ({n} {collection})")
+}
+
 /// The GLB header and chunk type magics.
 const GLB_MAGIC: &[u8; 4] = b"glTF";
 const CHUNK_JSON: u32 = 0x4E4F_534A;
@@ -76,7 +124,7 @@ pub(super) fn parse<'a>(path: &Path, bytes: &'a [u8]) -> Result<Parsed<'a>> {
             n => format!(" (and {} more)", n - 1),
         };
         let what = match e {
-            json::validation::Error::IndexOutOfBounds => "index out of range",
+            json::validation::Error::IndexOutOfBounds => &index_out_of_range(&json, p.as_str()),
             json::validation::Error::Invalid => "invalid value",
             json::validation::Error::Missing => "missing (required)",
             json::validation::Error::Oversize => "size exceeds the system's limits",

@@ -84,9 +84,8 @@ pub(super) fn load_gltf(path: &Path, bytes: Vec<u8>, options: &LoadOptions) -> R
     let images = buffers::read_images(path, doc, &mut info.warnings);
     let placed = walk::placed_nodes(path, doc)?;
     // An accessor without a buffer view (zeros but its sparse values) is bounded by nothing
-    // in the file: it may have at most 16 elements per byte of the file and its buffers.
-    let data_bytes = bytes.len() as u64 + buffers.iter().map(|b| b.len() as u64).sum::<u64>();
-    let max_elements = 16 * data_bytes + 1024;
+    // in the file: it may have at most one element per byte of the file and its buffers.
+    let max_elements = bytes.len() as u64 + buffers.iter().map(|b| b.len() as u64).sum::<u64>();
     let built = build::build(
         path,
         doc,

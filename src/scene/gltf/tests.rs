@@ -207,7 +207,7 @@ fn bad_documents_are_refused_in_one_line_naming_the_json_path() {
         (
             "index",
             Box::new(|d| d["meshes"][0]["primitives"][0]["indices"] = json!(9)),
-            "invalid glTF: meshes[0].primitives[0].indices: index out of range",
+            "invalid glTF: meshes[0].primitives[0].indices: index 9 out of range (4 accessors)",
         ),
         (
             "position",
