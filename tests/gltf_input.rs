@@ -163,3 +163,55 @@ fn a_lightmap_over_a_missing_uv_set_names_the_flag_and_the_sets() {
     ]);
     ok(&["bake", s(&path), "--lightmap", "8", "--out", s(&out)]);
 }
+
+#[test]
+fn quantised_positions_and_byte_texture_coordinates_are_decoded() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut b = obscurance::internals::gltf_build::GltfBuilder::new();
+    // Normalised i16 positions, 8-byte strided (KHR_mesh_quantization), scaled by the node.
+    let corners: [[i16; 4]; 3] = [[0, 0, 0, 0], [32767, 0, 0, 0], [0, -32767, 0, 0]];
+    let bytes: Vec<u8> = corners
+        .iter()
+        .flatten()
+        .flat_map(|v| v.to_le_bytes())
+        .collect();
+    let p = b.accessor(
+        &bytes,
+        3,
+        "VEC3",
+        5122,
+        json!({"normalized": true, "min": [0, -1, 0], "max": [1, 0, 0]}),
+    );
+    b.views[p]["byteStride"] = json!(8);
+    let t = b.accessor(
+        &[0, 255, 255, 255, 0, 0, 0, 0],
+        3,
+        "VEC2",
+        5121,
+        json!({"normalized": true}),
+    );
+    b.mesh(vec![
+        json!({"attributes": {"POSITION": p, "TEXCOORD_0": t}}),
+    ]);
+    b.node(json!({"mesh": 0, "scale": [4, 4, 4]}));
+    b.extra
+        .insert("extensionsUsed".into(), json!(["KHR_mesh_quantization"]));
+    b.extra.insert(
+        "extensionsRequired".into(),
+        json!(["KHR_mesh_quantization"]),
+    );
+    let v = info(&b.write_glb(dir.path(), "quantised"));
+    assert_eq!(v["triangles"], 1);
+    assert_eq!(v["bounds_min"], json!([0.0, -4.0, 0.0]));
+    assert_eq!(v["bounds_max"], json!([4.0, 0.0, 0.0]));
+    // The texture coordinates are there: a lightmap bakes over them.
+    let out = dir.path().join("q.exr");
+    ok(&[
+        "bake",
+        s(&dir.path().join("quantised.glb")),
+        "--lightmap",
+        "8",
+        "--out",
+        s(&out),
+    ]);
+}

@@ -92,7 +92,8 @@ pub(super) fn parse<'a>(path: &Path, bytes: &'a [u8]) -> Result<Parsed<'a>> {
     let (json_bytes, blob) = if bytes.starts_with(GLB_MAGIC) {
         split_glb(path, bytes)?
     } else {
-        (bytes, None)
+        // A UTF-8 byte-order mark, which some writers put before the JSON.
+        (bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes), None)
     };
     let json_error = |e: serde_json::Error| Error::Parse {
         path: path.to_owned(),

@@ -54,6 +54,10 @@ fn external_bin_data_uri_and_glb_give_the_same_mesh() {
         assert_eq!(source.instances.len(), 1);
     }
     assert_eq!(meshes[0].info.format, MeshFormat::Gltf);
+    let bom = dir.path().join("bom.gltf");
+    let text = std::fs::read(dir.path().join("data.gltf")).expect("read");
+    std::fs::write(&bom, [b"\xEF\xBB\xBF".as_slice(), &text].concat()).expect("write");
+    assert_eq!(load(&bom).mesh.indices(), meshes[0].mesh.indices());
     assert_eq!(meshes[2].info.format, MeshFormat::Glb);
     // glTF's v runs down, the mesh's up: vertex 0 has (0, 1) in the file.
     assert_eq!(meshes[0].mesh.uvs().expect("uvs")[0], Vec2::new(0.0, 0.0));
