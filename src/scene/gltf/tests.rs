@@ -54,6 +54,10 @@ fn external_bin_data_uri_and_glb_give_the_same_mesh() {
         assert_eq!(source.instances.len(), 1);
     }
     assert_eq!(meshes[0].info.format, MeshFormat::Gltf);
+    let bom = dir.path().join("bom.gltf");
+    let text = std::fs::read(dir.path().join("data.gltf")).expect("read");
+    std::fs::write(&bom, [b"\xEF\xBB\xBF".as_slice(), &text].concat()).expect("write");
+    assert_eq!(load(&bom).mesh.indices(), meshes[0].mesh.indices());
     assert_eq!(meshes[2].info.format, MeshFormat::Glb);
     // glTF's v runs down, the mesh's up: vertex 0 has (0, 1) in the file.
     assert_eq!(meshes[0].mesh.uvs().expect("uvs")[0], Vec2::new(0.0, 0.0));
@@ -191,11 +195,14 @@ fn square_doc() -> (GltfBuilder, serde_json::Value) {
     (b, doc)
 }
 
+/// An edit that breaks a document.
+type Edit = Box<dyn Fn(&mut serde_json::Value)>;
+
 #[test]
 fn bad_documents_are_refused_in_one_line_naming_the_json_path() {
     let dir = tempfile::tempdir().expect("tempdir");
     let (b, doc) = square_doc();
-    let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>, &str)> = vec![
+    let cases: Vec<(&str, Edit, &str)> = vec![
         (
             "draco",
             Box::new(|d| d["extensionsRequired"] = json!(["KHR_draco_mesh_compression"])),
@@ -204,7 +211,7 @@ fn bad_documents_are_refused_in_one_line_naming_the_json_path() {
         (
             "index",
             Box::new(|d| d["meshes"][0]["primitives"][0]["indices"] = json!(9)),
-            "invalid glTF: meshes[0].primitives[0].indices: index out of range",
+            "invalid glTF: meshes[0].primitives[0].indices: index 9 out of range (4 accessors)",
         ),
         (
             "position",
@@ -241,7 +248,7 @@ fn bad_documents_are_refused_in_one_line_naming_the_json_path() {
         (
             "schema",
             Box::new(|d| d["nodes"][0]["mesh"] = json!("zero")),
-            "invalid glTF: invalid type: string \"zero\", expected u32 at line 1 column",
+            "invalid glTF: invalid type: string \"zero\", expected index into child of root at line 1 column",
         ),
         (
             "short",
