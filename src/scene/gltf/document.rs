@@ -87,6 +87,23 @@ pub(super) struct Parsed<'a> {
     pub blob: Option<&'a [u8]>,
 }
 
+/// `json` with `"nodes": []` in every scene object that has no `nodes`, where there is one.
+fn scenes_without_nodes(json: &serde_json::Value) -> Option<serde_json::Value> {
+    let lacks = |s: &serde_json::Value| s.as_object().is_some_and(|o| !o.contains_key("nodes"));
+    let scenes = json.get("scenes")?.as_array()?;
+    if !scenes.iter().any(lacks) {
+        return None;
+    }
+    let mut patched = json.clone();
+    for scene in patched.get_mut("scenes")?.as_array_mut()? {
+        if let Some(o) = scene.as_object_mut() {
+            o.entry("nodes")
+                .or_insert_with(|| serde_json::Value::Array(Vec::new()));
+        }
+    }
+    Some(patched)
+}
+
 /// Parses `bytes` (a GLB when it starts with the GLB magic, else JSON).
 pub(super) fn parse<'a>(path: &Path, bytes: &'a [u8]) -> Result<Parsed<'a>> {
     let (json_bytes, blob) = if bytes.starts_with(GLB_MAGIC) {
@@ -102,11 +119,17 @@ pub(super) fn parse<'a>(path: &Path, bytes: &'a [u8]) -> Result<Parsed<'a>> {
     };
     let json: serde_json::Value = serde_json::from_slice(json_bytes).map_err(json_error)?;
     check_version(path, &json)?;
-    let root: json::Root = serde_json::from_slice(json_bytes).map_err(|e| Error::Parse {
+    let schema_error = |e: serde_json::Error| Error::Parse {
         path: path.to_owned(),
         line: 0,
         message: format!("invalid glTF: {e}"),
-    })?;
+    };
+    let root: json::Root = match scenes_without_nodes(&json) {
+        // `scenes[i].nodes` is optional in glTF 2.0 (a scene may be empty), but the `gltf`
+        // crate's schema requires it: such a document is read with `nodes: []` filled in.
+        Some(patched) => serde_json::from_value(patched).map_err(schema_error)?,
+        None => serde_json::from_slice(json_bytes).map_err(schema_error)?,
+    };
     check_extensions(path, &root)?;
     check_position_indices(path, &root)?;
     let mut errors = Vec::new();
@@ -293,4 +316,38 @@ fn check_position_indices(path: &Path, root: &json::Root) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scene::{LoadOptions, load_mesh};
+
+    /// `scenes[i].nodes` is optional: a scene without it is empty (no triangles), and the
+    /// other scenes of the document still load.
+    #[test]
+    fn a_scene_without_nodes_is_an_empty_scene() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let path = dir.path().join("empty.gltf");
+        let doc = r#"{"asset": {"version": "2.0"}, "scene": 0, "scenes": [{}]}"#;
+        std::fs::write(&path, doc).expect("write");
+        let err = load_mesh(&path, &LoadOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.ends_with("empty.gltf: no usable triangles (0 degenerate skipped)"),
+            "{err}"
+        );
+
+        let mut b = crate::internals::gltf_build::square();
+        let node = b.node(serde_json::json!({"mesh": 0}));
+        b.scene(&[node]);
+        b.scenes.insert(0, serde_json::json!({}));
+        let mut doc = b.json(crate::internals::gltf_build::BufferAt::DataUri);
+        doc["scene"] = 1.into();
+        std::fs::write(&path, serde_json::to_vec(&doc).expect("json")).expect("write");
+        let mesh = load_mesh(&path, &LoadOptions::default())
+            .expect("scene 1 loads")
+            .mesh;
+        assert_eq!(mesh.num_triangles(), 2);
+    }
 }
