@@ -144,6 +144,11 @@ fn build(parsed: &Parsed) -> std::result::Result<Built, (usize, String)> {
             local.push(index);
             points.push(parsed.positions[corner[0] as usize]);
         }
+        if let Some(period) = repeated_period(corners) {
+            // The same corners gone round several times: the polygon once, as Blender makes it.
+            local = period.iter().map(|&k| local[k]).collect();
+            points = period.iter().map(|&k| points[k]).collect();
+        }
         polygon.clear();
         triangulate::triangulate(&points, &mut budget, &mut polygon).map_err(|_| {
             (
@@ -164,6 +169,27 @@ fn build(parsed: &Parsed) -> std::result::Result<Built, (usize, String)> {
         triangles,
         objects,
     })
+}
+
+/// Where the polygon `corners` is one cycle of vertices gone round more than once (after
+/// dropping corners that repeat the one before, the sequence of vertex indices is a shorter
+/// one repeated), the corners of one round; else None.
+fn repeated_period(corners: &[[u32; 3]]) -> Option<Vec<usize>> {
+    let n = corners.len();
+    if n < 6 {
+        return None;
+    }
+    let mut kept: Vec<usize> = (0..n)
+        .filter(|&k| k == 0 || corners[k][0] != corners[k - 1][0])
+        .collect();
+    while kept.len() > 1 && corners[kept[kept.len() - 1]][0] == corners[kept[0]][0] {
+        kept.pop();
+    }
+    let m = kept.len();
+    let v = |i: usize| corners[kept[i]][0];
+    let period = (3..=m / 2).find(|&p| m.is_multiple_of(p) && (p..m).all(|i| v(i) == v(i % p)))?;
+    kept.truncate(period);
+    Some(kept)
 }
 
 /// One warning (without the OBJ's path, which the caller prints) for each material library

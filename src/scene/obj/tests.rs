@@ -299,3 +299,20 @@ fn a_ring_with_a_bridge_keeps_its_hole() {
     }
     assert!((area - ring_area).abs() < 1e-4, "{area} vs {ring_area}");
 }
+
+/// A polygon going round the same four corners 234 times (assimp's `box_longline.obj`) is the
+/// quad once: 2 triangles, not hundreds overlapping; a ring whose bridge repeats two corners
+/// is not such a polygon.
+#[test]
+fn a_polygon_gone_round_several_times_is_made_once() {
+    let square = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
+    let long: Vec<&str> = std::iter::repeat_n(["1", "2", "3", "4"], 234)
+        .flatten()
+        .chain(["1"])
+        .collect();
+    let mesh = load_text(&format!("{square}f {}\n", long.join(" "))).expect("loads");
+    assert_eq!((mesh.num_triangles(), mesh.skipped_degenerate()), (2, 0));
+    assert_eq!(mesh.indices(), [[0, 1, 2], [0, 2, 3]]);
+    let twice = load_text(&format!("{square}f 1 2 2 3 4 1 2 3 3 4\n")).expect("loads");
+    assert_eq!(twice.num_triangles(), 2);
+}
