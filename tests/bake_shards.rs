@@ -8,7 +8,11 @@ use crate::util::{BIN, ok, run, s, scene, stderr, write};
 
 /// Bakes `kind_args` once whole and once as 3 shards (with different thread counts), merges,
 /// and checks the outputs are byte for byte the same.
-fn shards_merge_to_the_single_run(kind_args: &[&str], outputs: &[&str], merge_args: &[&str]) {
+pub(crate) fn shards_merge_to_the_single_run(
+    kind_args: &[&str],
+    outputs: &[&str],
+    merge_args: &[&str],
+) {
     let dir = tempfile::tempdir().expect("tempdir");
     let whole = dir.path().join("whole");
     let parts = dir.path().join("parts");
@@ -53,6 +57,9 @@ fn shards_merge_to_the_single_run(kind_args: &[&str], outputs: &[&str], merge_ar
     let refs: Vec<&str> = args.iter().map(String::as_str).collect();
     ok(&refs);
     for name in outputs {
+        if name.ends_with(".glb") {
+            crate::util::validate_gltf(&merged.join(name));
+        }
         let a = std::fs::read(whole.join(name)).expect("single-run output");
         let b = std::fs::read(merged.join(name)).expect("merged output");
         assert!(
@@ -197,11 +204,19 @@ fn bad_meshes_and_flags_give_one_clear_line_and_no_output() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let o = run(&["bake", &scene("box.obj"), "--per-vertex", s(&out)]);
-    assert!(stderr(&o).contains("must be a .ply file"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("must be a .ply or .glb file"),
+        "{}",
+        stderr(&o)
+    );
     // Checked before the mesh is read: the bad output is named, not the missing mesh.
     let missing = dir.path().join("missing.obj");
     let o = run(&["bake", s(&missing), "--per-vertex", s(&out)]);
-    assert!(stderr(&o).contains("must be a .ply file"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("must be a .ply or .glb file"),
+        "{}",
+        stderr(&o)
+    );
     let csv = dir.path().join("o.csv");
     let args = [
         "bake",

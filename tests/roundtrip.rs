@@ -7,7 +7,8 @@ use std::path::Path;
 
 use glam::Vec3;
 use obscurance::output::{
-    PointRow, Provenance, read_points, to_u8, write_ply, write_points, write_vertex_csv,
+    PLY_COLOUR_COMMENT, PointRow, Provenance, read_points, to_srgb_u8, write_ply, write_points,
+    write_vertex_csv,
 };
 use obscurance::scene::TriangleMesh;
 use proptest::prelude::*;
@@ -119,7 +120,8 @@ proptest! {
         let bytes = std::fs::read(&ply).expect("read");
         let (header, body) = ply_parts(&bytes);
         prop_assert_eq!(&header[..2], &["ply".to_owned(), "format binary_little_endian 1.0".to_owned()]);
-        let comments: Vec<&String> = header.iter().filter(|l| l.starts_with("comment ")).collect();
+        let comments: Vec<&String> = header.iter().filter(|l| l.starts_with("comment obscurance ")).collect();
+        prop_assert_eq!(&header[2], PLY_COLOUR_COMMENT);
         prop_assert_eq!(comments.len(), provenance.len());
         for (line, (k, v)) in comments.iter().zip(&provenance) {
             prop_assert_eq!(line.as_str(), format!("comment obscurance {k}={v}"));
@@ -138,7 +140,7 @@ proptest! {
             prop_assert_eq!(bits(Vec3::new(f(0), f(1), f(2))), bits(positions[i]));
             prop_assert_eq!(bits(Vec3::new(f(3), f(4), f(5))), bits(normals[i]));
             prop_assert_eq!(f(6).to_bits(), values[i].to_bits());
-            let grey = to_u8(values[i]);
+            let grey = to_srgb_u8(values[i]);
             prop_assert_eq!(&record[28..], &[grey, grey, grey]);
         }
         for (face, want) in body[nv * 31..].chunks_exact(13).zip(mesh.indices()) {

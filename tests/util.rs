@@ -132,3 +132,87 @@ macro_rules! each_backend {
     }};
 }
 pub(crate) use each_backend;
+
+/// Runs the Khronos glTF Validator (`scripts/gltf-validate`, the npm package scripts/setup
+/// installs into .tools/) on `path` and fails on any error; warnings are printed, infos
+/// ignored. Skips with a printed message where node or the package is absent.
+pub fn validate_gltf(path: &Path) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let package = root.join(".tools/node_modules/gltf-validator/package.json");
+    if !package.exists() {
+        println!(
+            "skipped glTF validation of {}: run scripts/setup to install gltf-validator",
+            path.display()
+        );
+        return;
+    }
+    let o = match Command::new("node")
+        .arg(root.join("scripts/gltf-validate"))
+        .arg(path)
+        .output()
+    {
+        Ok(o) => o,
+        Err(e) => {
+            println!("skipped glTF validation of {}: node: {e}", path.display());
+            return;
+        }
+    };
+    let report = String::from_utf8_lossy(&o.stdout);
+    for line in report.lines().filter(|l| l.contains(": warning ")) {
+        println!("{line}");
+    }
+    println!("{}", report.lines().last().unwrap_or("no report"));
+    assert!(
+        o.status.success(),
+        "{}: the glTF Validator reports errors:\n{report}{}",
+        path.display(),
+        stderr(&o)
+    );
+}
+
+/// A GLB's JSON document and BIN chunk.
+pub fn read_glb(path: &Path) -> (serde_json::Value, Vec<u8>) {
+    let bytes = std::fs::read(path).expect("read GLB");
+    let word = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().expect("4")) as usize;
+    assert_eq!(&bytes[..4], b"glTF");
+    assert_eq!((word(4), word(8)), (2, bytes.len()));
+    let json_len = word(12);
+    assert_eq!(&bytes[16..20], b"JSON");
+    let doc = serde_json::from_slice(&bytes[20..20 + json_len]).expect("GLB JSON");
+    let at = 20 + json_len;
+    let bin = if at < bytes.len() {
+        assert_eq!(&bytes[at + 4..at + 8], b"BIN\0");
+        bytes[at + 8..at + 8 + word(at)].to_vec()
+    } else {
+        Vec::new()
+    };
+    (doc, bin)
+}
+
+/// The bytes of buffer view `view` of a GLB (buffer 0, the BIN chunk).
+pub fn glb_view<'a>(doc: &serde_json::Value, bin: &'a [u8], view: usize) -> &'a [u8] {
+    let v = &doc["bufferViews"][view];
+    assert_eq!(v["buffer"], 0);
+    let at = v["byteOffset"].as_u64().unwrap_or(0) as usize;
+    &bin[at..at + v["byteLength"].as_u64().expect("byteLength") as usize]
+}
+
+/// The floats of a tightly packed float accessor of a GLB.
+pub fn glb_floats(doc: &serde_json::Value, bin: &[u8], accessor: usize) -> Vec<f32> {
+    let a = &doc["accessors"][accessor];
+    assert_eq!(a["componentType"], 5126, "a float accessor");
+    let width = match a["type"].as_str().expect("type") {
+        "SCALAR" => 1,
+        "VEC2" => 2,
+        "VEC3" => 3,
+        "VEC4" => 4,
+        t => panic!("accessor type {t}"),
+    };
+    let count = a["count"].as_u64().expect("count") as usize;
+    let data = glb_view(doc, bin, a["bufferView"].as_u64().expect("view") as usize);
+    let at = a["byteOffset"].as_u64().unwrap_or(0) as usize;
+    data[at..at + 4 * width * count]
+        .chunks_exact(4)
+        .map(|b| f32::from_le_bytes(b.try_into().expect("4")))
+        .collect()
+}

@@ -22,8 +22,15 @@ pub struct BakeArgs {
     /// have only set 0).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub uv_set: usize,
-    /// Bake per vertex into this PLY (binary; float `obscurance`, grey vertex colours).
-    #[arg(long, value_name = "OUT.ply", required_unless_present = "lightmap")]
+    /// Bake per vertex into this PLY or GLB, by the extension. PLY: binary, float
+    /// `obscurance` (the value), 8-bit grey vertex colours holding it sRGB-encoded for display
+    /// (Blender decodes them back to the value), UVs as `s t`. GLB: the mesh (a glTF input's
+    /// whole asset) with COLOR_0 (linear float RGBA) and _OBSCURANCE.
+    #[arg(
+        long,
+        value_name = "OUT.ply|OUT.glb",
+        required_unless_present = "lightmap"
+    )]
     pub per_vertex: Option<PathBuf>,
     /// With --per-vertex: also write the values as CSV.
     #[arg(long, value_name = "OUT.csv", requires = "per_vertex")]
@@ -36,12 +43,13 @@ pub struct BakeArgs {
         requires = "out"
     )]
     pub lightmap: Option<u32>,
-    /// With --lightmap: the EXR to write (channels Y, A); the preview goes to the same name
-    /// with .png.
+    /// With --lightmap: the EXR to write (channels Y, A; the preview goes to the same name
+    /// with .png), or a GLB: the mesh with the map as a 16-bit PNG bound to every material's
+    /// occlusionTexture over the --uv-set baked.
     #[arg(
         long,
         visible_alias = "output",
-        value_name = "OUT.exr",
+        value_name = "OUT.exr|OUT.glb",
         requires = "lightmap"
     )]
     pub out: Option<PathBuf>,
@@ -54,7 +62,7 @@ pub struct BakeArgs {
     /// Skip triangles whose texture coordinates have zero area (an error otherwise).
     #[arg(long)]
     pub skip_degenerate_uvs: bool,
-    /// Do not write the lightmap's PNG preview.
+    /// Do not write the lightmap's PNG preview (a GLB has none).
     #[arg(long)]
     pub no_preview: bool,
     /// Bake only part K of N (0-based) into OUT.shard-K-of-N; `obscurance merge` joins them.

@@ -16,7 +16,7 @@ pub struct MergeArgs {
     /// The shard files of one bake, every part once, in any order.
     #[arg(required = true)]
     pub parts: Vec<PathBuf>,
-    /// The output: OUT.ply for a per-vertex bake, OUT.exr for a lightmap.
+    /// The output: OUT.ply or OUT.glb for a per-vertex bake, OUT.exr or OUT.glb for a lightmap.
     #[arg(long, visible_alias = "output")]
     pub out: PathBuf,
     /// Per-vertex bakes: also write the values as CSV.

@@ -9,7 +9,7 @@ use std::time::Instant;
 use super::lightmap::{MAX_SUPERSAMPLE, lightmap_work, rasterise};
 use super::shard::{Shard, ShardSpec, shard_path};
 use super::vertex::{VertexNormals, scatter, vertex_normals, vertex_work};
-use super::write::{check_extension, check_paths, write_lightmap, write_vertex};
+use super::write::{check_extension, check_paths, is_glb, write_lightmap, write_vertex};
 use super::{WorkList, bake_items};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::{Error, Result};
@@ -23,17 +23,18 @@ use crate::scene::{Scene, TriangleMesh};
 /// What a bake produces.
 #[derive(Clone, Debug, PartialEq)]
 pub enum BakeTarget {
-    /// One value per vertex: a binary PLY and, optionally, a CSV.
+    /// One value per vertex: a binary PLY or a GLB (by the extension) and, optionally, a CSV.
     Vertex {
-        /// The PLY to write.
+        /// The PLY or GLB to write.
         ply: PathBuf,
         /// The CSV to write (not for a shard).
         csv: Option<PathBuf>,
     },
     /// A `size × size` lightmap over the mesh's texture coordinates: an EXR (Y, A) and,
-    /// optionally, a PNG preview beside it.
+    /// optionally, a PNG preview beside it; or a GLB of the mesh with the map as its
+    /// occlusion texture (by the extension).
     Lightmap {
-        /// The EXR to write.
+        /// The EXR or GLB to write.
         out: PathBuf,
         /// Texels per edge.
         size: u32,
@@ -43,7 +44,7 @@ pub enum BakeTarget {
         supersample: u32,
         /// Skip triangles whose texture coordinates have zero area (an error otherwise).
         skip_degenerate_uvs: bool,
-        /// Write the PNG preview.
+        /// Write the PNG preview (EXR only).
         preview: bool,
     },
 }
@@ -74,6 +75,10 @@ pub enum BakeWarning {
     SkippedDegenerateUvs(usize),
     /// Vertices used by no triangle; they are not baked (value 0).
     UnusedVertices(usize),
+    /// glTF primitives whose `COLOR_0` the GLB replaces with the obscurance.
+    ReplacedColors(usize),
+    /// glTF materials whose `occlusionTexture` the GLB replaces with the lightmap.
+    ReplacedOcclusion(usize),
 }
 
 impl fmt::Display for BakeWarning {
@@ -94,6 +99,14 @@ impl fmt::Display for BakeWarning {
             BakeWarning::UnusedVertices(n) => write!(
                 f,
                 "{n} vertices used by no triangle are not baked (value 0)"
+            ),
+            BakeWarning::ReplacedColors(n) => write!(
+                f,
+                "{n} glTF primitive(s) have a COLOR_0; the output replaces it with the obscurance"
+            ),
+            BakeWarning::ReplacedOcclusion(n) => write!(
+                f,
+                "{n} glTF material(s) have an occlusionTexture; the output replaces it with the lightmap"
             ),
         }
     }
@@ -205,6 +218,19 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
             (vertex_work(mesh, &normals), Some(normals))
         }
     };
+    let glb = match &plan.target {
+        BakeTarget::Vertex { ply: out, .. } | BakeTarget::Lightmap { out, .. } => is_glb(out),
+    };
+    if let (true, Some(source)) = (glb && plan.shard.is_none(), &plan.scene.gltf) {
+        let lightmap = matches!(plan.target, BakeTarget::Lightmap { .. });
+        let n = output::gltf_replaced(source, lightmap);
+        if n > 0 {
+            warnings.push(match lightmap {
+                true => BakeWarning::ReplacedOcclusion(n),
+                false => BakeWarning::ReplacedColors(n),
+            });
+        }
+    }
     let total = work.len();
     let prepare_secs = prepare.elapsed().as_secs_f64();
     let range = plan.shard.map_or(0..total, |shard| shard.range(total));
@@ -226,7 +252,9 @@ impl BakeWarning {
             BakeWarning::OverlappingTexels(n)
             | BakeWarning::OutsideTriangles(n)
             | BakeWarning::SkippedDegenerateUvs(n)
-            | BakeWarning::UnusedVertices(n) => n,
+            | BakeWarning::UnusedVertices(n)
+            | BakeWarning::ReplacedColors(n)
+            | BakeWarning::ReplacedOcclusion(n) => n,
         }
     }
 }
@@ -349,6 +377,12 @@ impl PreparedBake<'_> {
         if let Some(spec) = self.plan.shard {
             let (k, n) = (spec.k(), spec.n());
             let mut params = vec![("mesh_hash".to_owned(), format!("{:016x}", self.mesh_hash))];
+            // The UV set a lightmap GLB's occlusion texture names (the merge reloads the mesh
+            // with it); set 0 goes unrecorded, as the merge's default.
+            let uv_set = self.plan.scene.asset.uv_set.unwrap_or(0);
+            if matches!(self.plan.target, BakeTarget::Lightmap { .. }) && uv_set != 0 {
+                params.push(("uv_set".to_owned(), uv_set.to_string()));
+            }
             params.extend(prov.iter().cloned());
             let path = shard_path(out, k, n);
             let shard = Shard {
@@ -367,6 +401,7 @@ impl PreparedBake<'_> {
             (BakeTarget::Vertex { ply, csv }, Some(normals)) => {
                 let all = scatter(mesh.num_vertices(), indices, &values);
                 let paths = (ply.as_path(), csv.as_deref());
+                let mesh = (&**mesh, self.plan.scene.gltf.as_deref());
                 write_vertex(paths, mesh, &normals.n, &all, prov, cancel)
             }
             (
@@ -377,13 +412,18 @@ impl PreparedBake<'_> {
                     ..
                 },
                 _,
-            ) => write_lightmap(
-                (out, *preview),
-                (*size, *padding),
-                (indices, &values),
-                prov,
-                cancel,
-            ),
+            ) => {
+                let uv_set = self.plan.scene.asset.uv_set.unwrap_or(0);
+                let source = self.plan.scene.gltf.as_deref();
+                write_lightmap(
+                    (out, *preview),
+                    (*size, *padding),
+                    (indices, &values),
+                    Some((mesh, source, uv_set)),
+                    prov,
+                    cancel,
+                )
+            }
             (BakeTarget::Vertex { .. }, None) => Err(Error::InvalidConfig(
                 "a vertex bake prepared without normals".into(),
             )),

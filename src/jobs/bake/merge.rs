@@ -8,7 +8,7 @@ use std::sync::atomic::AtomicBool;
 use super::lightmap::MAX_LIGHTMAP_SIZE;
 use super::shard::{Shard, merge};
 use super::vertex::{scatter, vertex_normals};
-use super::write::{check_extension, write_lightmap, write_vertex};
+use super::write::{check_extension, is_glb, write_lightmap, write_vertex};
 use crate::error::{Error, Result};
 use crate::hash::hash_file;
 use crate::output::{PathCheck, Provenance};
@@ -18,7 +18,8 @@ use crate::output::{PathCheck, Provenance};
 pub struct MergePlan {
     /// The shard files of one bake, every part once, in any order.
     pub parts: Vec<PathBuf>,
-    /// The output: a `.ply` for a per-vertex bake, an `.exr` for a lightmap.
+    /// The output: a `.ply` or `.glb` for a per-vertex bake, an `.exr` or `.glb` for a
+    /// lightmap.
     pub out: PathBuf,
     /// Per-vertex bakes: also write the values as CSV.
     pub csv: Option<PathBuf>,
@@ -117,7 +118,7 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
     let prov: Provenance = merged
         .params
         .iter()
-        .filter(|(k, _)| k != "mesh_hash")
+        .filter(|(k, _)| k != "mesh_hash" && k != "uv_set")
         .cloned()
         .collect();
     let hash = param("mesh_hash")?;
@@ -141,7 +142,8 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
         "vertex" => {
             check_extension("out", &plan.out, "ply")?;
             check_mesh()?;
-            let mesh = crate::scene::load_mesh(&mesh_path, &Default::default())?.mesh;
+            let loaded = crate::scene::load_mesh(&mesh_path, &Default::default())?;
+            let mesh = loaded.mesh;
             let nv = mesh.num_vertices();
             if merged.indices.last().is_some_and(|&i| i as usize >= nv) {
                 return Err(Error::Shard {
@@ -152,7 +154,8 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
             let normals = vertex_normals(&mesh);
             let all = scatter(nv, &merged.indices, &merged.values);
             let paths = (plan.out.as_path(), plan.csv.as_deref());
-            write_vertex(paths, &mesh, &normals.n, &all, &prov, &never)?
+            let mesh = (&mesh, loaded.gltf.as_deref());
+            write_vertex(paths, mesh, &normals.n, &all, &prov, &never)?
         }
         "lightmap" => {
             check_extension("out", &plan.out, "exr")?;
@@ -160,9 +163,24 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
                 let reason = "only per-vertex bakes have a CSV";
                 return Err(Error::invalid_field("csv", csv.display(), reason));
             }
-            if plan.mesh.is_some() {
+            // A GLB carries the mesh: read it, with the UV set the bake used.
+            let loaded = if is_glb(&plan.out) {
                 check_mesh()?;
-            }
+                let uv_set = match merged.param("uv_set") {
+                    Some(n) => n.parse().map_err(|_| shard_error("bad `uv_set`".into()))?,
+                    None => 0,
+                };
+                let options = crate::scene::LoadOptions { uv_set };
+                Some((crate::scene::load_mesh(&mesh_path, &options)?, uv_set))
+            } else {
+                if plan.mesh.is_some() {
+                    check_mesh()?;
+                }
+                None
+            };
+            let mesh = loaded
+                .as_ref()
+                .map(|(l, uv_set)| (&l.mesh, l.gltf.as_deref(), *uv_set));
             let number = |key: &str| -> Result<u32> {
                 param(key)?
                     .parse()
@@ -181,6 +199,7 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
                 (&plan.out, plan.preview),
                 (size, number("padding")?),
                 (&merged.indices, &merged.values),
+                mesh,
                 &prov,
                 &never,
             )?

@@ -1,5 +1,6 @@
-//! A bake's output set, shared by the bake and the merge: the per-vertex PLY (and CSV), or
-//! the lightmap EXR (and PNG preview), written to temporaries and renamed together.
+//! A bake's output set, shared by the bake and the merge: the per-vertex PLY or GLB (and CSV),
+//! or the lightmap EXR (and PNG preview) or GLB, written to temporaries and renamed together.
+//! The output's extension picks the format.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -9,20 +10,27 @@ use glam::Vec3;
 use super::BakeTarget;
 use super::lightmap::lightmap_film;
 use super::shard::{ShardSpec, shard_path};
+use super::vertex::vertex_normals;
 use crate::error::{Error, Result};
-use crate::output::{self, OutputSet, PathCheck, Provenance};
+use crate::output::{self, GltfBake, OutputSet, PathCheck, Provenance};
 use crate::scene::TriangleMesh;
+use crate::scene::gltf::GltfSource;
 
-/// Fails with an [`Error::InvalidField`] for `field` unless `path` ends in `.ext`.
+/// Fails with an [`Error::InvalidField`] for `field` unless `path` ends in `.ext` or `.glb`.
 pub(crate) fn check_extension(field: &'static str, path: &Path, ext: &str) -> Result<()> {
-    if path.extension().and_then(|e| e.to_str()) != Some(ext) {
+    if path.extension().and_then(|e| e.to_str()) != Some(ext) && !is_glb(path) {
         return Err(Error::invalid_field(
             field,
             path.display(),
-            format!("the output must be a .{ext} file"),
+            format!("the output must be a .{ext} or .glb file"),
         ));
     }
     Ok(())
+}
+
+/// Whether `path` names a GLB (binary glTF) output.
+pub(crate) fn is_glb(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e == "glb")
 }
 
 /// Checks a bake's files before the mesh is read: every output (the PLY and CSV, the EXR and
@@ -43,7 +51,7 @@ pub fn check_paths(mesh: &Path, target: &BakeTarget, shard: Option<ShardSpec>) -
         }
         (BakeTarget::Lightmap { out, preview, .. }, None) => {
             let check = check.output("out", out);
-            match preview {
+            match *preview && !is_glb(out) {
                 true => check.output("preview", &out.with_extension("png")),
                 false => check,
             }
@@ -52,34 +60,71 @@ pub fn check_paths(mesh: &Path, target: &BakeTarget, shard: Option<ShardSpec>) -
     check.check()
 }
 
-/// Writes a per-vertex bake: `out` (PLY) and, with `csv`, the values as CSV.
+/// Writes a per-vertex bake: `out` (PLY, or GLB keeping the glTF `source` where the mesh was
+/// one) and, with `csv`, the values as CSV.
 pub(crate) fn write_vertex(
     (out, csv): (&Path, Option<&Path>),
-    mesh: &TriangleMesh,
+    (mesh, source): (&TriangleMesh, Option<&GltfSource>),
     normals: &[Vec3],
     values: &[f32],
     provenance: &Provenance,
     cancel: &AtomicBool,
 ) -> Result<Vec<PathBuf>> {
     let mut set = OutputSet::new();
-    set.push(output::write_ply(out, mesh, normals, values, provenance)?);
+    if is_glb(out) {
+        let bake = GltfBake::Vertex(values);
+        set.push(output::write_gltf(
+            out,
+            (mesh, normals),
+            source,
+            bake,
+            provenance,
+        )?);
+    } else {
+        set.push(output::write_ply(out, mesh, normals, values, provenance)?);
+    }
     if let Some(csv) = csv {
         set.push(output::write_vertex_csv(csv, mesh, normals, values)?);
     }
     set.commit(cancel)
 }
 
+/// The mesh a lightmap GLB carries: the mesh, the glTF it was loaded from, and the UV set
+/// baked.
+pub(crate) type LightmapMesh<'a> = (&'a TriangleMesh, Option<&'a GltfSource>, usize);
+
 /// Writes a lightmap: the `size × size` film of the baked `texels`, dilated by `padding`, to
-/// `out` (EXR) and, with `preview`, the PNG beside it.
+/// `out`: an EXR and, with `preview`, the PNG beside it, or a GLB of `mesh` (which a GLB
+/// needs) with the map bound as its occlusion texture.
 pub(crate) fn write_lightmap(
     (out, preview): (&Path, bool),
     (size, padding): (u32, u32),
     (texels, values): (&[u32], &[f32]),
+    mesh: Option<LightmapMesh<'_>>,
     provenance: &Provenance,
     cancel: &AtomicBool,
 ) -> Result<Vec<PathBuf>> {
     let film = lightmap_film(size, texels, values, padding);
     let mut set = OutputSet::new();
+    if is_glb(out) {
+        let Some((mesh, source, tex_coord)) = mesh else {
+            let what = format!("{}: a lightmap GLB needs the mesh", out.display());
+            return Err(Error::InvalidConfig(what));
+        };
+        let normals = vertex_normals(mesh).n;
+        let bake = GltfBake::Lightmap {
+            film: &film,
+            tex_coord,
+        };
+        set.push(output::write_gltf(
+            out,
+            (mesh, &normals),
+            source,
+            bake,
+            provenance,
+        )?);
+        return set.commit(cancel);
+    }
     set.push(output::write_exr(out, &film, provenance)?);
     if preview {
         let png = out.with_extension("png");

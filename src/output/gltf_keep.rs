@@ -1,0 +1,168 @@
+//! A baked glTF that keeps the input asset: its document as read, every field kept, with
+//!
+//! - every buffer moved into the one GLB binary chunk (buffer views re-pointed into it) and
+//!   every URI image (external file or data URI) embedded through a new buffer view;
+//! - per vertex: `COLOR_0` and `_OBSCURANCE` on each drawn primitive, from the mesh vertices
+//!   its instance covers. A mesh drawn by several nodes gets a copy for each node after the
+//!   first, since the nodes' values differ; an existing `COLOR_0` is replaced;
+//! - lightmap: the map bound as every material's `occlusionTexture`, and a material holding
+//!   only that for the drawn primitives that have none.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use serde_json::{Value, json};
+
+use super::glb::Bin;
+use super::gltf::{GltfBake, lightmap_texture, mismatch, value_accessors};
+use crate::error::Result;
+use crate::scene::gltf::GltfSource;
+
+/// `source`'s document with `bake` added, and the binary chunk; `nv` is the loaded mesh's
+/// vertex count.
+pub(crate) fn kept(
+    path: &Path,
+    source: &GltfSource,
+    nv: usize,
+    bake: GltfBake<'_>,
+) -> Result<(Value, Vec<u8>)> {
+    let mut doc = source.json.clone();
+    if !doc.is_object() {
+        return Err(mismatch(
+            path,
+            "the glTF document is not a JSON object".into(),
+        ));
+    }
+    let len = |doc: &Value, key: &str| doc[key].as_array().map_or(0, Vec::len);
+    let mut bin = Bin::after(len(&doc, "bufferViews"), len(&doc, "accessors"));
+    embed_buffers(path, source, &mut doc, &mut bin)?;
+    embed_images(source, &mut doc, &mut bin);
+    for i in &source.instances {
+        let end = i.first_vertex as usize + i.vertex_count as usize;
+        let drawn = doc["nodes"].get(i.node).is_some()
+            && doc["meshes"][i.mesh]["primitives"]
+                .get(i.primitive)
+                .is_some();
+        let count = &doc["accessors"][position_accessor(&doc, i.mesh, i.primitive)]["count"];
+        if !drawn || end > nv || count.as_u64() != Some(u64::from(i.vertex_count)) {
+            let what = format!(
+                "the glTF's mesh {} primitive {} does not match the loaded mesh",
+                i.mesh, i.primitive
+            );
+            return Err(mismatch(path, what));
+        }
+    }
+    match bake {
+        GltfBake::Vertex(values) => add_values(source, &mut doc, &mut bin, values),
+        GltfBake::Lightmap { film, tex_coord } => {
+            let texture = lightmap_texture(path, &mut doc, &mut bin, film)?;
+            let occlusion = json!({ "index": texture, "texCoord": tex_coord });
+            if let Some(materials) = doc["materials"].as_array_mut() {
+                for m in materials {
+                    m["occlusionTexture"] = occlusion.clone();
+                }
+            }
+            let mut added = None;
+            for i in &source.instances {
+                let primitive = &doc["meshes"][i.mesh]["primitives"][i.primitive];
+                if primitive.get("material").is_some() {
+                    continue;
+                }
+                let index = *added.get_or_insert_with(|| {
+                    let material = json!({ "name": "obscurance", "occlusionTexture": occlusion });
+                    super::glb::extend(&mut doc, "materials", vec![material]);
+                    len(&doc, "materials") - 1
+                });
+                doc["meshes"][i.mesh]["primitives"][i.primitive]["material"] = json!(index);
+            }
+        }
+    }
+    let data = bin.finish(&mut doc);
+    Ok((doc, data))
+}
+
+/// The index of primitive `p` of mesh `m`'s POSITION accessor (`usize::MAX` where absent,
+/// which indexes nothing).
+fn position_accessor(doc: &Value, m: usize, p: usize) -> usize {
+    doc["meshes"][m]["primitives"][p]["attributes"]["POSITION"]
+        .as_u64()
+        .map_or(usize::MAX, |a| a as usize)
+}
+
+/// Copies every buffer into `bin` and points the buffer views at their new offsets.
+fn embed_buffers(path: &Path, source: &GltfSource, doc: &mut Value, bin: &mut Bin) -> Result<()> {
+    if len_of(doc, "buffers") != source.buffers.len() {
+        let what = format!(
+            "the glTF has {} buffers, {} were loaded",
+            len_of(doc, "buffers"),
+            source.buffers.len()
+        );
+        return Err(mismatch(path, what));
+    }
+    let offsets: Vec<u64> = source
+        .buffers
+        .iter()
+        .map(|b| bin.append(b) as u64)
+        .collect();
+    if let Some(views) = doc["bufferViews"].as_array_mut() {
+        for view in views {
+            let buffer = view["buffer"].as_u64().unwrap_or(0) as usize;
+            let Some(&base) = offsets.get(buffer) else {
+                let what = format!("a buffer view names buffer {buffer}, which is missing");
+                return Err(mismatch(path, what));
+            };
+            let offset = view["byteOffset"].as_u64().unwrap_or(0);
+            view["buffer"] = json!(0);
+            view["byteOffset"] = json!(base + offset);
+        }
+    }
+    Ok(())
+}
+
+/// The length of the array `doc[key]` (0 where absent).
+fn len_of(doc: &Value, key: &str) -> usize {
+    doc[key].as_array().map_or(0, Vec::len)
+}
+
+/// Moves every URI image's bytes into `bin` as a buffer view.
+fn embed_images(source: &GltfSource, doc: &mut Value, bin: &mut Bin) {
+    let Some(images) = doc["images"].as_array_mut() else {
+        return;
+    };
+    for (image, loaded) in images.iter_mut().zip(&source.images) {
+        let (Some((bytes, mime)), Some(map)) = (loaded, image.as_object_mut()) else {
+            continue;
+        };
+        map.remove("uri");
+        map.insert("bufferView".into(), json!(bin.view(bytes, None)));
+        map.insert("mimeType".into(), json!(mime));
+    }
+}
+
+/// Adds `COLOR_0` and `_OBSCURANCE` to every drawn primitive, copying a mesh for each node
+/// that draws it after the first.
+fn add_values(source: &GltfSource, doc: &mut Value, bin: &mut Bin, values: &[f32]) {
+    // The node that keeps each mesh, and the copy each other node draws.
+    let mut owner: HashMap<usize, usize> = HashMap::new();
+    let mut copies: HashMap<(usize, usize), usize> = HashMap::new();
+    for i in &source.instances {
+        let node_owner = *owner.entry(i.mesh).or_insert(i.node);
+        let mesh = if node_owner == i.node {
+            i.mesh
+        } else {
+            *copies.entry((i.node, i.mesh)).or_insert_with(|| {
+                let copy = source.json["meshes"][i.mesh].clone();
+                super::glb::extend(doc, "meshes", vec![copy]);
+                let index = len_of(doc, "meshes") - 1;
+                doc["nodes"][i.node]["mesh"] = json!(index);
+                index
+            })
+        };
+        let first = i.first_vertex as usize;
+        let part = &values[first..first + i.vertex_count as usize];
+        let (color, value) = value_accessors(bin, part);
+        let attributes = &mut doc["meshes"][mesh]["primitives"][i.primitive]["attributes"];
+        attributes["COLOR_0"] = json!(color);
+        attributes["_OBSCURANCE"] = json!(value);
+    }
+}
