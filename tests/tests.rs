@@ -6,6 +6,7 @@ mod bake;
 mod bake_shards;
 mod cli;
 mod contact;
+mod gltf_keep;
 mod gltf_output;
 mod limits;
 mod messages;
