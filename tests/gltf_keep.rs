@@ -284,3 +284,43 @@ fn a_source_that_does_not_match_the_mesh_is_refused() {
     );
     assert!(!glb.exists());
 }
+
+/// An asset without images, textures or materials gains none of those keys per vertex (an
+/// empty or null `images` is a schema error), and only what the lightmap needs.
+#[test]
+fn absent_arrays_stay_absent() {
+    let mut source = source();
+    let doc = source.json.as_object_mut().expect("object");
+    for key in ["images", "textures", "materials"] {
+        doc.remove(key);
+    }
+    doc["meshes"][0]["primitives"][0]
+        .as_object_mut()
+        .expect("primitive")
+        .remove("material");
+    source.images.clear();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let glb = dir.path().join("bare.glb");
+    let values = [0.5; 12];
+    write(&glb, &source, GltfBake::Vertex(&values));
+    validate_gltf(&glb);
+    let (doc, _) = read_glb(&glb);
+    let keys: Vec<&String> = doc.as_object().expect("object").keys().collect();
+    for key in ["images", "textures", "materials", "samplers"] {
+        assert!(doc.get(key).is_none(), "{key} in {keys:?}");
+    }
+    let film = Film::new(2, 2);
+    write(
+        &glb,
+        &source,
+        GltfBake::Lightmap {
+            film: &film,
+            tex_coord: 0,
+        },
+    );
+    validate_gltf(&glb);
+    let (doc, _) = read_glb(&glb);
+    assert_eq!(doc["materials"].as_array().map(Vec::len), Some(1));
+    assert_eq!(doc["meshes"][0]["primitives"][0]["material"], 0);
+    assert_eq!(doc["meshes"][0]["primitives"][1]["material"], 0);
+}

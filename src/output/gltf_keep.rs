@@ -57,7 +57,7 @@ pub(crate) fn kept(
         GltfBake::Lightmap { film, tex_coord } => {
             let texture = lightmap_texture(path, &mut doc, &mut bin, film)?;
             let occlusion = json!({ "index": texture, "texCoord": tex_coord });
-            if let Some(materials) = doc["materials"].as_array_mut() {
+            if let Some(materials) = doc.get_mut("materials").and_then(Value::as_array_mut) {
                 for m in materials {
                     m["occlusionTexture"] = occlusion.clone();
                 }
@@ -104,7 +104,7 @@ fn embed_buffers(path: &Path, source: &GltfSource, doc: &mut Value, bin: &mut Bi
         .iter()
         .map(|b| bin.append(b) as u64)
         .collect();
-    if let Some(views) = doc["bufferViews"].as_array_mut() {
+    if let Some(views) = doc.get_mut("bufferViews").and_then(Value::as_array_mut) {
         for view in views {
             let buffer = view["buffer"].as_u64().unwrap_or(0) as usize;
             let Some(&base) = offsets.get(buffer) else {
@@ -126,7 +126,7 @@ fn len_of(doc: &Value, key: &str) -> usize {
 
 /// Moves every URI image's bytes into `bin` as a buffer view.
 fn embed_images(source: &GltfSource, doc: &mut Value, bin: &mut Bin) {
-    let Some(images) = doc["images"].as_array_mut() else {
+    let Some(images) = doc.get_mut("images").and_then(Value::as_array_mut) else {
         return;
     };
     for (image, loaded) in images.iter_mut().zip(&source.images) {
