@@ -10,6 +10,7 @@ mod convert;
 mod formats;
 mod gltf_input;
 mod gltf_keep;
+mod gltf_loaded;
 mod gltf_output;
 mod limits;
 mod messages;
