@@ -32,10 +32,10 @@ fn two_nodes(dir: &Path) -> PathBuf {
     let n = b.floats(&[0.0, 0.0, 1.0].repeat(4), "VEC3", 3);
     let t0 = b.floats(&[0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0], "VEC2", 2);
     let t1 = b.floats(&[0.1, 0.9, 0.9, 0.9, 0.9, 0.1, 0.1, 0.1], "VEC2", 2);
-    let foo = b.floats(&[1.0, 2.0, 3.0, 4.0], "SCALAR", 1);
+    let custom = b.floats(&[1.0, 2.0, 3.0, 4.0], "SCALAR", 1);
     let i = b.indices(&[0, 1, 2, 0, 2, 3]);
     let attributes =
-        json!({ "POSITION": p, "NORMAL": n, "TEXCOORD_0": t0, "TEXCOORD_1": t1, "_FOO": foo });
+        json!({ "POSITION": p, "NORMAL": n, "TEXCOORD_0": t0, "TEXCOORD_1": t1, "_FOO": custom });
     b.mesh(vec![
         json!({ "attributes": attributes, "indices": i, "material": 0 }),
     ]);
@@ -136,12 +136,12 @@ fn a_loaded_gltf_keeps_its_nodes_and_each_node_gets_its_values() {
     assert_eq!(doc["nodes"][2]["translation"], json!([0.0, 0.0, 0.25]));
     assert_eq!(doc["meshes"].as_array().map(Vec::len), Some(2));
     let attributes = &doc["meshes"][1]["primitives"][0]["attributes"];
-    let foo = glb_floats(
+    let custom = glb_floats(
         &doc,
         &bin,
         attributes["_FOO"].as_u64().expect("_FOO") as usize,
     );
-    assert_eq!(foo, [1.0, 2.0, 3.0, 4.0]);
+    assert_eq!(custom, [1.0, 2.0, 3.0, 4.0]);
     assert_eq!(doc["materials"][0]["name"], "paint");
     let image = &doc["images"][0];
     assert!(image.get("uri").is_none());
@@ -197,4 +197,33 @@ fn a_loaded_gltfs_lightmap_names_the_uv_set_and_shards_merge_to_it() {
         std::fs::read(&merged).expect("merged") == whole,
         "merged bytes differ"
     );
+}
+
+#[test]
+fn a_replaced_color_0_is_a_warning() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut b = obscurance::internals::gltf_build::square();
+    let colour = b.floats(&[0.2; 16], "VEC4", 4);
+    b.meshes[0]["primitives"][0]["attributes"]["COLOR_0"] = json!(colour);
+    b.node(json!({ "mesh": 0 }));
+    b.scene(&[0]);
+    let gltf = b.write_glb(dir.path(), "coloured");
+    let glb = dir.path().join("out.glb");
+    let o = ok(&[
+        "bake",
+        s(&gltf),
+        "--per-vertex",
+        s(&glb),
+        "--samples",
+        "4",
+        "-q",
+    ]);
+    assert_eq!(
+        crate::util::stderr(&o),
+        format!(
+            "warning: {}: 1 glTF primitive(s) have a COLOR_0; the output replaces it with the obscurance\n",
+            gltf.display()
+        )
+    );
+    validate_gltf(&glb);
 }

@@ -141,12 +141,15 @@ fn per_vertex_glb_holds_the_plys_values_bit_for_bit() {
 #[test]
 fn lightmap_glb_binds_the_exrs_values_as_occlusion() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let (exr, glb) = (dir.path().join("lm.exr"), dir.path().join("lm.glb"));
+    let (exr, glb) = (dir.path().join("lm.exr"), dir.path().join("map.glb"));
     for out in [&exr, &glb] {
         let args = ["--lightmap", "32", "--out", s(out), "--samples", "8", "-q"];
         ok(&[&["bake", &scene("box_uv.obj")][..], &args].concat());
     }
-    assert!(!dir.path().join("lm.png").exists() || exr.with_extension("png").exists());
+    assert!(
+        !dir.path().join("map.png").exists(),
+        "a GLB has no preview beside it"
+    );
     validate_gltf(&glb);
     let (doc, bin) = read_glb(&glb);
     let primitive = &doc["meshes"][0]["primitives"][0];

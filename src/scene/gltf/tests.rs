@@ -191,11 +191,14 @@ fn square_doc() -> (GltfBuilder, serde_json::Value) {
     (b, doc)
 }
 
+/// An edit that breaks a document.
+type Edit = Box<dyn Fn(&mut serde_json::Value)>;
+
 #[test]
 fn bad_documents_are_refused_in_one_line_naming_the_json_path() {
     let dir = tempfile::tempdir().expect("tempdir");
     let (b, doc) = square_doc();
-    let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>, &str)> = vec![
+    let cases: Vec<(&str, Edit, &str)> = vec![
         (
             "draco",
             Box::new(|d| d["extensionsRequired"] = json!(["KHR_draco_mesh_compression"])),
