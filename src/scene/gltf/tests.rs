@@ -244,7 +244,7 @@ fn bad_documents_are_refused_in_one_line_naming_the_json_path() {
         (
             "schema",
             Box::new(|d| d["nodes"][0]["mesh"] = json!("zero")),
-            "invalid glTF: invalid type: string \"zero\", expected u32 at line 1 column",
+            "invalid glTF: invalid type: string \"zero\", expected index into child of root at line 1 column",
         ),
         (
             "short",
