@@ -105,7 +105,8 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &LoadOptions) -> Resu
         ));
     }
     let has_uvs = layout.as_ref().is_some_and(|l| l.uv.is_some());
-    let mut mesh = TriangleMesh::new(vertices.positions, faces.triangles, vertices.normals);
+    let triangles = faces.triangulate(&vertices.positions);
+    let mut mesh = TriangleMesh::new(vertices.positions, triangles, vertices.normals);
     info.normals = mesh.has_vertex_normals();
     info.uv_sets = usize::from(has_uvs);
     if has_uvs && options.uv_set == 0 {
@@ -182,10 +183,31 @@ struct Vertices {
     uvs: Vec<Vec2>,
 }
 
+/// The faces as read: every face's corners in file order, and each face's corner count.
 #[derive(Default)]
 struct Faces {
-    triangles: Vec<[u32; 3]>,
+    corners: Vec<u32>,
+    counts: Vec<u32>,
     short: usize,
+}
+
+impl Faces {
+    /// The triangles of every face: a triangle as it is, a polygon fan-triangulated (exact
+    /// for convex polygons; a concave one needs ear clipping in its plane, which the positions
+    /// passed here allow).
+    fn triangulate(&self, _positions: &[Vec3]) -> Vec<[u32; 3]> {
+        let mut triangles =
+            Vec::with_capacity(self.corners.len().saturating_sub(2 * self.counts.len()));
+        let mut start = 0;
+        for &n in &self.counts {
+            let face = &self.corners[start..start + n as usize];
+            start += n as usize;
+            for k in 1..face.len() - 1 {
+                triangles.push([face[0], face[k], face[k + 1]]);
+            }
+        }
+        triangles
+    }
 }
 
 /// How many items of `element` to reserve room for: its count, capped by what the rest of
@@ -332,9 +354,10 @@ fn read_faces(
     out: &mut Faces,
 ) -> std::result::Result<(), Failure> {
     check_fits(body, element)?;
-    out.triangles.reserve(capacity(body, element));
+    let n = capacity(body, element);
+    out.counts.reserve(n);
+    out.corners.reserve(3 * n);
     let mut values = vec![0.0; element.properties.len()];
-    let mut corners = Vec::new();
     let mut list = Vec::new();
     for item in 0..element.count {
         body.skip_space();
@@ -347,7 +370,6 @@ fn read_faces(
             &mut values,
             &mut list,
         )?;
-        corners.clear();
         for &v in &list {
             if !(v >= 0.0 && v < num_vertices as f64 && v.fract() == 0.0) {
                 return Err((
@@ -359,15 +381,13 @@ fn read_faces(
                     ),
                 ));
             }
-            corners.push(v as u32);
         }
-        if corners.len() < 3 {
+        if list.len() < 3 {
             out.short += 1;
             continue;
         }
-        for k in 1..corners.len() - 1 {
-            out.triangles.push([corners[0], corners[k], corners[k + 1]]);
-        }
+        out.corners.extend(list.iter().map(|&v| v as u32));
+        out.counts.push(list.len() as u32);
     }
     Ok(())
 }
