@@ -66,6 +66,10 @@ pub struct AssetInfo {
     pub uv_sets: usize,
     /// The texture-coordinate set loaded into the mesh, where it has one.
     pub uv_set: Option<usize>,
+    /// Why the mesh has no texture coordinates, where the reader can say more than that it
+    /// has none (glTF: the set asked for is missing from some or all primitives, with the
+    /// sets they have); a lightmap bake refuses with this message.
+    pub missing_uvs: Option<String>,
     /// Line elements ignored (OBJ `l` segments, glTF line primitives).
     pub lines_ignored: usize,
     /// Point elements ignored (OBJ `p` points, glTF point primitives).
@@ -84,6 +88,7 @@ impl AssetInfo {
             normals: false,
             uv_sets: 0,
             uv_set: None,
+            missing_uvs: None,
             lines_ignored: 0,
             points_ignored: 0,
             warnings: Vec::new(),
@@ -311,9 +316,13 @@ fn looks_like_obj(bytes: &[u8]) -> bool {
         b"cstype", b"deg", b"curv", b"curv2", b"surf", b"parm", b"end", b"mg", b"fo", b"bevel",
     ];
     let mut seen = 0;
+    let mut continued = false;
     for line in bytes.split(|&b| b == b'\n') {
+        // A line after one ending in `\` continues it, whatever its first word.
+        let was_continued =
+            std::mem::replace(&mut continued, line.trim_ascii_end().ends_with(b"\\"));
         let line = trim_start(line);
-        if line.is_empty() || line.starts_with(b"#") {
+        if was_continued || line.is_empty() || line.starts_with(b"#") {
             continue;
         }
         let word = line
