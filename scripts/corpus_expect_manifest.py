@@ -45,9 +45,10 @@ RULES = {
         "either way (the loader may also refuse the malformed number, naming the line)",
     ),
     M + "invalid/malformed.obj": (
-        ":23: ",
-        "`f 4 12 2 1` indexes vertex 12 of 8: Blender drops the face (7 triangles); the "
-        "loader refuses an index out of range naming the line, as for PLY and glTF",
+        "malformed OBJ: face index",
+        "`f 4 12 2 1` (line 23) indexes vertex 12 of 8, `f 0 7 8 5` (line 28) vertex 0: "
+        "Blender drops those faces (7 triangles); the loader refuses a bad index naming its "
+        "line, as for PLY and glTF",
     ),
     M + "PLY/issue623.ply": (
         "PLY `vertex` 0 (from 0), property `vertex_indices`",
@@ -72,6 +73,17 @@ RULES = {
         "a schema error (a texture index of -1, validator INVALID_INDEX): the loader refuses "
         "schema errors naming the JSON path; Blender ignores the bad texture and loads 12 "
         "triangles",
+    ),
+}
+
+# Files that load with bounds other than Blender's, the bounds, and why.
+BOUNDS = {
+    M + "glTF2/simple_skin/simple_skin.gltf": (
+        [0.0, 0.0, 0.0],
+        [1.0, 2.0, 0.0],
+        "a skin: the loader takes the bind pose (the positions as given, the POSITION "
+        "accessor's min and max, which the validator checks against the data); Blender shows "
+        "the joints' rest pose, which these inverse bind matrices shift by -0.5 in x",
     ),
 }
 
@@ -138,6 +150,12 @@ for rel in sorted(blender):
             )
     if refuse is not None:
         entry.append(f"refuse = {toml_string(refuse)}")
+    elif rel in BOUNDS:
+        lo, hi, note = BOUNDS[rel]
+        notes.append(note)
+        entry.append(f"triangles = {b['triangles'] - b['zero_area']}")
+        entry.append(f"min = {floats(lo)}")
+        entry.append(f"max = {floats(hi)}")
     else:
         entry.append(f"triangles = {b['triangles'] - b['zero_area']}")
         entry.append(f"min = {floats(b['min'])}")

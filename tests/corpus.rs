@@ -35,9 +35,35 @@ fn corpus_root() -> PathBuf {
     }
 }
 
-/// Formats whose entries are loaded and reported but not asserted: the reader in the tree
-/// does not follow the issue's rules yet (the OBJ reader that loads what Blender loads).
-const NOT_ASSERTED: &[&str] = &["obj"];
+/// Files whose outcome is known to differ from the manifest, and how: reported, not asserted.
+/// One that starts matching fails the test, so that the list stays true.
+const KNOWN: &[(&str, &str)] = &[
+    (
+        "assimp/models/OBJ/box_longline.obj",
+        "a face of 936 corners going round one quad 234 times: the OBJ reader triangulates \
+         it (790 triangles in all), Blender drops the repeated corners (12 in all)",
+    ),
+    (
+        "assimp/models/invalid/malformed2.obj",
+        "an `f` line without corners: the OBJ reader refuses it, Blender (and the PLY reader, \
+         for a face of fewer than 3 corners) skips it",
+    ),
+    (
+        "assimp/models/glTF2/TestNoRootNode/SceneWithoutNodes.gltf",
+        "a scene without `nodes` (valid: the property is optional) is refused as a schema \
+         error instead of as a file without triangles",
+    ),
+    (
+        "assimp/models/glTF2/wrongTypes/badExtension.gltf",
+        "a KHR_texture_transform that is a string: a schema error to the validator and \
+         Blender; the glTF reader ignores material extensions and loads the file",
+    ),
+    (
+        "assimp/models/glTF2/wrongTypes/badString.gltf",
+        "a scene name that is a number: a schema error to the validator and Blender; the \
+         glTF reader loads the file",
+    ),
+];
 
 /// The relative tolerance on bounds: Blender computes world positions in single precision
 /// through its own matrices.
@@ -126,21 +152,29 @@ fn corpus_files_load_as_blender_and_the_validator_say() {
             failures.push(format!("{}: missing from the corpus", entry.path));
             continue;
         }
-        let extension = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-        let asserted = !NOT_ASSERTED.contains(&extension.to_ascii_lowercase().as_str());
-        match check(&path, entry) {
-            None => unbuilt += 1,
-            Some(Ok(())) => checked += 1,
-            Some(Err(why)) if asserted => failures.push(format!("{}: {why}", entry.path)),
-            Some(Err(why)) => unasserted.push(format!("{}: {why}", entry.path)),
+        let known = KNOWN
+            .iter()
+            .find(|(p, _)| *p == entry.path)
+            .map(|(_, why)| why);
+        match (check(&path, entry), known) {
+            (None, _) => unbuilt += 1,
+            (Some(Ok(())), None) => checked += 1,
+            (Some(Ok(())), Some(_)) => failures.push(format!(
+                "{}: as the manifest says now: remove it from KNOWN",
+                entry.path
+            )),
+            (Some(Err(why)), None) => failures.push(format!("{}: {why}", entry.path)),
+            (Some(Err(why)), Some(known)) => {
+                unasserted.push(format!("{}: {why} (known: {known})", entry.path))
+            }
         }
     }
     for line in &unasserted {
-        eprintln!("corpus: not asserted: {line}");
+        eprintln!("corpus: known difference: {line}");
     }
     eprintln!(
-        "corpus: {checked} files as expected, {} not, {} not as expected in formats not \
-         asserted ({NOT_ASSERTED:?}), {unbuilt} skipped (their format's reader is not built)",
+        "corpus: {checked} files as expected, {} not, {} known differences, {unbuilt} skipped \
+         (their format's reader is not built)",
         failures.len(),
         unasserted.len()
     );

@@ -68,7 +68,7 @@ fn refused_files_give_one_line_and_no_output() {
     b.node(json!({"mesh": 0}));
     let doc = b.json(BufferAt::DataUri);
     let out = dir.path().join("out.ply");
-    let mut write = |name: &str, edit: &dyn Fn(&mut Value)| {
+    let write = |name: &str, edit: &dyn Fn(&mut Value)| {
         let mut d = doc.clone();
         edit(&mut d);
         let path = dir.path().join(name);

@@ -4,7 +4,7 @@
 //! concave polygons.
 
 mod parse;
-mod triangulate;
+pub(super) mod triangulate;
 
 use std::collections::HashMap;
 use std::path::Path;

@@ -9,15 +9,15 @@ use glam::{DVec2, DVec3, Vec3};
 /// Point-in-triangle tests one file may spend on ear clipping: about a second of work. A
 /// polygon that would take more (tens of thousands of reflex corners) is refused rather than
 /// left to run for minutes.
-pub(super) const EAR_TEST_BUDGET: u64 = 300_000_000;
+pub(in crate::scene) const EAR_TEST_BUDGET: u64 = 300_000_000;
 
 /// The polygon needs more ear tests than the budget has left.
 #[derive(Debug, PartialEq, Eq)]
-pub(super) struct TooComplex;
+pub(in crate::scene) struct TooComplex;
 
 /// Appends the triangles of the polygon `points` to `out`, as corner-index triples: the fan
 /// `(0, k, k + 1)` where the polygon is convex (or flat: no plane), else ear clipping.
-pub(super) fn triangulate(
+pub(in crate::scene) fn triangulate(
     points: &[Vec3],
     budget: &mut u64,
     out: &mut Vec<[usize; 3]>,

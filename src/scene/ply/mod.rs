@@ -3,7 +3,8 @@
 //!
 //! The `vertex` element gives positions (`x y z`), normals where it has `nx ny nz`, texture
 //! coordinates where it has `s t`, `u v`, `texture_u texture_v` or `texture_s texture_t`; the
-//! `face` element's `vertex_indices` (or `vertex_index`) lists give polygons, fan-triangulated.
+//! `face` element's `vertex_indices` (or `vertex_index`) lists give polygons, triangulated as
+//! OBJ polygons are (ear clipping where concave).
 //! Faces of fewer than 3 corners are skipped with a warning (as Blender skips them); every
 //! other element (edges, materials, …) is skipped, in binary files by the sizes its property
 //! types give. A header that declares more data than the file holds, an index out of range,
@@ -22,6 +23,7 @@ use glam::{Vec2, Vec3};
 
 use super::TriangleMesh;
 use super::asset::{AssetInfo, LoadOptions, LoadedMesh, MeshFormat};
+use super::obj::triangulate::{EAR_TEST_BUDGET, triangulate};
 use crate::error::{Error, Result};
 use body::{Body, ReadError};
 use header::{Element, Encoding, Kind};
@@ -105,7 +107,9 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &LoadOptions) -> Resu
         ));
     }
     let has_uvs = layout.as_ref().is_some_and(|l| l.uv.is_some());
-    let triangles = faces.triangulate(&vertices.positions);
+    let triangles = faces
+        .triangulate(&vertices.positions)
+        .map_err(|(line, m)| err(line, m))?;
     let mut mesh = TriangleMesh::new(vertices.positions, triangles, vertices.normals);
     info.normals = mesh.has_vertex_normals();
     info.uv_sets = usize::from(has_uvs);
@@ -183,7 +187,8 @@ struct Vertices {
     uvs: Vec<Vec2>,
 }
 
-/// The faces as read: every face's corners in file order, and each face's corner count.
+/// The faces as read: every face's corners in file order, and each face's corner count (0
+/// for a face of fewer than 3 corners, skipped).
 #[derive(Default)]
 struct Faces {
     corners: Vec<u32>,
@@ -192,21 +197,34 @@ struct Faces {
 }
 
 impl Faces {
-    /// The triangles of every face: a triangle as it is, a polygon fan-triangulated (exact
-    /// for convex polygons; a concave one needs ear clipping in its plane, which the positions
-    /// passed here allow).
-    fn triangulate(&self, _positions: &[Vec3]) -> Vec<[u32; 3]> {
+    /// The triangles of every face, in file order: a triangle as it is, a polygon as the OBJ
+    /// reader triangulates one (a fan where convex, ear clipping in its best-fit plane
+    /// otherwise, so a concave polygon covers its own area only).
+    fn triangulate(&self, positions: &[Vec3]) -> std::result::Result<Vec<[u32; 3]>, Failure> {
         let mut triangles =
             Vec::with_capacity(self.corners.len().saturating_sub(2 * self.counts.len()));
+        let mut budget = EAR_TEST_BUDGET;
+        let (mut points, mut polygon) = (Vec::new(), Vec::new());
         let mut start = 0;
-        for &n in &self.counts {
-            let face = &self.corners[start..start + n as usize];
+        for (face, &n) in self.counts.iter().enumerate() {
+            let corners = &self.corners[start..start + n as usize];
             start += n as usize;
-            for k in 1..face.len() - 1 {
-                triangles.push([face[0], face[k], face[k + 1]]);
+            if let &[a, b, c] = corners {
+                triangles.push([a, b, c]);
+                continue;
             }
+            points.clear();
+            points.extend(corners.iter().map(|&i| positions[i as usize]));
+            polygon.clear();
+            triangulate(&points, &mut budget, &mut polygon).map_err(|_| {
+                (
+                    0,
+                    format!("PLY face {face} (from 0): a polygon of {n} corners too complex to triangulate"),
+                )
+            })?;
+            triangles.extend(polygon.iter().map(|t| t.map(|k| corners[k])));
         }
-        triangles
+        Ok(triangles)
     }
 }
 
@@ -384,6 +402,7 @@ fn read_faces(
         }
         if list.len() < 3 {
             out.short += 1;
+            out.counts.push(0);
             continue;
         }
         out.corners.extend(list.iter().map(|&v| v as u32));

@@ -239,3 +239,21 @@ fn a_uv_set_other_than_zero_loads_no_uvs() {
     assert!(loaded.mesh.uvs().is_none());
     assert_eq!((loaded.info.uv_sets, loaded.info.uv_set), (1, None));
 }
+
+#[test]
+fn concave_polygons_cover_their_own_area_only() {
+    // An arrowhead with its reflex corner last: a fan from corner 0 would add a triangle
+    // facing the other way over the notch.
+    let text = b"ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n\
+        property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\
+        0 0 0\n2 1 0\n0 2 0\n1 1 0\n4 0 1 2 3\n";
+    let mesh = load(text).unwrap().mesh;
+    assert_eq!(mesh.num_triangles(), 2);
+    let mut area = 0.0;
+    for t in 0..2 {
+        assert_eq!(mesh.face_normal(t), Vec3::Z, "triangle {t}");
+        let [a, b, c] = mesh.triangle(t);
+        area += (b - a).cross(c - a).length() / 2.0;
+    }
+    assert_eq!(area, 1.0);
+}
