@@ -1,10 +1,11 @@
 //! One mesh through every format the loader reads gives the same obscurance bytes: the box
-//! scene converted (by `convert`, from the loaded mesh's arrays) to OBJ, glTF, GLB, PLY (ASCII,
+//! scene converted (by `convert` and `assets_util`, from the loaded mesh's arrays) to OBJ, glTF, GLB, PLY (ASCII,
 //! binary little- and big-endian) and STL (ASCII, binary), then `points` on the same rows and
 //! a small `render` on every backend mode.
 
 use std::path::PathBuf;
 
+use crate::assets_util::{MeshData, PlyEncoding, ply_bytes, stl_ascii, stl_binary};
 use crate::convert::{self, Soup};
 use crate::util::*;
 
@@ -14,11 +15,25 @@ fn every_format(dir: &std::path::Path) -> Vec<PathBuf> {
         .expect("box loads")
         .mesh;
     let soup = Soup::of(&mesh);
-    vec![
+    let mut files = vec![
         convert::write_obj(&soup, &dir.join("box.obj")),
         convert::write_gltf(&soup, &dir.join("box.gltf")),
         convert::write_glb(&soup, &dir.join("box.glb")),
-    ]
+    ];
+    let data = MeshData::from_mesh(&mesh);
+    let written: [(&str, Vec<u8>); 5] = [
+        ("box_ascii.ply", ply_bytes(&data, PlyEncoding::Ascii)),
+        ("box_le.ply", ply_bytes(&data, PlyEncoding::LittleEndian)),
+        ("box_be.ply", ply_bytes(&data, PlyEncoding::BigEndian)),
+        ("box_ascii.stl", stl_ascii(&data, "box")),
+        ("box_binary.stl", stl_binary(&data, b"solid box")),
+    ];
+    for (name, bytes) in written {
+        let path = dir.join(name);
+        std::fs::write(&path, bytes).expect("write");
+        files.push(path);
+    }
+    files
 }
 
 /// Surface rows of the box: triangle centroids and corners, including points where a block
