@@ -1,7 +1,7 @@
 //! One mesh through every format the loader reads gives the same obscurance bytes: the box
-//! scene converted (by `convert` and `assets_util`, from the loaded mesh's arrays) to OBJ, glTF, GLB, PLY (ASCII,
-//! binary little- and big-endian) and STL (ASCII, binary), then `points` on the same rows and
-//! a small `render` on every backend mode.
+//! scene converted (by `convert` and `assets_util`, from the loaded mesh's arrays) to OBJ,
+//! glTF, GLB, PLY (ASCII, binary little- and big-endian) and STL (ASCII, binary), then
+//! `points` on the same rows and a small `render` on every backend mode.
 
 use std::path::PathBuf;
 
