@@ -195,7 +195,8 @@ fn square_doc() -> (GltfBuilder, serde_json::Value) {
 fn bad_documents_are_refused_in_one_line_naming_the_json_path() {
     let dir = tempfile::tempdir().expect("tempdir");
     let (b, doc) = square_doc();
-    let cases: Vec<(&str, Box<dyn Fn(&mut serde_json::Value)>, &str)> = vec![
+    type Edit = Box<dyn Fn(&mut serde_json::Value)>;
+    let cases: Vec<(&str, Edit, &str)> = vec![
         (
             "draco",
             Box::new(|d| d["extensionsRequired"] = json!(["KHR_draco_mesh_compression"])),
