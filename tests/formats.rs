@@ -1,12 +1,12 @@
 //! One mesh through every format the loader reads gives the same obscurance bytes: the box
-//! scene converted (by `convert` and `assets_util`, from the loaded mesh's arrays) to OBJ,
-//! glTF, GLB, PLY (ASCII, binary little- and big-endian) and STL (ASCII, binary), then
-//! `points` on the same rows and a small `render` on every backend mode.
+//! scene converted (by `convert`, from the loaded mesh's arrays) to OBJ, glTF, GLB, PLY (ASCII,
+//! binary little- and big-endian) and STL (ASCII, binary), then `points` on the same rows and
+//! a small `render` on every backend mode.
 
 use std::path::PathBuf;
 
 use crate::assets_util::{MeshData, PlyEncoding, ply_bytes, stl_ascii, stl_binary};
-use crate::convert::{self, Soup};
+use crate::convert;
 use crate::util::*;
 
 /// The box scene written in every format, in a temporary directory.
@@ -14,24 +14,23 @@ fn every_format(dir: &std::path::Path) -> Vec<PathBuf> {
     let mesh = obscurance::scene::load_mesh(scene("box.obj").as_ref(), &Default::default())
         .expect("box loads")
         .mesh;
-    let soup = Soup::of(&mesh);
-    let mut files = vec![
-        convert::write_obj(&soup, &dir.join("box.obj")),
-        convert::write_gltf(&soup, &dir.join("box.gltf")),
-        convert::write_glb(&soup, &dir.join("box.glb")),
-    ];
     let data = MeshData::from_mesh(&mesh);
-    let written: [(&str, Vec<u8>); 5] = [
-        ("box_ascii.ply", ply_bytes(&data, PlyEncoding::Ascii)),
-        ("box_le.ply", ply_bytes(&data, PlyEncoding::LittleEndian)),
-        ("box_be.ply", ply_bytes(&data, PlyEncoding::BigEndian)),
-        ("box_ascii.stl", stl_ascii(&data, "box")),
-        ("box_binary.stl", stl_binary(&data, b"solid box")),
+    let gltf = convert::gltf_of(&data);
+    let mut files = vec![
+        convert::write_obj(&data, &dir.join("box.obj")),
+        gltf.write_external(dir, "box"),
+        gltf.write_data_uri(dir, "box-data-uri"),
+        gltf.write_glb(dir, "box"),
     ];
-    for (name, bytes) in written {
-        let path = dir.join(name);
-        std::fs::write(&path, bytes).expect("write");
-        files.push(path);
+    for (name, bytes) in [
+        ("box-ascii.ply", ply_bytes(&data, PlyEncoding::Ascii)),
+        ("box-le.ply", ply_bytes(&data, PlyEncoding::LittleEndian)),
+        ("box-be.ply", ply_bytes(&data, PlyEncoding::BigEndian)),
+        ("box-ascii.stl", stl_ascii(&data, "box")),
+        ("box-binary.stl", stl_binary(&data, b"solid box, binary")),
+    ] {
+        std::fs::write(dir.join(name), bytes).expect("write");
+        files.push(dir.join(name));
     }
     files
 }
