@@ -3,7 +3,8 @@
 //!
 //! The `vertex` element gives positions (`x y z`), normals where it has `nx ny nz`, texture
 //! coordinates where it has `s t`, `u v`, `texture_u texture_v` or `texture_s texture_t`; the
-//! `face` element's `vertex_indices` (or `vertex_index`) lists give polygons, fan-triangulated.
+//! `face` element's `vertex_indices` (or `vertex_index`) lists give polygons, triangulated as
+//! OBJ polygons are (ear clipping where concave).
 //! Faces of fewer than 3 corners are skipped with a warning (as Blender skips them); every
 //! other element (edges, materials, …) is skipped, in binary files by the sizes its property
 //! types give. A header that declares more data than the file holds, an index out of range,
@@ -22,6 +23,7 @@ use glam::{Vec2, Vec3};
 
 use super::TriangleMesh;
 use super::asset::{AssetInfo, LoadOptions, LoadedMesh, MeshFormat};
+use super::obj::triangulate::{EAR_TEST_BUDGET, triangulate};
 use crate::error::{Error, Result};
 use body::{Body, ReadError};
 use header::{Element, Encoding, Kind};
@@ -105,7 +107,10 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &LoadOptions) -> Resu
         ));
     }
     let has_uvs = layout.as_ref().is_some_and(|l| l.uv.is_some());
-    let mut mesh = TriangleMesh::new(vertices.positions, faces.triangles, vertices.normals);
+    let triangles = faces
+        .triangulate(&vertices.positions)
+        .map_err(|(line, m)| err(line, m))?;
+    let mut mesh = TriangleMesh::new(vertices.positions, triangles, vertices.normals);
     info.normals = mesh.has_vertex_normals();
     info.uv_sets = usize::from(has_uvs);
     if has_uvs && options.uv_set == 0 {
@@ -182,10 +187,45 @@ struct Vertices {
     uvs: Vec<Vec2>,
 }
 
+/// The faces as read: every face's corners in file order, and each face's corner count (0
+/// for a face of fewer than 3 corners, skipped).
 #[derive(Default)]
 struct Faces {
-    triangles: Vec<[u32; 3]>,
+    corners: Vec<u32>,
+    counts: Vec<u32>,
     short: usize,
+}
+
+impl Faces {
+    /// The triangles of every face, in file order: a triangle as it is, a polygon as the OBJ
+    /// reader triangulates one (a fan where convex, ear clipping in its best-fit plane
+    /// otherwise, so a concave polygon covers its own area only).
+    fn triangulate(&self, positions: &[Vec3]) -> std::result::Result<Vec<[u32; 3]>, Failure> {
+        let mut triangles =
+            Vec::with_capacity(self.corners.len().saturating_sub(2 * self.counts.len()));
+        let mut budget = EAR_TEST_BUDGET;
+        let (mut points, mut polygon) = (Vec::new(), Vec::new());
+        let mut start = 0;
+        for (face, &n) in self.counts.iter().enumerate() {
+            let corners = &self.corners[start..start + n as usize];
+            start += n as usize;
+            if let &[a, b, c] = corners {
+                triangles.push([a, b, c]);
+                continue;
+            }
+            points.clear();
+            points.extend(corners.iter().map(|&i| positions[i as usize]));
+            polygon.clear();
+            triangulate(&points, &mut budget, &mut polygon).map_err(|_| {
+                (
+                    0,
+                    format!("PLY face {face} (from 0): a polygon of {n} corners too complex to triangulate"),
+                )
+            })?;
+            triangles.extend(polygon.iter().map(|t| t.map(|k| corners[k])));
+        }
+        Ok(triangles)
+    }
 }
 
 /// How many items of `element` to reserve room for: its count, capped by what the rest of
@@ -332,9 +372,10 @@ fn read_faces(
     out: &mut Faces,
 ) -> std::result::Result<(), Failure> {
     check_fits(body, element)?;
-    out.triangles.reserve(capacity(body, element));
+    let n = capacity(body, element);
+    out.counts.reserve(n);
+    out.corners.reserve(3 * n);
     let mut values = vec![0.0; element.properties.len()];
-    let mut corners = Vec::new();
     let mut list = Vec::new();
     for item in 0..element.count {
         body.skip_space();
@@ -347,7 +388,6 @@ fn read_faces(
             &mut values,
             &mut list,
         )?;
-        corners.clear();
         for &v in &list {
             if !(v >= 0.0 && v < num_vertices as f64 && v.fract() == 0.0) {
                 return Err((
@@ -359,15 +399,14 @@ fn read_faces(
                     ),
                 ));
             }
-            corners.push(v as u32);
         }
-        if corners.len() < 3 {
+        if list.len() < 3 {
             out.short += 1;
+            out.counts.push(0);
             continue;
         }
-        for k in 1..corners.len() - 1 {
-            out.triangles.push([corners[0], corners[k], corners[k + 1]]);
-        }
+        out.corners.extend(list.iter().map(|&v| v as u32));
+        out.counts.push(list.len() as u32);
     }
     Ok(())
 }
