@@ -39,21 +39,6 @@ fn corpus_root() -> PathBuf {
 /// One that starts matching fails the test, so that the list stays true.
 const KNOWN: &[(&str, &str)] = &[
     (
-        "assimp/models/OBJ/box_longline.obj",
-        "a face of 936 corners going round one quad 234 times: the OBJ reader triangulates \
-         it (790 triangles in all), Blender drops the repeated corners (12 in all)",
-    ),
-    (
-        "assimp/models/invalid/malformed2.obj",
-        "an `f` line without corners: the OBJ reader refuses it, Blender (and the PLY reader, \
-         for a face of fewer than 3 corners) skips it",
-    ),
-    (
-        "assimp/models/glTF2/TestNoRootNode/SceneWithoutNodes.gltf",
-        "a scene without `nodes` (valid: the property is optional) is refused as a schema \
-         error instead of as a file without triangles",
-    ),
-    (
         "assimp/models/glTF2/wrongTypes/badExtension.gltf",
         "a KHR_texture_transform that is a string: a schema error to the validator and \
          Blender; the glTF reader ignores material extensions and loads the file",

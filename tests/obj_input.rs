@@ -153,10 +153,6 @@ fn refusals_are_one_line_naming_the_file_and_line() {
             ":4: malformed OBJ: face index 4 is out of range (3 vertices)",
         ),
         (
-            b"# \xff\xfe\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n",
-            ":5: malformed OBJ: a face needs at least 3 corners, this has 2",
-        ),
-        (
             b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -99999999999999999999\n",
             ":4: malformed OBJ: face index -99999999999999999999 is out of range",
         ),

@@ -61,6 +61,11 @@ pub(super) fn load_obj_bytes(
             parsed.free_form_ignored
         ));
     }
+    if let (n @ 1.., line) = parsed.short_faces {
+        info.warnings.push(format!(
+            "{n} face(s) of fewer than 3 corners skipped (the first on line {line})"
+        ));
+    }
     info.warnings
         .extend(material_warnings(path, &parsed.mtllibs));
     Ok(LoadedMesh {

@@ -35,6 +35,8 @@ pub(super) struct Parsed {
     pub points_ignored: usize,
     /// `curv`, `curv2` and `surf` elements.
     pub free_form_ignored: usize,
+    /// Faces of fewer than 3 corners (skipped, as Blender skips them), and the first's line.
+    pub short_faces: (usize, usize),
     /// `mtllib` arguments (the rest of the line, trimmed) and their lines.
     pub mtllibs: Vec<(Vec<u8>, usize)>,
 }
@@ -169,9 +171,12 @@ pub(super) fn parse(bytes: &[u8]) -> Result<Parsed, LineError> {
                 }
                 let len = parsed.corners.len() - start;
                 if len < 3 {
-                    return Err(bad(format!(
-                        "a face needs at least 3 corners, this has {len}"
-                    )));
+                    parsed.corners.truncate(start);
+                    if parsed.short_faces.0 == 0 {
+                        parsed.short_faces.1 = line;
+                    }
+                    parsed.short_faces.0 += 1;
+                    return Ok(());
                 }
                 parsed.faces.push(Face {
                     start,

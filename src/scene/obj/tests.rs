@@ -84,11 +84,6 @@ fn hostile_face_indices_are_refused_naming_the_line() {
             "f 1//3 2//1 3//1",
             "face index 3 is out of range (2 normals)".into(),
         ),
-        (
-            "f 1 2",
-            "a face needs at least 3 corners, this has 2".into(),
-        ),
-        ("f", "a face needs at least 3 corners, this has 0".into()),
         ("f 1 2 3/4/5/6", "bad face corner '3/4/5/6'".into()),
         ("f 1 2 3x", "bad face corner '3x'".into()),
     ] {
@@ -315,4 +310,19 @@ fn a_polygon_gone_round_several_times_is_made_once() {
     assert_eq!(mesh.indices(), [[0, 1, 2], [0, 2, 3]]);
     let twice = load_text(&format!("{square}f 1 2 2 3 4 1 2 3 3 4\n")).expect("loads");
     assert_eq!(twice.num_triangles(), 2);
+}
+
+/// Faces of fewer than 3 corners are skipped with one warning naming the first's line, as
+/// Blender skips them (the corpus's `invalid/malformed2.obj` has an `f` without corners).
+#[test]
+fn faces_of_fewer_than_three_corners_are_skipped_with_a_warning() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let path = dir.path().join("t.obj");
+    std::fs::write(&path, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\nf\nf 1 2 3\n").expect("write");
+    let loaded = crate::scene::load_mesh(&path, &LoadOptions::default()).expect("loads");
+    assert_eq!(loaded.mesh.num_triangles(), 1);
+    assert_eq!(
+        loaded.info.warnings,
+        ["2 face(s) of fewer than 3 corners skipped (the first on line 4)"]
+    );
 }
