@@ -172,14 +172,15 @@ pub fn format_bytes(bytes: u64) -> String {
 /// grid with `vt` and `vn` (25.3 MB).
 const OBJ_LOAD_BYTES_PER_BYTE: u64 = 5;
 
-/// Loading the OBJ `path` ([`crate::scene::Scene::load`]), from its size; `None` where the
-/// size cannot be read (the load then reports why).
+/// Loading the mesh file `path` ([`crate::scene::Scene::load`]), from its size, every format
+/// sized as an OBJ (binary formats need less); `None` where the size cannot be read (the load
+/// then reports why).
 pub fn load_estimate(path: &Path) -> Option<MemoryEstimate> {
     let bytes = std::fs::metadata(path).ok()?.len();
     Some(MemoryEstimate {
         job: "loading the mesh",
         bytes: BASE_BYTES + OBJ_LOAD_BYTES_PER_BYTE * bytes,
-        detail: format!("a {} OBJ", format_bytes(bytes)),
+        detail: format!("a {} mesh file", format_bytes(bytes)),
     })
 }
 
