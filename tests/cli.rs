@@ -212,6 +212,40 @@ fn assert_fails(args: &[&str], code: i32, needle: &str, dir: &Path, keep: usize)
     assert_eq!(left, keep, "{args:?} left files behind");
 }
 
+/// A lightmap option given to a per-vertex bake, or --csv to a lightmap bake, is refused
+/// naming the flag, where it used to be ignored with exit 0.
+#[test]
+fn options_of_the_other_kind_of_bake_are_refused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let ply = d.join("a.ply");
+    let exr = d.join("a.exr");
+    let box_uv = scene("box_uv.obj");
+    let vertex = ["bake", &box_uv, "--per-vertex", s(&ply)];
+    for (extra, flag) in [
+        (vec!["--out", s(&exr)], "--out"),
+        (vec!["--padding", "3"], "--padding"),
+        (vec!["--supersample", "2"], "--supersample"),
+        (vec!["--skip-degenerate-uvs"], "--skip-degenerate-uvs"),
+        (vec!["--no-preview"], "--no-preview"),
+    ] {
+        let args: Vec<&str> = vertex.iter().copied().chain(extra).collect();
+        assert_fails(&args, 1, &format!("{flag} is a lightmap option"), d, 0);
+    }
+    let csv = d.join("a.csv");
+    let args = [
+        "bake",
+        &box_uv,
+        "--lightmap",
+        "16",
+        "--out",
+        s(&exr),
+        "--csv",
+        s(&csv),
+    ];
+    assert_fails(&args, 1, "--csv is a per-vertex option", d, 0);
+}
+
 #[test]
 fn bad_input_fails_with_one_clear_line_and_no_output() {
     let dir = tempfile::tempdir().expect("tempdir");

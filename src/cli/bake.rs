@@ -53,12 +53,13 @@ pub struct BakeArgs {
         requires = "lightmap"
     )]
     pub out: Option<PathBuf>,
-    /// Texels of padding dilated into the gutter around the UV charts.
-    #[arg(long, default_value_t = 4)]
-    pub padding: u32,
-    /// Trace N×N points per texel and average them.
-    #[arg(long, value_name = "N", default_value_t = 1)]
-    pub supersample: u32,
+    /// With --lightmap: texels of padding dilated into the gutter around the UV charts
+    /// [default: 4].
+    #[arg(long)]
+    pub padding: Option<u32>,
+    /// With --lightmap: trace N×N points per texel and average them [default: 1].
+    #[arg(long, value_name = "N")]
+    pub supersample: Option<u32>,
     /// Skip triangles whose texture coordinates have zero area (an error otherwise).
     #[arg(long)]
     pub skip_degenerate_uvs: bool,
@@ -111,8 +112,34 @@ fn bake_error(e: Error, per_vertex: bool) -> anyhow::Error {
     }
 }
 
+/// Texels of padding around a lightmap's charts without `--padding`.
+const DEFAULT_PADDING: u32 = 4;
+
+/// Refuses, in one line naming the flag, an option of one kind of bake given to the other
+/// (a lightmap option with --per-vertex, --csv with --lightmap): it would be ignored.
+fn check_flag_kinds(args: &BakeArgs) -> Result<()> {
+    if args.per_vertex.is_some() {
+        let lightmap_only = [
+            ("--out", args.out.is_some()),
+            ("--padding", args.padding.is_some()),
+            ("--supersample", args.supersample.is_some()),
+            ("--skip-degenerate-uvs", args.skip_degenerate_uvs),
+            ("--no-preview", args.no_preview),
+        ];
+        if let Some((flag, _)) = lightmap_only.iter().find(|(_, given)| *given) {
+            bail!(
+                "{flag} is a lightmap option (with --lightmap); a per-vertex bake does not use it"
+            );
+        }
+    } else if args.csv.is_some() {
+        bail!("--csv is a per-vertex option (with --per-vertex); a lightmap bake writes no CSV");
+    }
+    Ok(())
+}
+
 /// Runs `obscurance bake`.
 pub fn run(args: &BakeArgs) -> Result<()> {
+    check_flag_kinds(args)?;
     let target = match (&args.per_vertex, args.lightmap, &args.out) {
         (Some(ply), _, _) => BakeTarget::Vertex {
             ply: ply.clone(),
@@ -121,8 +148,8 @@ pub fn run(args: &BakeArgs) -> Result<()> {
         (None, Some(size), Some(out)) => BakeTarget::Lightmap {
             out: out.clone(),
             size,
-            padding: args.padding,
-            supersample: args.supersample,
+            padding: args.padding.unwrap_or(DEFAULT_PADDING),
+            supersample: args.supersample.unwrap_or(1),
             skip_degenerate_uvs: args.skip_degenerate_uvs,
             preview: !args.no_preview,
         },
