@@ -204,6 +204,16 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
                 });
             }
             let cov = rasterise(mesh, mesh_path, *size, *skip_degenerate_uvs)?;
+            if cov.texels.is_empty() {
+                // An output of no texel is no bake: refused rather than written.
+                return Err(Error::Uv {
+                    path: mesh_path.clone(),
+                    message: format!(
+                        "no texel of the {size}×{size} lightmap is covered ({} triangle(s) skipped for degenerate texture coordinates, {} reaching outside the unit UV square): nothing to bake",
+                        cov.skipped_degenerate_uvs, cov.outside_triangles
+                    ),
+                });
+            }
             estimate(cov.texels.len() as u64).check(config)?;
             warnings.extend(
                 [
