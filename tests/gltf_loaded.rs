@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use obscurance::internals::gltf_build::GltfBuilder;
 use serde_json::{Value, json};
 
-use crate::util::{glb_floats, glb_view, ok, read_glb, s, validate_gltf};
+use crate::util::{glb_floats, glb_view, ok, ply_vertices, property, read_glb, s, validate_gltf};
 
 /// A 2×2 RGB PNG.
 fn tiny_png() -> Vec<u8> {
@@ -68,34 +68,6 @@ fn node_values(doc: &Value, bin: &[u8], name: &str) -> Vec<f32> {
     glb_floats(doc, bin, accessor as usize)
 }
 
-/// The float `obscurance` column of a per-vertex PLY (stride from the header, the column 7th).
-fn ply_obscurance(path: &Path) -> Vec<f32> {
-    let bytes = std::fs::read(path).expect("read");
-    let end = b"end_header\n";
-    let at = bytes
-        .windows(end.len())
-        .position(|w| w == end)
-        .expect("header")
-        + end.len();
-    let header = String::from_utf8_lossy(&bytes[..at]);
-    let nv: usize = header
-        .lines()
-        .find_map(|l| l.strip_prefix("element vertex "))
-        .and_then(|n| n.parse().ok())
-        .expect("vertex count");
-    let stride = if header.contains("property float s\n") {
-        39
-    } else {
-        31
-    };
-    (0..nv)
-        .map(|i| {
-            let r = &bytes[at + i * stride + 24..at + i * stride + 28];
-            f32::from_le_bytes(r.try_into().expect("4"))
-        })
-        .collect()
-}
-
 #[test]
 fn a_loaded_gltf_keeps_its_nodes_and_each_node_gets_its_values() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -125,7 +97,7 @@ fn a_loaded_gltf_keeps_its_nodes_and_each_node_gets_its_values() {
     let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
     assert_eq!(
         bits(&both),
-        bits(&ply_obscurance(&ply)),
+        bits(property(&ply_vertices(&ply), "obscurance")),
         "the loaded mesh's order"
     );
     assert!(

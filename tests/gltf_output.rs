@@ -2,57 +2,13 @@
 //! values read back equal the PLY's and the EXR's, the lightmap's rows follow the glTF's UVs,
 //! shards merge to the same bytes, and every file passes the Khronos glTF Validator.
 
-use std::path::Path;
-
 use serde_json::Value;
 
 use crate::bake_shards::shards_merge_to_the_single_run;
-use crate::util::{glb_floats, glb_view, ok, read_exr, read_glb, s, scene, validate_gltf, write};
-
-/// The vertex properties of a binary little-endian PLY with float and uchar properties, as
-/// (name, values) pairs, floats widened from their bits (uchar as its value).
-fn ply_vertices(path: &Path) -> Vec<(String, Vec<f32>)> {
-    let bytes = std::fs::read(path).expect("read PLY");
-    let end = b"end_header\n";
-    let at = bytes
-        .windows(end.len())
-        .position(|w| w == end)
-        .expect("header")
-        + end.len();
-    let header = std::str::from_utf8(&bytes[..at]).expect("ascii");
-    let mut nv = 0;
-    let mut props: Vec<(String, usize)> = Vec::new();
-    let mut in_vertex = false;
-    for line in header.lines() {
-        let words: Vec<&str> = line.split(' ').collect();
-        match words[..] {
-            ["element", "vertex", n] => (nv, in_vertex) = (n.parse().expect("count"), true),
-            ["element", ..] => in_vertex = false,
-            ["property", "float", name] if in_vertex => props.push((name.into(), 4)),
-            ["property", "uchar", name] if in_vertex => props.push((name.into(), 1)),
-            _ => {}
-        }
-    }
-    let stride: usize = props.iter().map(|p| p.1).sum();
-    let mut out: Vec<(String, Vec<f32>)> =
-        props.iter().map(|(n, _)| (n.clone(), Vec::new())).collect();
-    for record in bytes[at..at + nv * stride].chunks_exact(stride) {
-        let mut off = 0;
-        for (k, (_, size)) in props.iter().enumerate() {
-            let v = match size {
-                4 => f32::from_le_bytes(record[off..off + 4].try_into().expect("4")),
-                _ => f32::from(record[off]),
-            };
-            out[k].1.push(v);
-            off += size;
-        }
-    }
-    out
-}
-
-fn property<'a>(props: &'a [(String, Vec<f32>)], name: &str) -> &'a [f32] {
-    &props.iter().find(|p| p.0 == name).expect(name).1
-}
+use crate::util::{
+    glb_floats, glb_view, ok, ply_vertices, property, read_exr, read_glb, s, scene, validate_gltf,
+    write,
+};
 
 /// The accessor index of attribute `name` of the first primitive of the first mesh.
 fn attribute(doc: &Value, name: &str) -> usize {
