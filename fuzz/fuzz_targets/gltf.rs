@@ -5,7 +5,7 @@
 
 use libfuzzer_sys::fuzz_target;
 use obscurance::scene::load_mesh;
-use obscurance_fuzz::{mode, scratch_file};
+use obscurance_fuzz::{check_mesh, mode, scratch_file};
 
 fuzz_target!(|data: &[u8]| {
     // Mode bit 0: the input's first two bytes give the length of the glTF; the rest is
@@ -22,14 +22,8 @@ fuzz_target!(|data: &[u8]| {
     let path = scratch_file("m.gltf", gltf);
     if let Ok(loaded) = load_mesh(&path, &Default::default()) {
         let mesh = loaded.mesh;
+        check_mesh(&mesh);
         let n = mesh.num_vertices();
-        assert!(mesh.num_triangles() > 0);
-        assert!(mesh.indices().iter().flatten().all(|&i| (i as usize) < n));
-        assert!((0..n as u32).all(|i| mesh.vertex(i).is_finite()));
-        if let Some(uvs) = mesh.uvs() {
-            assert_eq!(uvs.len(), n);
-            assert!(uvs.iter().all(|t| t.is_finite()));
-        }
         let source = loaded.gltf.expect("a glTF keeps its source");
         let mut next = 0;
         for instance in &source.instances {
