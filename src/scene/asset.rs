@@ -167,7 +167,7 @@ pub fn detect_format(path: &Path, bytes: &[u8]) -> Result<MeshFormat> {
         return Ok(MeshFormat::Glb);
     }
     let text = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
-    let trimmed = trim_start(text);
+    let trimmed = text.trim_ascii_start();
     if trimmed.starts_with(b"{") {
         return Ok(MeshFormat::Gltf);
     }
@@ -201,14 +201,6 @@ fn has_extension(path: &Path, ext: &str) -> bool {
     path.extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case(ext))
-}
-
-fn trim_start(bytes: &[u8]) -> &[u8] {
-    let n = bytes
-        .iter()
-        .position(|b| !b.is_ascii_whitespace())
-        .unwrap_or(bytes.len());
-    &bytes[n..]
 }
 
 fn starts_with_word(bytes: &[u8], word: &[u8]) -> bool {
@@ -321,7 +313,7 @@ fn looks_like_obj(bytes: &[u8]) -> bool {
         // A line after one ending in `\` continues it, whatever its first word.
         let was_continued =
             std::mem::replace(&mut continued, line.trim_ascii_end().ends_with(b"\\"));
-        let line = trim_start(line);
+        let line = line.trim_ascii_start();
         if was_continued || line.is_empty() || line.starts_with(b"#") {
             continue;
         }
