@@ -4,32 +4,38 @@
 //! are compiled a second and third time for AVX2 and AVX-512 and picked at run time, so a
 //! portable build still runs 8 or 16 lanes wide where the CPU has them. Every version does the same IEEE operations in
 //! the same order (Rust never fuses a multiply and an add on its own), so they give the same
-//! bits as each other and as the scalar warp [`sample_cosine_hemisphere`].
+//! bits as each other and as the scalar warps [`sample_cosine_cone`] and
+//! [`sample_uniform_cone`].
 //!
-//! [`sample_cosine_hemisphere`]: crate::sampling::warp::sample_cosine_hemisphere
+//! [`sample_cosine_cone`]: crate::sampling::warp::sample_cosine_cone
+//! [`sample_uniform_cone`]: crate::sampling::warp::sample_uniform_cone
 
 use glam::{Vec2, Vec3};
 
+use super::directions::Warp;
 use super::{Rho, SurfacePoint};
 use crate::cpu::dispatch;
 use crate::geom::{Frame, RayStream};
 use crate::sampling::HemisphereSampler;
-use crate::sampling::warp::cosine_hemisphere_xyz;
+use crate::sampling::warp::{cosine_cone_xyz, uniform_cone_xyz};
 
 /// Writes rays `first .. first + take` of each of `points` into `rays` (already holding
 /// `points.len() * take` rays), point-major: a point's origin (`origins`, one per point), `t_max`, and
-/// its samples from `sampler` warped around its normal. The whole pass, sampler included, is
-/// compiled for the widest instruction set the CPU has.
+/// its samples from `sampler` warped around its normal by `warp`; for a weighted warp, each
+/// ray's weight into `weights` (resized to the rays; left alone otherwise). The whole pass,
+/// sampler included, is compiled for the widest instruction set the CPU has.
 #[allow(clippy::too_many_arguments)]
-pub fn generate_rays<S: HemisphereSampler>(
+pub(crate) fn generate_rays<S: HemisphereSampler>(
     sampler: &S,
     points: &[SurfacePoint],
     origins: &[Vec3],
     first: u32,
     take: usize,
     t_max: f32,
+    warp: Warp,
     us: &mut Vec<Vec2>,
     rays: &mut RayStream,
+    weights: &mut Vec<f32>,
 ) {
     dispatch!(generate_rays_body::<S: HemisphereSampler>(
         sampler: &S,
@@ -38,8 +44,10 @@ pub fn generate_rays<S: HemisphereSampler>(
         first: u32,
         take: usize,
         t_max: f32,
+        warp: Warp,
         us: &mut Vec<Vec2>,
-        rays: &mut RayStream
+        rays: &mut RayStream,
+        weights: &mut Vec<f32>
     ))
 }
 
@@ -52,10 +60,15 @@ fn generate_rays_body<S: HemisphereSampler>(
     first: u32,
     take: usize,
     t_max: f32,
+    warp: Warp,
     us: &mut Vec<Vec2>,
     rays: &mut RayStream,
+    weights: &mut Vec<f32>,
 ) {
     us.resize(take, Vec2::ZERO);
+    if let Warp::UniformCosine { .. } = warp {
+        weights.resize(points.len() * take, 0.0);
+    }
     let RayStream {
         ox,
         oy,
@@ -69,6 +82,16 @@ fn generate_rays_body<S: HemisphereSampler>(
         let frame = Frame::from_normal(point.n);
         sampler.fill(point.id, first, us);
         let run = k * take..(k + 1) * take;
+        if let Warp::UniformCosine {
+            one_minus_cos_max,
+            scale,
+        } = warp
+        {
+            // cos θ exactly as the warp computes it, times the weight's scale.
+            for (w, u) in weights[run.clone()].iter_mut().zip(us.iter()) {
+                *w = (1.0 - u.y * one_minus_cos_max) * scale;
+            }
+        }
         let columns = [
             &mut ox[run.clone()],
             &mut oy[run.clone()],
@@ -78,7 +101,17 @@ fn generate_rays_body<S: HemisphereSampler>(
             &mut dz[run.clone()],
             &mut tm[run],
         ];
-        write_rays(&frame, origin, t_max, us, columns);
+        match warp {
+            Warp::Cosine { sin2_max } => write_rays(&frame, origin, t_max, us, columns, |a, b| {
+                cosine_cone_xyz(a, b, sin2_max)
+            }),
+            Warp::Uniform { one_minus_cos_max }
+            | Warp::UniformCosine {
+                one_minus_cos_max, ..
+            } => write_rays(&frame, origin, t_max, us, columns, |a, b| {
+                uniform_cone_xyz(a, b, one_minus_cos_max)
+            }),
+        }
     }
 }
 
@@ -86,12 +119,19 @@ fn generate_rays_body<S: HemisphereSampler>(
 const LANES: usize = 16;
 
 /// Writes the rays of one point: its `origin` and `t_max`, and the world direction of each
-/// sample of `us` — the cosine-weighted warp around `frame.z`, exactly
-/// `frame.to_world(sample_cosine_hemisphere(u))` — into the columns (origin x, y, z,
-/// direction x, y, z, `t_max`), each `us.len()` long. Whole blocks of [`LANES`] samples are
-/// fixed-size straight-line code (one vector per column), the rest one by one.
+/// sample of `us` — the local direction `warp` gives around `frame.z`, exactly
+/// `frame.to_world(warp(u))` — into the columns (origin x, y, z, direction x, y, z, `t_max`),
+/// each `us.len()` long. Whole blocks of [`LANES`] samples are fixed-size straight-line code
+/// (one vector per column), the rest one by one.
 #[inline(always)]
-fn write_rays(frame: &Frame, origin: Vec3, t_max: f32, us: &[Vec2], columns: [&mut [f32]; 7]) {
+fn write_rays(
+    frame: &Frame,
+    origin: Vec3,
+    t_max: f32,
+    us: &[Vec2],
+    columns: [&mut [f32]; 7],
+    warp: impl Fn(f32, f32) -> (f32, f32, f32),
+) {
     let [ox, oy, oz, dx, dy, dz, tm] = columns;
     let n = us.len();
     let blocks = n / LANES * LANES;
@@ -99,7 +139,7 @@ fn write_rays(frame: &Frame, origin: Vec3, t_max: f32, us: &[Vec2], columns: [&m
         let u: &[Vec2; LANES] = us[start..start + LANES].try_into().expect("a block");
         let mut w = [[0.0f32; LANES]; 3];
         for l in 0..LANES {
-            let d = direction(frame, u[l]);
+            let d = direction(frame, warp(u[l].x, u[l].y));
             w[0][l] = d[0];
             w[1][l] = d[1];
             w[2][l] = d[2];
@@ -114,16 +154,16 @@ fn write_rays(frame: &Frame, origin: Vec3, t_max: f32, us: &[Vec2], columns: [&m
         tm[block].copy_from_slice(&[t_max; LANES]);
     }
     for i in blocks..n {
-        [dx[i], dy[i], dz[i]] = direction(frame, us[i]);
+        [dx[i], dy[i], dz[i]] = direction(frame, warp(us[i].x, us[i].y));
         (ox[i], oy[i], oz[i], tm[i]) = (origin.x, origin.y, origin.z, t_max);
     }
 }
 
-/// `frame.to_world(sample_cosine_hemisphere(u))` on plain floats, in glam's order of
-/// operations: (x·fx + y·fy) + z·fz per component.
+/// `frame.to_world(local)` on plain floats, in glam's order of operations:
+/// (x·fx + y·fy) + z·fz per component.
 #[inline(always)]
-fn direction(frame: &Frame, u: Vec2) -> [f32; 3] {
-    let (x, y, z) = cosine_hemisphere_xyz(u.x, u.y);
+fn direction(frame: &Frame, local: (f32, f32, f32)) -> [f32; 3] {
+    let (x, y, z) = local;
     let (fx, fy, fz) = (frame.x, frame.y, frame.z);
     [
         fx.x * x + fy.x * y + fz.x * z,
@@ -162,6 +202,46 @@ pub(crate) fn sum(v: &[f32]) -> f64 {
         acc[j] += f64::from(x);
     }
     ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
+}
+
+/// Moves every ray's origin `near` along its direction: the rays start at `t = near` of the
+/// rays they were, so nothing nearer is hit, whatever the query.
+pub(crate) fn advance_origins(rays: &mut RayStream, near: f32) {
+    dispatch!(advance_origins_body(rays: &mut RayStream, near: f32))
+}
+
+#[inline(always)]
+fn advance_origins_body(rays: &mut RayStream, near: f32) {
+    let RayStream {
+        ox,
+        oy,
+        oz,
+        dx,
+        dy,
+        dz,
+        ..
+    } = rays;
+    for (o, d) in [(ox, dx), (oy, dy), (oz, dz)] {
+        for (o, &d) in o.iter_mut().zip(d.iter()) {
+            *o += near * d;
+        }
+    }
+}
+
+/// Adds `x` to every value of `v` (∞ stays ∞): distances from advanced origins back to
+/// distances from the points' origins.
+pub(crate) fn add_in_place(v: &mut [f32], x: f32) {
+    for v in v {
+        *v += x;
+    }
+}
+
+/// Multiplies every value of `v` by its weight.
+pub(crate) fn multiply_in_place(v: &mut [f32], weights: &[f32]) {
+    debug_assert_eq!(v.len(), weights.len());
+    for (v, &w) in v.iter_mut().zip(weights) {
+        *v *= w;
+    }
 }
 
 /// Replaces each hit distance of `d` (∞ for a miss) by ρ(d) with dmax = `max_distance`:
@@ -205,9 +285,12 @@ mod tests {
     use glam::Vec3;
 
     use super::*;
+    use crate::estimator::{Distribution, Weight};
     use crate::geom::Ray;
     use crate::geom::spawn::SpawnRule;
-    use crate::sampling::warp::sample_cosine_hemisphere;
+    use crate::sampling::warp::{
+        sample_cosine_cone, sample_cosine_hemisphere, sample_uniform_cone,
+    };
     use crate::sampling::{CpMode, HaltonSampler, hash_to_unit2, hash4};
 
     #[test]
@@ -225,37 +308,93 @@ mod tests {
                 }
             })
             .collect();
-        for (first, take) in [(0, 16), (3, 37), (100, 1), (0, 9)] {
-            let sampler = HaltonSampler::new(256, 5, CpMode::Point);
-            let (mut us, mut rays) = (Vec::new(), RayStream::default());
-            rays.resize(points.len() * take);
-            let spawn = SpawnRule::with_floor(0.01);
-            let origins: Vec<Vec3> = points
-                .iter()
-                .map(|p| spawn.origin(p.p, p.leave_dir))
-                .collect();
-            generate_rays(
-                &sampler, &points, &origins, first, take, 0.5, &mut us, &mut rays,
-            );
-            let mut u = vec![Vec2::ZERO; take];
-            for (k, pt) in points.iter().enumerate() {
-                sampler.fill(pt.id, first, &mut u);
-                let frame = Frame::from_normal(pt.n);
-                let origin = spawn.origin(pt.p, pt.leave_dir);
-                for (i, &u) in u.iter().enumerate() {
-                    let want = Ray::new(origin, frame.to_world(sample_cosine_hemisphere(u)), 0.5);
-                    let got = rays.as_slice().ray(k * take + i);
-                    let bits = |r: Ray| {
-                        [
-                            r.origin.to_array(),
-                            r.dir.to_array(),
-                            [r.t_min, r.t_max, 0.0],
-                        ]
-                        .map(|a| a.map(f32::to_bits))
-                    };
-                    assert_eq!(bits(got), bits(want), "point {k} sample {i}");
+        let mut warps = Vec::new();
+        for spread in [90.0, 30.0] {
+            for (d, w) in [
+                (Distribution::Cosine, Weight::Cosine),
+                (Distribution::Uniform, Weight::Cosine),
+                (Distribution::Uniform, Weight::Unweighted),
+            ] {
+                warps.push(Warp::new(d, w, spread));
+            }
+        }
+        for warp in warps {
+            // The scalar reference: the warp's own sample function and the weight it implies.
+            let reference = |u: Vec2| match warp {
+                Warp::Cosine { sin2_max } => (sample_cosine_cone(u, sin2_max), None),
+                Warp::Uniform { one_minus_cos_max } => {
+                    (sample_uniform_cone(u, one_minus_cos_max), None)
+                }
+                Warp::UniformCosine {
+                    one_minus_cos_max,
+                    scale,
+                } => {
+                    let w = sample_uniform_cone(u, one_minus_cos_max);
+                    (w, Some(w.z * scale))
+                }
+            };
+            for (first, take) in [(0, 16), (3, 37), (100, 1), (0, 9)] {
+                let sampler = HaltonSampler::new(256, 5, CpMode::Point);
+                let (mut us, mut rays, mut weights) =
+                    (Vec::new(), RayStream::default(), Vec::new());
+                rays.resize(points.len() * take);
+                let spawn = SpawnRule::with_floor(0.01);
+                let origins: Vec<Vec3> = points
+                    .iter()
+                    .map(|p| spawn.origin(p.p, p.leave_dir))
+                    .collect();
+                generate_rays(
+                    &sampler,
+                    &points,
+                    &origins,
+                    first,
+                    take,
+                    0.5,
+                    warp,
+                    &mut us,
+                    &mut rays,
+                    &mut weights,
+                );
+                let mut u = vec![Vec2::ZERO; take];
+                for (k, pt) in points.iter().enumerate() {
+                    sampler.fill(pt.id, first, &mut u);
+                    let frame = Frame::from_normal(pt.n);
+                    let origin = spawn.origin(pt.p, pt.leave_dir);
+                    for (i, &u) in u.iter().enumerate() {
+                        let (local, weight) = reference(u);
+                        let want = Ray::new(origin, frame.to_world(local), 0.5);
+                        let got = rays.as_slice().ray(k * take + i);
+                        let bits = |r: Ray| {
+                            [
+                                r.origin.to_array(),
+                                r.dir.to_array(),
+                                [r.t_min, r.t_max, 0.0],
+                            ]
+                            .map(|a| a.map(f32::to_bits))
+                        };
+                        assert_eq!(bits(got), bits(want), "{warp:?} point {k} sample {i}");
+                        if let Some(w) = weight {
+                            assert_eq!(weights[k * take + i].to_bits(), w.to_bits(), "{warp:?}");
+                        }
+                    }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_hemisphere_cosine_warp_is_the_papers_bit_for_bit() {
+        let warp = Warp::new(Distribution::Cosine, Weight::Cosine, 90.0);
+        let Warp::Cosine { sin2_max } = warp else {
+            panic!("{warp:?}");
+        };
+        for k in 0..4096u64 {
+            let u = hash_to_unit2(hash4(3, k, 0, 0));
+            let (a, b) = (sample_cosine_cone(u, sin2_max), sample_cosine_hemisphere(u));
+            assert_eq!(
+                a.to_array().map(f32::to_bits),
+                b.to_array().map(f32::to_bits)
+            );
         }
     }
 

@@ -1,19 +1,24 @@
-//! The obscurance estimator: W(P) ≈ mean of ρ(d) over cosine-weighted directions around n.
+//! The obscurance estimator: W(P) ≈ mean of ρ(d) over cosine-weighted directions around n
+//! (or another distribution, weight, cone and near limit: [`directions`]).
 
+mod bent;
+mod config;
+pub mod directions;
 pub(crate) mod kernel;
 mod query;
 mod rho;
 
+pub use config::{EstimatorConfig, SurfacePoint};
+pub use directions::{Distribution, Weight};
 pub use query::QueryMode;
 pub use rho::Rho;
 
 use glam::{Vec2, Vec3};
 
 use crate::backend::RayBackend;
-use crate::error::{Error, Result};
-use crate::geom::spawn::{OwnSurface, SpawnRule};
+use crate::geom::spawn::SpawnRule;
 use crate::geom::{Ray, RaySlice, RayStream};
-use crate::sampling::{HemisphereSampler, PointId};
+use crate::sampling::HemisphereSampler;
 use crate::scene::TriangleMesh;
 
 /// The revision of the estimator's arithmetic: bumped whenever the bits an estimate gives for
@@ -25,57 +30,6 @@ pub const NUMERICS_REVISION: u32 = 3;
 /// Most rays one batch holds (2 MiB of rays): large enough to feed a backend whole tiles,
 /// small enough to stay in cache-friendly per-thread buffers whatever the sample count.
 pub const MAX_BATCH_RAYS: usize = 1 << 16;
-
-/// A point to estimate obscurance at.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SurfacePoint {
-    /// Which point: the key of every random number it draws.
-    pub id: PointId,
-    /// Position.
-    pub p: Vec3,
-    /// Unit hemisphere axis (the shading normal).
-    pub n: Vec3,
-    /// Unit normal of the side rays leave from (the geometric normal); the spawn offset goes
-    /// along it.
-    pub leave_dir: Vec3,
-    /// The point's own surface, which never counts as a contact
-    /// ([`crate::scene::ContactIndex`]).
-    pub own: OwnSurface,
-}
-
-/// What is estimated: ρ and dmax.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EstimatorConfig {
-    /// The obscurance function.
-    pub rho: Rho,
-    /// dmax: hits at or beyond it count as misses.
-    pub max_distance: f32,
-    /// How rays are submitted to the backend ([`QueryMode::Stream`] by default).
-    pub queries: QueryMode,
-}
-
-impl EstimatorConfig {
-    /// A checked configuration: `max_distance` must be finite and positive.
-    pub fn new(rho: Rho, max_distance: f32) -> Result<Self> {
-        if !(max_distance.is_finite() && max_distance > 0.0) {
-            return Err(Error::invalid_field(
-                "max_distance",
-                max_distance,
-                "must be finite and greater than 0",
-            ));
-        }
-        Ok(EstimatorConfig {
-            rho,
-            max_distance,
-            queries: QueryMode::default(),
-        })
-    }
-
-    /// The same configuration with rays submitted as `queries`.
-    pub fn with_queries(self, queries: QueryMode) -> Self {
-        EstimatorConfig { queries, ..self }
-    }
-}
 
 /// Per-thread estimator state: reusable ray buffers, over a shared backend and sampler.
 pub struct Estimator<'a, B, S> {
@@ -90,6 +44,7 @@ pub struct Estimator<'a, B, S> {
     rays: RayStream,
     distances: Vec<f32>,
     occluded: Vec<bool>,
+    weights: Vec<f32>,
 }
 
 impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
@@ -108,6 +63,7 @@ impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
             rays: RayStream::default(),
             distances: Vec::new(),
             occluded: Vec::new(),
+            weights: Vec::new(),
         }
     }
 
@@ -149,51 +105,84 @@ impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
     /// samples than that is traced alone, in several batches), submitted as the configured
     /// [`QueryMode`]. Each point's ρ values are summed in one fixed order whatever the mode.
     pub fn estimate_batch(&mut self, points: &[SurfacePoint], out: &mut [f32]) {
+        self.run::<false>(points, out, &mut []);
+    }
+
+    /// [`Self::estimate_batch`], and with `BENT` each point's bent normal written to `bent`
+    /// (same length; [`bent`]). Without it the bent-normal code is compiled out.
+    fn run<const BENT: bool>(
+        &mut self,
+        points: &[SurfacePoint],
+        out: &mut [f32],
+        bent: &mut [Vec3],
+    ) {
         debug_assert_eq!(points.len(), out.len());
+        debug_assert!(!BENT || points.len() == bent.len());
         let spp = self.sampler.samples_per_point() as usize;
         let inv = 1.0 / spp as f64;
         if spp <= MAX_BATCH_RAYS {
             let group = MAX_BATCH_RAYS / spp;
-            for (points, out) in points.chunks(group).zip(out.chunks_mut(group)) {
+            for (k, (points, out)) in points.chunks(group).zip(out.chunks_mut(group)).enumerate() {
                 self.generate(points, 0, spp);
                 self.trace(spp);
                 kernel::point_means(&self.distances, spp, out);
+                if BENT {
+                    let bent = &mut bent[k * group..k * group + points.len()];
+                    for (j, (b, p)) in bent.iter_mut().zip(points).enumerate() {
+                        let sum = bent::sum(&self.rays, &self.distances, j * spp..(j + 1) * spp);
+                        *b = bent::finish(sum, p.n);
+                    }
+                }
             }
         } else {
-            for (point, o) in points.iter().zip(out) {
+            for (i, (point, o)) in points.iter().zip(out).enumerate() {
                 let mut sum = 0.0;
+                let mut dir = glam::DVec3::ZERO;
                 for first in (0..spp).step_by(MAX_BATCH_RAYS) {
                     let take = (spp - first).min(MAX_BATCH_RAYS);
                     self.generate(std::slice::from_ref(point), first, take);
                     self.trace(take);
                     sum += kernel::sum(&self.distances);
+                    if BENT {
+                        dir += bent::sum(&self.rays, &self.distances, 0..take);
+                    }
                 }
                 *o = (sum * inv) as f32;
+                if BENT {
+                    bent[i] = bent::finish(dir, point.n);
+                }
             }
         }
     }
 
-    /// Makes the batch's rays those `first .. first + take` of each of `points`.
+    /// Makes the batch's rays those `first .. first + take` of each of `points`, starting
+    /// `min_distance` along their directions.
     fn generate(&mut self, points: &[SurfacePoint], first: usize, take: usize) {
         self.rays.resize(points.len() * take);
         let mut origins = std::mem::take(&mut self.origins);
         origins.clear();
         origins.extend(points.iter().map(|p| self.origin(p)));
+        let near = self.config.min_distance;
         kernel::generate_rays(
             self.sampler,
             points,
             &origins,
             first as u32,
             take,
-            self.config.max_distance,
+            self.config.max_distance - near,
+            self.config.warp(),
             &mut self.us,
             &mut self.rays,
+            &mut self.weights,
         );
+        if near > 0.0 {
+            kernel::advance_origins(&mut self.rays, near);
+        }
         self.origins = origins;
     }
 
     /// Traces the pending rays (whole points of `spp` rays each, point-major) and leaves their
-    /// ρ values in `self.distances`, in the same order.
+    /// weighted ρ values in `self.distances`, in the same order.
     fn trace(&mut self, spp: usize) {
         let (mode, b) = (self.config.queries, self.backend);
         let rays = self.rays.as_slice();
@@ -218,11 +207,17 @@ impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
                 |r| b.nearest_hit(r).map_or(f32::INFINITY, |h| h.t),
                 |r, o| b.nearest_distance_stream(r, o),
             );
+            if self.config.min_distance > 0.0 {
+                kernel::add_in_place(&mut self.distances, self.config.min_distance);
+            }
             kernel::rho_in_place(
                 self.config.rho,
                 &mut self.distances,
                 self.config.max_distance,
             );
+        }
+        if let directions::Warp::UniformCosine { .. } = self.config.warp() {
+            kernel::multiply_in_place(&mut self.distances, &self.weights);
         }
     }
 }

@@ -59,13 +59,11 @@ pub fn invert_cosine_hemisphere(w: Vec3) -> Vec2 {
     Vec2::new(unit_phi(w), (w.x * w.x + w.y * w.y).min(1.0))
 }
 
-/// A uniformly distributed direction: cos θ = 1 − u.y, φ = 2π u.x.
+/// A uniformly distributed direction: cos θ = 1 − u.y, φ = 2π u.x ([`sample_uniform_cone`]
+/// over the whole hemisphere).
 #[inline]
 pub fn sample_uniform_hemisphere(u: Vec2) -> Vec3 {
-    let cos_theta = 1.0 - u.y;
-    let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
-    let (s, c) = (TAU * u.x).sin_cos();
-    Vec3::new(c * sin_theta, s * sin_theta, cos_theta)
+    sample_uniform_cone(u, 1.0)
 }
 
 /// Density of [`sample_uniform_hemisphere`] per unit solid angle.
@@ -77,6 +75,72 @@ pub fn uniform_hemisphere_pdf() -> f32 {
 /// The unit-square point that [`sample_uniform_hemisphere`] maps to `w`.
 pub fn invert_uniform_hemisphere(w: Vec3) -> Vec2 {
     Vec2::new(unit_phi(w), 1.0 - w.z)
+}
+
+/// A cosine-weighted direction in the cone θ ≤ θmax around +z, with `sin2_max` = sin²θmax:
+/// φ = 2π u.x, sin²θ = u.y · sin²θmax. With `sin2_max` = 1 it is [`sample_cosine_hemisphere`]
+/// bit for bit (u.y · 1 = u.y).
+#[inline(always)]
+pub fn sample_cosine_cone(u: Vec2, sin2_max: f32) -> Vec3 {
+    let (x, y, z) = cosine_cone_xyz(u.x, u.y, sin2_max);
+    Vec3::new(x, y, z)
+}
+
+/// [`sample_cosine_cone`] on plain floats, straight-line so that it vectorises.
+#[inline(always)]
+pub fn cosine_cone_xyz(u1: f32, u2: f32, sin2_max: f32) -> (f32, f32, f32) {
+    cosine_hemisphere_xyz(u1, u2 * sin2_max)
+}
+
+/// Density of [`sample_cosine_cone`] per unit solid angle: cos θ / (π sin²θmax) inside the cone.
+#[inline]
+pub fn cosine_cone_pdf(cos_theta: f32, sin2_max: f32) -> f32 {
+    let cos_max = (1.0 - sin2_max).max(0.0).sqrt();
+    if cos_theta < cos_max {
+        return 0.0;
+    }
+    cos_theta.max(0.0) * FRAC_1_PI / sin2_max
+}
+
+/// The unit-square point that [`sample_cosine_cone`] maps to `w`.
+pub fn invert_cosine_cone(w: Vec3, sin2_max: f32) -> Vec2 {
+    let u = invert_cosine_hemisphere(w);
+    Vec2::new(u.x, (u.y / sin2_max).min(1.0))
+}
+
+/// A uniformly distributed direction in the cone θ ≤ θmax around +z, with
+/// `one_minus_cos_max` = 1 − cos θmax: φ = 2π u.x, cos θ = 1 − u.y · (1 − cos θmax), so
+/// cos θ ∈ (cos θmax, 1] for u.y ∈ [0, 1).
+#[inline(always)]
+pub fn sample_uniform_cone(u: Vec2, one_minus_cos_max: f32) -> Vec3 {
+    let (x, y, z) = uniform_cone_xyz(u.x, u.y, one_minus_cos_max);
+    Vec3::new(x, y, z)
+}
+
+/// [`sample_uniform_cone`] on plain floats, straight-line so that it vectorises. sin θ comes
+/// from sin²θ = t (2 − t) with t = 1 − cos θ, which keeps its precision near the pole.
+#[inline(always)]
+pub fn uniform_cone_xyz(u1: f32, u2: f32, one_minus_cos_max: f32) -> (f32, f32, f32) {
+    let t = u2 * one_minus_cos_max;
+    let cos_theta = 1.0 - t;
+    let sin_theta = (t * (2.0 - t)).max(0.0).sqrt();
+    let (s, c) = sin_cos_2pi(u1);
+    (c * sin_theta, s * sin_theta, cos_theta)
+}
+
+/// Density of [`sample_uniform_cone`] per unit solid angle: 1 / (2π (1 − cos θmax)) inside the
+/// cone.
+#[inline]
+pub fn uniform_cone_pdf(cos_theta: f32, one_minus_cos_max: f32) -> f32 {
+    if 1.0 - cos_theta > one_minus_cos_max {
+        return 0.0;
+    }
+    1.0 / (TAU * one_minus_cos_max)
+}
+
+/// The unit-square point that [`sample_uniform_cone`] maps to `w`.
+pub fn invert_uniform_cone(w: Vec3, one_minus_cos_max: f32) -> Vec2 {
+    Vec2::new(unit_phi(w), ((1.0 - w.z) / one_minus_cos_max).min(1.0))
 }
 
 fn unit_phi(w: Vec3) -> f32 {
@@ -179,6 +243,58 @@ mod tests {
         }
         assert!((cosine - 1.0).abs() < 1e-4, "{cosine}");
         assert!((uniform - 1.0).abs() < 1e-4, "{uniform}");
+    }
+
+    #[test]
+    fn cone_warps_stay_in_their_cone_and_invert() {
+        for deg in [10.0f64, 45.0, 89.0] {
+            let cos_max = deg.to_radians().cos();
+            let (sin2, omc) = ((1.0 - cos_max * cos_max) as f32, (1.0 - cos_max) as f32);
+            for u in grid(64) {
+                for (w, back) in [
+                    {
+                        let w = sample_cosine_cone(u, sin2);
+                        (w, invert_cosine_cone(w, sin2))
+                    },
+                    {
+                        let w = sample_uniform_cone(u, omc);
+                        (w, invert_uniform_cone(w, omc))
+                    },
+                ] {
+                    assert!(f64::from(w.z) >= cos_max - 1e-6, "{deg}: {w}");
+                    assert!((w.length() - 1.0).abs() < 1e-6, "{deg}: |{w}|");
+                    assert!(
+                        (back - u).abs().max_element() < 2e-3,
+                        "{deg}: {u} -> {back}"
+                    );
+                }
+            }
+        }
+        for u in grid(32) {
+            let (a, b) = (sample_cosine_cone(u, 1.0), sample_cosine_hemisphere(u));
+            assert_eq!(
+                a.to_array().map(f32::to_bits),
+                b.to_array().map(f32::to_bits)
+            );
+        }
+    }
+
+    #[test]
+    fn cone_pdfs_integrate_to_one() {
+        let n = 200_000;
+        for deg in [15.0f64, 60.0, 90.0] {
+            let cos_max = deg.to_radians().cos();
+            let (sin2, omc) = ((1.0 - cos_max * cos_max) as f32, (1.0 - cos_max) as f32);
+            let (mut cosine, mut uniform) = (0.0f64, 0.0f64);
+            for k in 0..n {
+                let mu = (k as f64 + 0.5) / n as f64;
+                let dw = std::f64::consts::TAU / n as f64;
+                cosine += f64::from(cosine_cone_pdf(mu as f32, sin2)) * dw;
+                uniform += f64::from(uniform_cone_pdf(mu as f32, omc)) * dw;
+            }
+            assert!((cosine - 1.0).abs() < 2e-3, "{deg}: {cosine}");
+            assert!((uniform - 1.0).abs() < 2e-3, "{deg}: {uniform}");
+        }
     }
 
     #[test]
