@@ -9,6 +9,7 @@ mod cli;
 mod contact;
 mod convert;
 mod corpus;
+mod directions;
 mod formats;
 mod gltf_input;
 mod gltf_keep;

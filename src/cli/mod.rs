@@ -2,6 +2,7 @@
 //! one file per command. Each command builds a plan and calls one library job.
 
 mod bake;
+mod directions;
 mod info;
 mod merge;
 mod points;
@@ -110,6 +111,9 @@ pub struct SamplingArgs {
     /// (packet), or whole tiles/chunks in the sampler's layout (stream).
     #[arg(long, default_value = "stream")]
     pub queries: QueryMode,
+    /// Distribution, weight, spread and minimum distance of the directions.
+    #[command(flatten)]
+    pub directions: directions::DirectionArgs,
 }
 
 /// Backend selection.
@@ -316,6 +320,7 @@ impl SamplingArgs {
     /// The sampler and estimator for `scene` (whose sidecar or size gives the default dmax).
     fn sampling(&self, sampler: SamplerConfig, scene: &Scene) -> Result<Sampling> {
         let estimator = estimator(self.rho, self.dmax, scene)?.with_queries(self.queries);
+        let estimator = self.directions.apply(estimator)?;
         Ok(Sampling { sampler, estimator })
     }
 }

@@ -63,6 +63,10 @@ pub struct StudyArgs {
     /// bounding-box diagonal].
     #[arg(long, allow_negative_numbers = true)]
     pub dmax: Option<f32>,
+    /// Distribution, weight, spread and minimum distance of the directions (the reference
+    /// uses the same).
+    #[command(flatten)]
+    pub directions: super::directions::DirectionArgs,
     /// No progress bar and no summary line.
     #[arg(long, short)]
     pub quiet: bool,
@@ -143,7 +147,9 @@ pub fn run(args: &StudyArgs) -> Result<()> {
         },
         reference_samples: args.reference_samples,
         crop,
-        estimator: estimator(args.rho, args.dmax, &scene)?,
+        estimator: args
+            .directions
+            .apply(estimator(args.rho, args.dmax, &scene)?)?,
         tracing: args.backend.tracing(),
         command: command_line(args),
     };

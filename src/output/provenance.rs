@@ -11,7 +11,7 @@ use crate::sampling::{CpMode, SamplerConfig, SamplerKind};
 pub type Provenance = Vec<(String, String)>;
 
 /// The provenance every estimating job records: version, scene, sampler, samples, seed, ρ,
-/// dmax, backend, then Halton's offset mode and Embree's robust flag where they apply.
+/// dmax, the direction options that are not their defaults, backend, then Halton's offset mode and Embree's robust flag where they apply.
 pub fn provenance(
     scene: &Path,
     sampler: &SamplerConfig,
@@ -26,6 +26,9 @@ pub fn provenance(
     push(&mut p, "seed", sampler.seed);
     push(&mut p, "rho", estimator.rho);
     push(&mut p, "dmax", estimator.max_distance);
+    for (key, value) in estimator.direction_options() {
+        push(&mut p, key, value);
+    }
     push(&mut p, "backend", backend.name);
     if sampler.kind == SamplerKind::Halton {
         let cp = match sampler.cp {

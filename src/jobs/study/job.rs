@@ -141,7 +141,7 @@ pub fn reference_key(
     camera: &CameraSpec,
     backend: &str,
 ) -> ReferenceKey {
-    ReferenceKey::default()
+    let key = ReferenceKey::default()
         .with("version", env!("CARGO_PKG_VERSION"))
         .with("numerics", crate::estimator::NUMERICS_REVISION)
         .with("scene_fnv1a64", format!("{:016x}", fnv1a64(scene_bytes)))
@@ -156,7 +156,12 @@ pub fn reference_key(
         .with("sampler", REFERENCE_SAMPLER)
         .with("samples", plan.reference_samples)
         .with("seed", REFERENCE_SEED)
-        .with("backend", backend)
+        .with("backend", backend);
+    // Only options away from their defaults, so default references keep their keys.
+    plan.estimator
+        .direction_options()
+        .into_iter()
+        .fold(key, |key, (k, v)| key.with(k, v))
 }
 
 struct StudyBody<'a> {
