@@ -10,6 +10,7 @@ mod contact;
 mod convert;
 mod corpus;
 mod directions;
+mod directions_cli;
 mod formats;
 mod gltf_input;
 mod gltf_keep;

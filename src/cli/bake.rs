@@ -8,8 +8,11 @@ use anyhow::{Result, bail};
 use clap::Args;
 
 use obscurance::Error;
+use obscurance::jobs::bake::bent::{BentNormals, BentSpace};
 use obscurance::jobs::bake::shard::ShardSpec;
-use obscurance::jobs::bake::{BakePlan, BakeTarget, check_paths, check_target, prepare_bake};
+use obscurance::jobs::bake::{
+    BakePlan, BakeTarget, check_bent, check_paths, check_target, prepare_bake,
+};
 
 use super::{BackendArgs, SamplingArgs, flag_error, joined, progress_bar};
 
@@ -66,6 +69,22 @@ pub struct BakeArgs {
     /// Do not write the lightmap's PNG preview (a GLB has none).
     #[arg(long)]
     pub no_preview: bool,
+    /// With --lightmap: also bake bent normals (the ρ-weighted mean unoccluded direction per
+    /// texel, a unit vector; the normal where all is occluded) into this EXR: channels R, G, B
+    /// the signed x, y, z in [-1, 1] (no 0.5 bias) in --bent-space, and A the coverage, padded
+    /// as the lightmap. With --shard they are stored in the shard, and `obscurance merge
+    /// --bent-normals` writes them.
+    #[arg(long, value_name = "OUT.exr")]
+    pub bent_normals: Option<PathBuf>,
+    /// With --bent-normals: the space of the vectors: object (the mesh's coordinates); tangent
+    /// is refused (bakes build no per-texel tangent frames).
+    #[arg(
+        long,
+        value_name = "SPACE",
+        requires = "bent_normals",
+        default_value = "object"
+    )]
+    pub bent_space: BentSpace,
     /// Bake only part K of N (0-based) into OUT.shard-K-of-N; `obscurance merge` joins them.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<ShardSpec>,
@@ -81,7 +100,9 @@ pub struct BakeArgs {
 }
 
 /// The flags behind the bake plan's fields (`out` is `--per-vertex` for a per-vertex bake).
-const FLAGS: [(&str, &str); 5] = [
+const FLAGS: [(&str, &str); 7] = [
+    ("bent_normals", "--bent-normals"),
+    ("bent_space", "--bent-space"),
     ("size", "--lightmap"),
     ("supersample", "--supersample"),
     ("out", "--out"),
@@ -125,6 +146,7 @@ fn check_flag_kinds(args: &BakeArgs) -> Result<()> {
             ("--supersample", args.supersample.is_some()),
             ("--skip-degenerate-uvs", args.skip_degenerate_uvs),
             ("--no-preview", args.no_preview),
+            ("--bent-normals", args.bent_normals.is_some()),
         ];
         if let Some((flag, _)) = lightmap_only.iter().find(|(_, given)| *given) {
             bail!(
@@ -158,7 +180,13 @@ pub fn run(args: &BakeArgs) -> Result<()> {
     let per_vertex = args.per_vertex.is_some();
     // Bad outputs and options fail before the mesh is read.
     check_target(&target, args.shard).map_err(|e| bake_error(e, per_vertex))?;
-    check_paths(&args.mesh, &target, args.shard).map_err(|e| bake_error(e, per_vertex))?;
+    let bent_normals = args.bent_normals.as_ref().map(|out| BentNormals {
+        out: out.clone(),
+        space: args.bent_space,
+    });
+    check_bent(&target, bent_normals.as_ref()).map_err(|e| bake_error(e, per_vertex))?;
+    let bent = bent_normals.as_ref().map(|b| b.out.as_path());
+    check_paths(&args.mesh, &target, args.shard, bent).map_err(|e| bake_error(e, per_vertex))?;
     let sampler = args.sampling.sampler()?;
     let pool = args.backend.pool()?;
     let options = obscurance::scene::LoadOptions {
@@ -172,6 +200,7 @@ pub fn run(args: &BakeArgs) -> Result<()> {
         shard: args.shard,
         sampling,
         tracing: args.backend.tracing(),
+        bent_normals,
     };
     let prepared = prepare_bake(plan).map_err(|e| bake_error(e, per_vertex))?;
     for w in prepared.warnings() {

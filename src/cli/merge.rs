@@ -28,6 +28,10 @@ pub struct MergeArgs {
     /// Do not write the lightmap's PNG preview.
     #[arg(long)]
     pub no_preview: bool,
+    /// Lightmaps baked with --bent-normals: the EXR to write the bent normals to (required
+    /// for such shards).
+    #[arg(long, value_name = "OUT.exr")]
+    pub bent_normals: Option<PathBuf>,
     /// No summary line.
     #[arg(long, short)]
     pub quiet: bool,
@@ -53,6 +57,7 @@ fn merge_error(e: Error) -> anyhow::Error {
                 ("out", "--out"),
                 ("csv", "--csv"),
                 ("mesh", "--mesh"),
+                ("bent_normals", "--bent-normals"),
                 ("scene", "the mesh the shards record"),
             ],
         ),
@@ -67,6 +72,7 @@ pub fn run(args: &MergeArgs) -> Result<()> {
         csv: args.csv.clone(),
         mesh: args.mesh.clone(),
         preview: !args.no_preview,
+        bent_normals: args.bent_normals.clone(),
     };
     let r = run_merge(&plan).map_err(merge_error)?;
     if !args.quiet {

@@ -16,10 +16,6 @@ use crate::film::Film;
 /// and `provenance` as one string attribute `obscurance` of `key=value` lines. Returns the pending file for
 /// the caller to commit (with its preview) once everything has been written.
 pub fn write_exr(path: &Path, film: &Film, provenance: &Provenance) -> Result<PendingFile> {
-    let exr_error = |message: String| Error::Exr {
-        path: path.to_owned(),
-        message,
-    };
     let width = film.width as usize;
     let channels = SpecificChannels::build()
         .with_channel("A")
@@ -28,6 +24,74 @@ pub fn write_exr(path: &Path, film: &Film, provenance: &Provenance) -> Result<Pe
             let i = p.y() * width + p.x();
             (film.a[i], film.y[i])
         });
+    let size = (width, film.height as usize);
+    let image = Image::from_layer(Layer::new(
+        size,
+        attributes(path, provenance)?,
+        ENCODING,
+        channels,
+    ));
+    PendingFile::write(path, |w| {
+        let mut cursor = std::io::Cursor::new(Vec::new());
+        image
+            .write()
+            .to_buffered(&mut cursor)
+            .map_err(|e| exr_error(path, e.to_string()))?;
+        std::io::Write::write_all(w, cursor.get_ref()).map_err(write_error(path))
+    })
+}
+
+/// Writes a `width × height` EXR of float channels `R`, `G`, `B` and `A` (row-major, one value
+/// per pixel each), with `provenance` recorded as [`write_exr`] records it.
+pub fn write_exr_rgba(
+    path: &Path,
+    (width, height): (u32, u32),
+    [r, g, b, a]: [&[f32]; 4],
+    provenance: &Provenance,
+) -> Result<PendingFile> {
+    let w = width as usize;
+    let channels = SpecificChannels::build()
+        .with_channel("A")
+        .with_channel("B")
+        .with_channel("G")
+        .with_channel("R")
+        .with_pixel_fn(|p: Vec2<usize>| {
+            let i = p.y() * w + p.x();
+            (a[i], b[i], g[i], r[i])
+        });
+    let size = (w, height as usize);
+    let image = Image::from_layer(Layer::new(
+        size,
+        attributes(path, provenance)?,
+        ENCODING,
+        channels,
+    ));
+    PendingFile::write(path, |out| {
+        let mut cursor = std::io::Cursor::new(Vec::new());
+        image
+            .write()
+            .to_buffered(&mut cursor)
+            .map_err(|e| exr_error(path, e.to_string()))?;
+        std::io::Write::write_all(out, cursor.get_ref()).map_err(write_error(path))
+    })
+}
+
+/// Increasing line order: with exr's default (unspecified) order its parallel compressor
+/// writes blocks as they finish, so the same image gave other bytes.
+const ENCODING: Encoding = Encoding {
+    line_order: LineOrder::Increasing,
+    ..Encoding::FAST_LOSSLESS
+};
+
+fn exr_error(path: &Path, message: String) -> Error {
+    Error::Exr {
+        path: path.to_owned(),
+        message,
+    }
+}
+
+/// The layer's attributes: its name, the software, and `provenance` as one text attribute.
+fn attributes(path: &Path, provenance: &Provenance) -> Result<LayerAttributes> {
     let mut attributes = LayerAttributes::named("obscurance");
     attributes.software_name = Some(Text::from(concat!(
         "obscurance ",
@@ -37,30 +101,11 @@ pub fn write_exr(path: &Path, film: &Film, provenance: &Provenance) -> Result<Pe
     // (and so the file's bytes) would change from run to run.
     let text: Vec<String> = provenance.iter().map(|(k, v)| format!("{k}={v}")).collect();
     let text = Text::new_or_none(text.join("\n").as_str())
-        .ok_or_else(|| exr_error("provenance is not representable as EXR text".into()))?;
+        .ok_or_else(|| exr_error(path, "provenance is not representable as EXR text".into()))?;
     attributes
         .other
         .insert(Text::from("obscurance"), AttributeValue::Text(text));
-    let layer = Layer::new(
-        (width, film.height as usize),
-        attributes,
-        // Increasing line order: with exr's default (unspecified) order its parallel
-        // compressor writes blocks as they finish, so the same image gave other bytes.
-        Encoding {
-            line_order: LineOrder::Increasing,
-            ..Encoding::FAST_LOSSLESS
-        },
-        channels,
-    );
-    let image = Image::from_layer(layer);
-    PendingFile::write(path, |w| {
-        let mut cursor = std::io::Cursor::new(Vec::new());
-        image
-            .write()
-            .to_buffered(&mut cursor)
-            .map_err(|e| exr_error(e.to_string()))?;
-        std::io::Write::write_all(w, cursor.get_ref()).map_err(write_error(path))
-    })
+    Ok(attributes)
 }
 
 /// Writes an 8-bit grey + alpha PNG preview of `film` (obscurance mapped linearly to 0..255,

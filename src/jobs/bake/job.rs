@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+use super::bent::{BENT_VALUES_PER_ITEM, BentNormals, bake_items_bent, pack, write_bent};
 use super::lightmap::{MAX_SUPERSAMPLE, lightmap_work, rasterise};
-use super::shard::{Shard, ShardSpec, shard_path};
+use super::shard::{Shard, ShardSpec, VALUES_PER_ITEM, shard_path};
 use super::vertex::{VertexNormals, scatter, vertex_normals, vertex_work};
 use super::write::{check_extension, check_paths, is_glb, write_lightmap, write_vertex};
 use super::{WorkList, bake_items};
@@ -62,6 +63,8 @@ pub struct BakePlan<'a> {
     pub sampling: Sampling,
     /// Backend.
     pub tracing: Tracing,
+    /// Lightmaps: also bake bent normals into this EXR.
+    pub bent_normals: Option<BentNormals>,
 }
 
 /// Something about the mesh a bake works around rather than fails on.
@@ -170,12 +173,30 @@ pub fn check_target(target: &BakeTarget, shard: Option<ShardSpec>) -> Result<()>
     Ok(())
 }
 
+/// Checks a bake's bent-normal output ([`BentNormals::check`]): only a lightmap has one.
+pub fn check_bent(target: &BakeTarget, bent: Option<&BentNormals>) -> Result<()> {
+    let Some(bent) = bent else {
+        return Ok(());
+    };
+    if let BakeTarget::Vertex { .. } = target {
+        let reason = "bent normals are baked with a lightmap only";
+        return Err(Error::invalid_field(
+            "bent_normals",
+            bent.out.display(),
+            reason,
+        ));
+    }
+    bent.check()
+}
+
 /// Checks `plan` (its target and its files, [`check_paths`]) and prepares its work: hashes
 /// the mesh, rasterises the lightmap or computes the vertex normals, and keeps the part the
 /// shard bakes.
 pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     check_target(&plan.target, plan.shard)?;
-    check_paths(&plan.scene.path, &plan.target, plan.shard)?;
+    check_bent(&plan.target, plan.bent_normals.as_ref())?;
+    let bent = plan.bent_normals.as_ref().map(|b| b.out.as_path());
+    check_paths(&plan.scene.path, &plan.target, plan.shard, bent)?;
     let mesh_path = &plan.scene.path;
     let mesh_hash = hash_file(mesh_path)?;
     let mesh = &plan.scene.mesh;
@@ -282,28 +303,32 @@ struct BakeBody<'a> {
     part: &'a WorkList,
     progress: Progress<'a>,
     cancel: &'a AtomicBool,
+    bent: bool,
 }
 
+/// A bake's values, its bent normals where asked for, and the seconds it traced.
+type Baked = (Vec<f32>, Option<Vec<glam::Vec3>>, f64);
+
 impl SamplerJob for BakeBody<'_> {
-    type Output = (Vec<f32>, f64);
+    type Output = Baked;
 
     fn run<B: RayBackend, S: HemisphereSampler + Sync>(
         &mut self,
         backend: &B,
         sampler: &S,
-    ) -> Result<(Vec<f32>, f64)> {
+    ) -> Result<Baked> {
         let start = Instant::now();
         let estimator = self.sampling.estimator;
-        let values = bake_items(
-            backend,
-            self.mesh,
-            sampler,
-            estimator,
-            self.part,
-            self.progress,
-            self.cancel,
-        )?;
-        Ok((values, start.elapsed().as_secs_f64()))
+        let (mesh, part, progress, cancel) = (self.mesh, self.part, self.progress, self.cancel);
+        let (values, bent) = if self.bent {
+            let (v, b) =
+                bake_items_bent(backend, mesh, sampler, estimator, part, progress, cancel)?;
+            (v, Some(b))
+        } else {
+            let v = bake_items(backend, mesh, sampler, estimator, part, progress, cancel)?;
+            (v, None)
+        };
+        Ok((values, bent, start.elapsed().as_secs_f64()))
     }
 }
 
@@ -341,10 +366,11 @@ impl PreparedBake<'_> {
             part: &self.part,
             progress,
             cancel,
+            bent: plan.bent_normals.is_some(),
         };
         let sampler = plan.sampling.sampler;
         let job = Sampled { sampler, job: body };
-        let ((values, bake_secs), backend) =
+        let ((values, bent, bake_secs), backend) =
             with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, job)?;
         let estimator = &plan.sampling.estimator;
         let mut prov = output::provenance(&plan.scene.path, &sampler, estimator, &backend);
@@ -362,6 +388,9 @@ impl PreparedBake<'_> {
                 output::push(&mut prov, "padding", padding);
                 output::push(&mut prov, "supersample", supersample);
                 output::push(&mut prov, "skip_degenerate_uvs", skip_degenerate_uvs);
+                if let Some(b) = &plan.bent_normals {
+                    output::push(&mut prov, "bent_normals", b.space);
+                }
                 out
             }
             BakeTarget::Vertex { ply, .. } => {
@@ -369,7 +398,7 @@ impl PreparedBake<'_> {
                 ply
             }
         };
-        let written = self.write(out, values, &prov, cancel)?;
+        let written = self.write(out, (values, bent), &prov, cancel)?;
         Ok(BakeResult {
             written,
             items: self.part.len(),
@@ -385,7 +414,7 @@ impl PreparedBake<'_> {
     fn write(
         &self,
         out: &Path,
-        values: Vec<f32>,
+        (values, bent): (Vec<f32>, Option<Vec<glam::Vec3>>),
         prov: &Provenance,
         cancel: &AtomicBool,
     ) -> Result<Vec<PathBuf>> {
@@ -394,6 +423,15 @@ impl PreparedBake<'_> {
         if let Some(spec) = self.plan.shard {
             let (k, n) = (spec.k(), spec.n());
             let mut params = vec![("mesh_hash".to_owned(), format!("{:016x}", self.mesh_hash))];
+            // A bake with bent normals stores them beside each value.
+            let values = match &bent {
+                Some(bent) => {
+                    let stride = BENT_VALUES_PER_ITEM.to_string();
+                    params.push((VALUES_PER_ITEM.to_owned(), stride));
+                    pack(&values, bent)
+                }
+                None => values,
+            };
             // The UV set a lightmap GLB's occlusion texture names (the merge reloads the mesh
             // with it); set 0 goes unrecorded, as the merge's default.
             let uv_set = self.plan.scene.asset.uv_set.unwrap_or(0);
@@ -432,12 +470,22 @@ impl PreparedBake<'_> {
             ) => {
                 let uv_set = self.plan.scene.asset.uv_set.unwrap_or(0);
                 let source = self.plan.scene.gltf.as_deref();
+                let extra = match (&self.plan.bent_normals, &bent) {
+                    (Some(b), Some(bent)) => Some(write_bent(
+                        &b.out,
+                        (*size, *padding),
+                        (indices, bent),
+                        prov,
+                    )?),
+                    _ => None,
+                };
                 write_lightmap(
                     (out, *preview),
                     (*size, *padding),
                     (indices, &values),
                     Some((mesh, source, uv_set)),
                     prov,
+                    extra,
                     cancel,
                 )
             }

@@ -5,8 +5,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
+use super::bent::{BENT_VALUES_PER_ITEM, unpack, write_bent};
 use super::lightmap::MAX_LIGHTMAP_SIZE;
-use super::shard::{Shard, merge};
+use super::shard::{Shard, VALUES_PER_ITEM, merge};
 use super::vertex::{scatter, vertex_normals};
 use super::write::{check_extension, is_glb, write_lightmap, write_vertex};
 use crate::error::{Error, Result};
@@ -27,6 +28,9 @@ pub struct MergePlan {
     pub mesh: Option<PathBuf>,
     /// Lightmaps: also write the PNG preview.
     pub preview: bool,
+    /// Lightmaps baked with bent normals: the EXR to write them to (required for such shards,
+    /// refused for others).
+    pub bent_normals: Option<PathBuf>,
 }
 
 /// A finished merge.
@@ -60,6 +64,9 @@ fn check_paths(plan: &MergePlan, recorded: Option<&Path>) -> Result<()> {
     }
     if plan.preview && plan.out.extension().is_some_and(|e| e == "exr") {
         check = check.output("preview", &plan.out.with_extension("png"));
+    }
+    if let Some(bent) = &plan.bent_normals {
+        check = check.output("bent_normals", bent);
     }
     check.check()
 }
@@ -104,7 +111,37 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
     if plan.mesh.is_none() {
         check_scene_paths(&parts)?;
     }
-    let merged = merge(parts)?;
+    let mut merged = merge(parts)?;
+    let stride = merged.values_per_item().map_err(|message| Error::Shard {
+        path: plan.parts.first().cloned().unwrap_or_default(),
+        message,
+    })?;
+    let bent = match (stride, &plan.bent_normals) {
+        (1, None) => None,
+        (BENT_VALUES_PER_ITEM, Some(out)) => Some(out),
+        (1, Some(out)) => {
+            let reason = "the shards hold no bent normals (bake them with --bent-normals)";
+            return Err(Error::invalid_field("bent_normals", out.display(), reason));
+        }
+        (BENT_VALUES_PER_ITEM, None) => {
+            let reason = "the shards hold bent normals; give the file to write them to";
+            return Err(Error::invalid_field("bent_normals", "missing", reason));
+        }
+        (n, _) => {
+            return Err(Error::Shard {
+                path: plan.parts.first().cloned().unwrap_or_default(),
+                message: format!("{n} values per item, not 1 or {BENT_VALUES_PER_ITEM}"),
+            });
+        }
+    };
+    let (values, bent_values) = match bent {
+        Some(_) => {
+            let (v, b) = unpack(&merged.values);
+            (v, Some(b))
+        }
+        None => (std::mem::take(&mut merged.values), None),
+    };
+    let merged = merged;
     let first = plan.parts.first().map_or(Path::new(""), PathBuf::as_path);
     let shard_error = |message: String| Error::Shard {
         path: first.to_owned(),
@@ -118,7 +155,7 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
     let prov: Provenance = merged
         .params
         .iter()
-        .filter(|(k, _)| k != "mesh_hash" && k != "uv_set")
+        .filter(|(k, _)| k != "mesh_hash" && k != "uv_set" && k != VALUES_PER_ITEM)
         .cloned()
         .collect();
     let hash = param("mesh_hash")?;
@@ -139,6 +176,9 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
     };
     let never = AtomicBool::new(false);
     let written = match param("bake")? {
+        "vertex" if bent.is_some() => {
+            return Err(shard_error("per-vertex shards with bent normals".into()));
+        }
         "vertex" => {
             check_extension("out", &plan.out, "ply")?;
             check_mesh()?;
@@ -152,7 +192,7 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
                 });
             }
             let normals = vertex_normals(&mesh);
-            let all = scatter(nv, &merged.indices, &merged.values);
+            let all = scatter(nv, &merged.indices, &values);
             let paths = (plan.out.as_path(), plan.csv.as_deref());
             let mesh = (&mesh, loaded.gltf.as_deref());
             write_vertex(paths, mesh, &normals.n, &all, &prov, &never)?
@@ -195,12 +235,23 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
             {
                 return Err(shard_error("texel index past the map".into()));
             }
+            let padding = number("padding")?;
+            let extra = match (bent, &bent_values) {
+                (Some(out), Some(b)) => Some(write_bent(
+                    out,
+                    (size, padding),
+                    (&merged.indices, b),
+                    &prov,
+                )?),
+                _ => None,
+            };
             write_lightmap(
                 (&plan.out, plan.preview),
-                (size, number("padding")?),
-                (&merged.indices, &merged.values),
+                (size, padding),
+                (&merged.indices, &values),
                 mesh,
                 &prov,
+                extra,
                 &never,
             )?
         }

@@ -7,6 +7,7 @@
 //! numbers are keyed by its stable index (the vertex index, or the texel index `y·size + x`),
 //! so the values do not depend on the thread count, the chunking or the sharding.
 
+pub mod bent;
 mod job;
 pub mod lightmap;
 mod merge;
@@ -15,8 +16,8 @@ pub mod vertex;
 mod write;
 
 pub use job::{
-    BakePlan, BakeResult, BakeTarget, BakeWarning, PreparedBake, check_target, prepare_bake,
-    run_bake,
+    BakePlan, BakeResult, BakeTarget, BakeWarning, PreparedBake, check_bent, check_target,
+    prepare_bake, run_bake,
 };
 pub use merge::{MergePlan, MergeResult, run_merge};
 pub use write::check_paths;

@@ -16,6 +16,10 @@
 //! C × (u32 index, f32 value)
 //! u64 FNV-1a hash of every byte before it     (detects truncation and corruption)
 //! ```
+//!
+//! A bake with more than one value per item (a lightmap with bent normals: the obscurance,
+//! then the bent normal's x, y, z) records `values_per_item=V` among its parameters and
+//! stores C × (u32 index, V × f32 value); without the parameter V is 1.
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -90,9 +94,12 @@ pub struct Shard {
     pub params: Vec<(String, String)>,
     /// The items' indices (vertex or texel), ascending.
     pub indices: Vec<u32>,
-    /// The items' values.
+    /// The items' values, [`Shard::values_per_item`] per item.
     pub values: Vec<f32>,
 }
+
+/// The parameter that records more than one value per item.
+pub const VALUES_PER_ITEM: &str = "values_per_item";
 
 impl Shard {
     /// The file's bytes.
@@ -115,10 +122,20 @@ impl Shard {
         }
         out.push('\n');
         let mut bytes = out.into_bytes();
-        bytes.reserve(self.indices.len() * 8 + 8);
-        for (&i, &v) in self.indices.iter().zip(&self.values) {
+        let stride = self.values_per_item().map_err(Error::InvalidConfig)?;
+        if self.values.len() != self.indices.len() * stride {
+            return Err(Error::InvalidConfig(format!(
+                "a shard of {} items holds {} values, not {stride} per item",
+                self.indices.len(),
+                self.values.len()
+            )));
+        }
+        bytes.reserve(self.indices.len() * (4 + 4 * stride) + 8);
+        for (&i, v) in self.indices.iter().zip(self.values.chunks_exact(stride)) {
             bytes.extend_from_slice(&i.to_le_bytes());
-            bytes.extend_from_slice(&v.to_le_bytes());
+            for v in v {
+                bytes.extend_from_slice(&v.to_le_bytes());
+            }
         }
         let mut hash = Fnv64::default();
         hash.update(&bytes);
@@ -176,27 +193,42 @@ impl Shard {
         let items = number("items", 2)?;
         let count = number("count", 3)?;
         let pairs = &body[end + 2..];
-        if Some(pairs.len() as u64) != count.checked_mul(8) || shard >= shards {
-            return Err(bad());
-        }
-        let word = |c: &[u8]| [c[0], c[1], c[2], c[3]];
-        let (indices, values) = pairs
-            .chunks_exact(8)
-            .map(|c| {
-                (
-                    u32::from_le_bytes(word(&c[..4])),
-                    f32::from_le_bytes(word(&c[4..])),
-                )
-            })
-            .unzip();
-        Ok(Shard {
+        let mut shard = Shard {
             shard,
             shards,
             items,
             params: fields.split_off(4),
-            indices,
-            values,
-        })
+            indices: Vec::new(),
+            values: Vec::new(),
+        };
+        let stride = shard.values_per_item()?;
+        let record = 4 + 4 * stride as u64;
+        if Some(pairs.len() as u64) != count.checked_mul(record) || shard.shard >= shards {
+            return Err(bad());
+        }
+        let word = |c: &[u8]| [c[0], c[1], c[2], c[3]];
+        // Sized by the bytes present, which the check above ties to the count.
+        shard.indices.reserve(count as usize);
+        shard.values.reserve(count as usize * stride);
+        for c in pairs.chunks_exact(record as usize) {
+            shard.indices.push(u32::from_le_bytes(word(&c[..4])));
+            for v in c[4..].chunks_exact(4) {
+                shard.values.push(f32::from_le_bytes(word(v)));
+            }
+        }
+        Ok(shard)
+    }
+
+    /// Values per item: the `values_per_item` parameter (1 to 16), 1 without it.
+    pub fn values_per_item(&self) -> std::result::Result<usize, String> {
+        match self.param(VALUES_PER_ITEM) {
+            None => Ok(1),
+            Some(v) => v
+                .parse::<usize>()
+                .ok()
+                .filter(|n| (1..=16).contains(n))
+                .ok_or_else(|| format!("bad `{VALUES_PER_ITEM}` `{v}` (1 to 16)")),
+        }
     }
 
     /// The value of parameter `key`.

@@ -12,7 +12,7 @@ use super::lightmap::lightmap_film;
 use super::shard::{ShardSpec, shard_path};
 use super::vertex::vertex_normals;
 use crate::error::{Error, Result};
-use crate::output::{self, GltfBake, OutputSet, PathCheck, Provenance};
+use crate::output::{self, GltfBake, OutputSet, PathCheck, PendingFile, Provenance};
 use crate::scene::TriangleMesh;
 use crate::scene::gltf::GltfSource;
 
@@ -34,10 +34,19 @@ pub(crate) fn is_glb(path: &Path) -> bool {
 }
 
 /// Checks a bake's files before the mesh is read: every output (the PLY and CSV, the EXR and
-/// PNG preview, or the shard file) can be written, and none is the mesh, its sidecar or
-/// another output (see [`PathCheck`]).
-pub fn check_paths(mesh: &Path, target: &BakeTarget, shard: Option<ShardSpec>) -> Result<()> {
+/// PNG preview and the bent normals `bent`, or the shard file) can be written, and none is the
+/// mesh, its sidecar or another output (see [`PathCheck`]).
+pub fn check_paths(
+    mesh: &Path,
+    target: &BakeTarget,
+    shard: Option<ShardSpec>,
+    bent: Option<&Path>,
+) -> Result<()> {
     let check = PathCheck::new().scene("mesh", mesh);
+    let check = match (bent, shard) {
+        (Some(bent), None) => check.output("bent_normals", bent),
+        _ => check,
+    };
     let check = match (target, shard) {
         (BakeTarget::Vertex { ply: out, .. } | BakeTarget::Lightmap { out, .. }, Some(s)) => {
             check.output("out", &shard_path(out, s.k(), s.n()))
@@ -95,17 +104,22 @@ pub(crate) type LightmapMesh<'a> = (&'a TriangleMesh, Option<&'a GltfSource>, us
 
 /// Writes a lightmap: the `size × size` film of the baked `texels`, dilated by `padding`, to
 /// `out`: an EXR and, with `preview`, the PNG beside it, or a GLB of `mesh` (which a GLB
-/// needs) with the map bound as its occlusion texture.
+/// needs) with the map bound as its occlusion texture; `extra` (the bent normals) is
+/// committed with them.
 pub(crate) fn write_lightmap(
     (out, preview): (&Path, bool),
     (size, padding): (u32, u32),
     (texels, values): (&[u32], &[f32]),
     mesh: Option<LightmapMesh<'_>>,
     provenance: &Provenance,
+    extra: Option<PendingFile>,
     cancel: &AtomicBool,
 ) -> Result<Vec<PathBuf>> {
     let film = lightmap_film(size, texels, values, padding);
     let mut set = OutputSet::new();
+    if let Some(extra) = extra {
+        set.push(extra);
+    }
     if is_glb(out) {
         let Some((mesh, source, tex_coord)) = mesh else {
             let what = format!("{}: a lightmap GLB needs the mesh", out.display());
