@@ -17,7 +17,7 @@ pub struct DirectionArgs {
     #[arg(long)]
     pub distribution: Option<Distribution>,
     /// Weight of each direction's ρ: cosine, W = (1/π)∫ρ cos θ dω (the obscurance), or none,
-    /// W = (1/2π)∫ρ dω (Blender's unweighted ambient occlusion; needs --distribution uniform,
+    /// W = (1/2π)∫ρ dω (unweighted ambient occlusion as some bakers compute it; needs --distribution uniform,
     /// the default with it).
     #[arg(long, default_value = "cosine")]
     pub weight: Weight,

@@ -32,7 +32,7 @@ pub enum Weight {
     /// By cos θ: W = (1/π) ∫ ρ cos θ dω over the hemisphere (the obscurance of the paper).
     #[default]
     Cosine,
-    /// Not at all: W = (1/2π) ∫ ρ dω over the hemisphere (Blender's ambient occlusion).
+    /// Not at all: W = (1/2π) ∫ ρ dω over the hemisphere (the unweighted ambient occlusion some bakers compute).
     Unweighted,
 }
 
