@@ -36,6 +36,7 @@ pub struct Estimator<'a, B, S> {
     backend: &'a B,
     sampler: &'a S,
     config: EstimatorConfig,
+    warp: directions::Warp,
     spawn: SpawnRule,
     contacts: Option<&'a TriangleMesh>,
     near: Vec<u32>,
@@ -55,6 +56,7 @@ impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
             backend,
             sampler,
             config,
+            warp: config.warp(),
             spawn,
             contacts: None,
             near: Vec::new(),
@@ -170,7 +172,7 @@ impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
             first as u32,
             take,
             self.config.max_distance - near,
-            self.config.warp(),
+            self.warp,
             &mut self.us,
             &mut self.rays,
             &mut self.weights,
@@ -216,7 +218,7 @@ impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
                 self.config.max_distance,
             );
         }
-        if let directions::Warp::UniformCosine { .. } = self.config.warp() {
+        if let directions::Warp::UniformCosine { .. } = self.warp {
             kernel::multiply_in_place(&mut self.distances, &self.weights);
         }
     }

@@ -14,6 +14,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use glam::Vec3;
 use rayon::prelude::*;
 
+use super::BakeTarget;
 use super::lightmap::lightmap_film;
 use super::{CHUNK_ITEMS, CHUNK_RAYS, WorkList};
 use crate::backend::RayBackend;
@@ -90,6 +91,22 @@ impl BentNormals {
         }
         Ok(())
     }
+}
+
+/// Checks a bake's bent-normal output ([`BentNormals::check`]): only a lightmap has one.
+pub fn check_bent(target: &BakeTarget, bent: Option<&BentNormals>) -> Result<()> {
+    let Some(bent) = bent else {
+        return Ok(());
+    };
+    if let BakeTarget::Vertex { .. } = target {
+        let reason = "bent normals are baked with a lightmap only";
+        return Err(Error::invalid_field(
+            "bent_normals",
+            bent.out.display(),
+            reason,
+        ));
+    }
+    bent.check()
 }
 
 /// [`super::bake_items`] with bent normals: each item's value (the same bits) and its bent

@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use super::bent::{BENT_VALUES_PER_ITEM, BentNormals, bake_items_bent, pack, write_bent};
+use super::bent::{
+    BENT_VALUES_PER_ITEM, BentNormals, bake_items_bent, check_bent, pack, write_bent,
+};
 use super::lightmap::{MAX_SUPERSAMPLE, lightmap_work, rasterise};
 use super::shard::{Shard, ShardSpec, VALUES_PER_ITEM, shard_path};
 use super::vertex::{VertexNormals, scatter, vertex_normals, vertex_work};
@@ -171,22 +173,6 @@ pub fn check_target(target: &BakeTarget, shard: Option<ShardSpec>) -> Result<()>
         }
     }
     Ok(())
-}
-
-/// Checks a bake's bent-normal output ([`BentNormals::check`]): only a lightmap has one.
-pub fn check_bent(target: &BakeTarget, bent: Option<&BentNormals>) -> Result<()> {
-    let Some(bent) = bent else {
-        return Ok(());
-    };
-    if let BakeTarget::Vertex { .. } = target {
-        let reason = "bent normals are baked with a lightmap only";
-        return Err(Error::invalid_field(
-            "bent_normals",
-            bent.out.display(),
-            reason,
-        ));
-    }
-    bent.check()
 }
 
 /// Checks `plan` (its target and its files, [`check_paths`]) and prepares its work: hashes

@@ -15,9 +15,10 @@ pub mod shard;
 pub mod vertex;
 mod write;
 
+pub use bent::check_bent;
 pub use job::{
-    BakePlan, BakeResult, BakeTarget, BakeWarning, PreparedBake, check_bent, check_target,
-    prepare_bake, run_bake,
+    BakePlan, BakeResult, BakeTarget, BakeWarning, PreparedBake, check_target, prepare_bake,
+    run_bake,
 };
 pub use merge::{MergePlan, MergeResult, run_merge};
 pub use write::check_paths;
