@@ -2,13 +2,12 @@
 //! (or another distribution, weight, cone and near limit: [`directions`]).
 
 mod bent;
-mod config;
 pub mod directions;
 pub(crate) mod kernel;
+mod options;
 mod query;
 mod rho;
 
-pub use config::{EstimatorConfig, SurfacePoint};
 pub use directions::{Distribution, Weight};
 pub use query::QueryMode;
 pub use rho::Rho;
@@ -16,9 +15,10 @@ pub use rho::Rho;
 use glam::{Vec2, Vec3};
 
 use crate::backend::RayBackend;
-use crate::geom::spawn::SpawnRule;
+use crate::error::{Error, Result};
+use crate::geom::spawn::{OwnSurface, SpawnRule};
 use crate::geom::{Ray, RaySlice, RayStream};
-use crate::sampling::HemisphereSampler;
+use crate::sampling::{HemisphereSampler, PointId};
 use crate::scene::TriangleMesh;
 
 /// The revision of the estimator's arithmetic: bumped whenever the bits an estimate gives for
@@ -30,6 +30,74 @@ pub const NUMERICS_REVISION: u32 = 3;
 /// Most rays one batch holds (2 MiB of rays): large enough to feed a backend whole tiles,
 /// small enough to stay in cache-friendly per-thread buffers whatever the sample count.
 pub const MAX_BATCH_RAYS: usize = 1 << 16;
+
+/// A point to estimate obscurance at.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfacePoint {
+    /// Which point: the key of every random number it draws.
+    pub id: PointId,
+    /// Position.
+    pub p: Vec3,
+    /// Unit hemisphere axis (the shading normal).
+    pub n: Vec3,
+    /// Unit normal of the side rays leave from (the geometric normal); the spawn offset goes
+    /// along it.
+    pub leave_dir: Vec3,
+    /// The point's own surface, which never counts as a contact
+    /// ([`crate::scene::ContactIndex`]).
+    pub own: OwnSurface,
+}
+
+/// What is estimated: ρ, dmax and the directions ([`directions`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EstimatorConfig {
+    /// The obscurance function.
+    pub rho: Rho,
+    /// dmax: hits at or beyond it count as misses.
+    pub max_distance: f32,
+    /// How rays are submitted to the backend ([`QueryMode::Stream`] by default).
+    pub queries: QueryMode,
+    /// How sample directions are distributed (cosine by default).
+    pub distribution: Distribution,
+    /// How each direction's ρ is weighted (cosine by default).
+    pub weight: Weight,
+    /// Half-angle in degrees of the cone around the normal directions are drawn from, in
+    /// (0, 90] (90, the hemisphere, by default).
+    pub spread_degrees: f32,
+    /// Hits nearer than this do not count: every ray starts this far along its direction
+    /// from its origin (0 by default).
+    pub min_distance: f32,
+}
+
+impl EstimatorConfig {
+    /// A checked configuration: `max_distance` must be finite and positive.
+    pub fn new(rho: Rho, max_distance: f32) -> Result<Self> {
+        if !(max_distance.is_finite() && max_distance > 0.0) {
+            return Err(Error::invalid_field(
+                "max_distance",
+                max_distance,
+                "must be finite and greater than 0",
+            ));
+        }
+        Ok(EstimatorConfig {
+            rho,
+            max_distance,
+            queries: QueryMode::default(),
+            distribution: Distribution::default(),
+            weight: Weight::default(),
+            spread_degrees: Self::HEMISPHERE_DEGREES,
+            min_distance: 0.0,
+        })
+    }
+
+    /// The default spread: the whole hemisphere.
+    pub const HEMISPHERE_DEGREES: f32 = 90.0;
+
+    /// The same configuration with rays submitted as `queries`.
+    pub fn with_queries(self, queries: QueryMode) -> Self {
+        EstimatorConfig { queries, ..self }
+    }
+}
 
 /// Per-thread estimator state: reusable ray buffers, over a shared backend and sampler.
 pub struct Estimator<'a, B, S> {

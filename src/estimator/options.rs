@@ -1,80 +1,11 @@
-//! What the estimator is asked for: the points and the configuration.
+//! The configuration's direction options ([`super::directions`]): checked setters, what the
+//! outputs record, and the kernel's warp.
 
-use glam::Vec3;
-
+use super::EstimatorConfig;
 use super::directions::{self, Distribution, Weight};
-use super::{QueryMode, Rho};
 use crate::error::{Error, Result};
-use crate::geom::spawn::OwnSurface;
-use crate::sampling::PointId;
-
-/// A point to estimate obscurance at.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SurfacePoint {
-    /// Which point: the key of every random number it draws.
-    pub id: PointId,
-    /// Position.
-    pub p: Vec3,
-    /// Unit hemisphere axis (the shading normal).
-    pub n: Vec3,
-    /// Unit normal of the side rays leave from (the geometric normal); the spawn offset goes
-    /// along it.
-    pub leave_dir: Vec3,
-    /// The point's own surface, which never counts as a contact
-    /// ([`crate::scene::ContactIndex`]).
-    pub own: OwnSurface,
-}
-
-/// What is estimated: ρ, dmax and the directions ([`directions`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EstimatorConfig {
-    /// The obscurance function.
-    pub rho: Rho,
-    /// dmax: hits at or beyond it count as misses.
-    pub max_distance: f32,
-    /// How rays are submitted to the backend ([`QueryMode::Stream`] by default).
-    pub queries: QueryMode,
-    /// How sample directions are distributed (cosine by default).
-    pub distribution: Distribution,
-    /// How each direction's ρ is weighted (cosine by default).
-    pub weight: Weight,
-    /// Half-angle in degrees of the cone around the normal directions are drawn from, in
-    /// (0, 90] (90, the hemisphere, by default).
-    pub spread_degrees: f32,
-    /// Hits nearer than this do not count: every ray starts this far along its direction
-    /// from its origin (0 by default).
-    pub min_distance: f32,
-}
 
 impl EstimatorConfig {
-    /// A checked configuration: `max_distance` must be finite and positive.
-    pub fn new(rho: Rho, max_distance: f32) -> Result<Self> {
-        if !(max_distance.is_finite() && max_distance > 0.0) {
-            return Err(Error::invalid_field(
-                "max_distance",
-                max_distance,
-                "must be finite and greater than 0",
-            ));
-        }
-        Ok(EstimatorConfig {
-            rho,
-            max_distance,
-            queries: QueryMode::default(),
-            distribution: Distribution::default(),
-            weight: Weight::default(),
-            spread_degrees: Self::HEMISPHERE_DEGREES,
-            min_distance: 0.0,
-        })
-    }
-
-    /// The default spread: the whole hemisphere.
-    pub const HEMISPHERE_DEGREES: f32 = 90.0;
-
-    /// The same configuration with rays submitted as `queries`.
-    pub fn with_queries(self, queries: QueryMode) -> Self {
-        EstimatorConfig { queries, ..self }
-    }
-
     /// The same configuration with directions distributed as `distribution` and weighted by
     /// `weight`; the unweighted estimate from cosine-distributed directions is refused (its
     /// per-sample weight 1/cos θ has unbounded variance).
