@@ -13,7 +13,10 @@ use super::flag_error;
 pub struct DirectionArgs {
     /// Sample directions: cosine (density ∝ cos θ) or uniform over solid angle; the estimate
     /// is the same quantity either way, with a different variance [default: cosine, or
-    /// uniform with --weight none].
+    /// uniform with --weight none]. With a cone of half-angle α (--spread), each sample counts
+    /// as: cosine distribution, cosine weight: ρ; uniform, cosine weight: ρ · 2 cos θ /
+    /// (1 + cos α); uniform, weight none: ρ; cosine, weight none: refused (unbounded
+    /// variance). See docs/estimator-options.md.
     #[arg(long)]
     pub distribution: Option<Distribution>,
     /// Weight of each direction's ρ: cosine, W = (1/π)∫ρ cos θ dω (the obscurance), or none,
