@@ -1,5 +1,6 @@
 //! Scenes: the triangle mesh, its loaders (OBJ, glTF, PLY, STL, chosen by content), the
-//! optional TOML sidecar, and the contact index (the surfaces a point lies on besides its own).
+//! optional TOML sidecar, the contact index (the surfaces a point lies on besides its own) and
+//! the UV unwrapper.
 
 mod asset;
 mod contact;
@@ -9,6 +10,7 @@ mod obj;
 mod ply;
 mod sidecar;
 mod stl;
+pub mod unwrap;
 
 pub use asset::{
     AssetInfo, LoadOptions, LoadedMesh, MeshFormat, SUPPORTED_FORMATS, detect_format, load_mesh,
