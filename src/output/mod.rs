@@ -1,4 +1,4 @@
-//! Writing results: EXR and PNG images, PLY and glTF (GLB) meshes, CSV tables, always through a temporary
+//! Writing results: EXR and PNG images, PLY, OBJ and glTF (GLB) meshes, CSV tables, always through a temporary
 //! file renamed into place, so a failed or interrupted write never leaves a partial output.
 //! An [`OutputSet`] writes several files as one: every temporary first, then every rename.
 //! [`PathCheck`] refuses, before a job computes anything, outputs that cannot be written or
@@ -11,6 +11,7 @@ mod exr;
 mod glb;
 mod gltf;
 mod gltf_keep;
+mod obj;
 pub mod paths;
 mod ply;
 mod png;
@@ -20,6 +21,7 @@ pub use self::atomic::{OutputSet, PendingFile, TEMP_PREFIX, remove_temporaries, 
 pub use self::csv::{PointRow, parse_points, point_lines, read_points, write_points};
 pub use self::exr::{write_exr, write_png_preview};
 pub use self::gltf::{GltfBake, gltf_replaced, write_gltf};
+pub use self::obj::write_obj;
 pub use self::paths::{PathCheck, check_folder};
 pub use self::ply::{PLY_COLOUR_COMMENT, to_srgb_u8, write_ply, write_vertex_csv};
 pub use self::png::{PngColor, to_u8, write_png};
