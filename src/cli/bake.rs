@@ -63,6 +63,11 @@ pub struct BakeArgs {
     /// Skip triangles whose texture coordinates have zero area (an error otherwise).
     #[arg(long)]
     pub skip_degenerate_uvs: bool,
+    /// With --lightmap: make a new UV atlas for the mesh (replacing any UVs it has) and bake
+    /// over it; the unwrapped mesh is written with the map (in the GLB, or beside the EXR as
+    /// OUT.obj) so the map can be used.
+    #[arg(long)]
+    pub unwrap: bool,
     /// Do not write the lightmap's PNG preview (a GLB has none).
     #[arg(long)]
     pub no_preview: bool,
@@ -124,6 +129,7 @@ fn check_flag_kinds(args: &BakeArgs) -> Result<()> {
             ("--padding", args.padding.is_some()),
             ("--supersample", args.supersample.is_some()),
             ("--skip-degenerate-uvs", args.skip_degenerate_uvs),
+            ("--unwrap", args.unwrap),
             ("--no-preview", args.no_preview),
         ];
         if let Some((flag, _)) = lightmap_only.iter().find(|(_, given)| *given) {
@@ -152,6 +158,7 @@ pub fn run(args: &BakeArgs) -> Result<()> {
             supersample: args.supersample.unwrap_or(1),
             skip_degenerate_uvs: args.skip_degenerate_uvs,
             preview: !args.no_preview,
+            unwrap: args.unwrap,
         },
         _ => bail!("--per-vertex or --lightmap with --out: no output"),
     };
@@ -165,6 +172,14 @@ pub fn run(args: &BakeArgs) -> Result<()> {
         uv_set: args.uv_set,
     };
     let scene = super::load_scene(&args.mesh, &args.backend, &options)?;
+    if args.lightmap.is_some() && !args.unwrap && scene.mesh.uvs().is_none() {
+        let why = scene.asset.missing_uvs.as_deref();
+        let why = why.unwrap_or("the mesh has no texture coordinates (vt) for every vertex");
+        bail!(
+            "{}: {why}; a lightmap needs them: pass --unwrap to make a UV atlas",
+            args.mesh.display()
+        );
+    }
     let sampling = args.sampling.sampling(sampler, &scene)?;
     let plan = BakePlan {
         scene: &scene,
@@ -176,6 +191,19 @@ pub fn run(args: &BakeArgs) -> Result<()> {
     let prepared = prepare_bake(plan).map_err(|e| bake_error(e, per_vertex))?;
     for w in prepared.warnings() {
         eprintln!("warning: {}: {w}", args.mesh.display());
+    }
+    if let (Some(u), false, Some(size)) = (prepared.unwrap_stats(), args.quiet, args.lightmap) {
+        let texels = prepared.total() as f64 / f64::from(size).powi(2);
+        eprintln!(
+            "unwrapped {}: {} charts, {:.1}% of the UV square, {:.1}% of the texels covered, L2 stretch {:.3}, largest texel-density ratio {:.2}, {:.3} s",
+            args.mesh.display(),
+            u.charts,
+            100.0 * u.uv_area,
+            100.0 * texels,
+            u.stretch_l2,
+            u.max_area_ratio,
+            u.unwrap_secs
+        );
     }
     let unit = if per_vertex { "vertices" } else { "texels" };
     let len = prepared.items() as u64;

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+use super::atlas::{unwrap_mesh, unwrapped_obj_path};
 use super::lightmap::{MAX_SUPERSAMPLE, lightmap_work, rasterise};
 use super::shard::{Shard, ShardSpec, shard_path};
 use super::vertex::{VertexNormals, scatter, vertex_normals, vertex_work};
@@ -18,6 +19,7 @@ use crate::jobs::dispatch::{Sampled, with_backend_job};
 use crate::jobs::{Progress, SamplerJob, Sampling, Tracing, memory};
 use crate::output::{self, OutputSet, Provenance};
 use crate::sampling::HemisphereSampler;
+use crate::scene::unwrap::{UnwrapStats, Unwrapped};
 use crate::scene::{Scene, TriangleMesh};
 
 /// What a bake produces.
@@ -46,6 +48,10 @@ pub enum BakeTarget {
         skip_degenerate_uvs: bool,
         /// Write the PNG preview (EXR only).
         preview: bool,
+        /// Replace the mesh's texture coordinates by a new atlas
+        /// ([`crate::scene::unwrap`]) and write the unwrapped mesh with the map: in the GLB, or
+        /// beside the EXR as an OBJ ([`super::unwrapped_obj_path`]).
+        unwrap: bool,
     },
 }
 
@@ -122,6 +128,7 @@ pub struct PreparedBake<'a> {
     mesh_hash: u64,
     prepare_secs: f64,
     warnings: Vec<BakeWarning>,
+    unwrapped: Option<Unwrapped>,
 }
 
 /// A finished bake.
@@ -178,17 +185,25 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     check_paths(&plan.scene.path, &plan.target, plan.shard)?;
     let mesh_path = &plan.scene.path;
     let mesh_hash = hash_file(mesh_path)?;
-    let mesh = &plan.scene.mesh;
     let (kind, config) = (plan.tracing.kind, &plan.tracing.config);
     let prepare = Instant::now();
     let mut warnings = Vec::new();
+    let mut unwrapped = None;
     let (work, normals) = match &plan.target {
         BakeTarget::Lightmap {
             size,
+            padding,
             supersample,
             skip_degenerate_uvs,
+            unwrap,
             ..
         } => {
+            // The atlas keeps the triangles and their order: the work differs only in UVs.
+            if *unwrap {
+                let scene = &plan.scene;
+                unwrapped = Some(unwrap_mesh(&scene.mesh, mesh_path, *size, *padding)?);
+            }
+            let mesh = unwrapped.as_ref().map_or(&*plan.scene.mesh, |u| &u.mesh);
             // Checked before rasterising with the coverage the UV area implies, then with
             // the texels actually covered before the work list is built.
             let estimate =
@@ -227,6 +242,7 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
             (lightmap_work(mesh, &cov, *supersample), None)
         }
         BakeTarget::Vertex { .. } => {
+            let mesh = &plan.scene.mesh;
             memory::vertex_estimate(mesh, kind).check(config)?;
             let normals = vertex_normals(mesh);
             if normals.unused > 0 {
@@ -238,7 +254,10 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     let glb = match &plan.target {
         BakeTarget::Vertex { ply: out, .. } | BakeTarget::Lightmap { out, .. } => is_glb(out),
     };
-    if let (true, Some(source)) = (glb && plan.shard.is_none(), &plan.scene.gltf) {
+    if let (true, Some(source)) = (
+        glb && plan.shard.is_none() && unwrapped.is_none(),
+        &plan.scene.gltf,
+    ) {
         let lightmap = matches!(plan.target, BakeTarget::Lightmap { .. });
         let n = output::gltf_replaced(source, lightmap);
         if n > 0 {
@@ -259,6 +278,7 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
         mesh_hash,
         prepare_secs,
         warnings,
+        unwrapped,
     })
 }
 
@@ -324,6 +344,11 @@ impl PreparedBake<'_> {
         (self.part.points_per_item as u64 * spp) as f64
     }
 
+    /// The new atlas's measures, where the bake makes one.
+    pub fn unwrap_stats(&self) -> Option<UnwrapStats> {
+        self.unwrapped.as_ref().map(|u| u.stats)
+    }
+
     /// What the preparation found to warn about.
     pub fn warnings(&self) -> &[BakeWarning] {
         &self.warnings
@@ -362,6 +387,9 @@ impl PreparedBake<'_> {
                 output::push(&mut prov, "padding", padding);
                 output::push(&mut prov, "supersample", supersample);
                 output::push(&mut prov, "skip_degenerate_uvs", skip_degenerate_uvs);
+                if self.unwrapped.is_some() {
+                    output::push(&mut prov, "unwrap", true);
+                }
                 out
             }
             BakeTarget::Vertex { ply, .. } => {
@@ -430,13 +458,20 @@ impl PreparedBake<'_> {
                 },
                 _,
             ) => {
-                let uv_set = self.plan.scene.asset.uv_set.unwrap_or(0);
-                let source = self.plan.scene.gltf.as_deref();
+                // An unwrapped mesh is written alone, over its one UV set.
+                let mesh = match &self.unwrapped {
+                    Some(u) => (&u.mesh, None, 0),
+                    None => {
+                        let uv_set = self.plan.scene.asset.uv_set.unwrap_or(0);
+                        (&**mesh, self.plan.scene.gltf.as_deref(), uv_set)
+                    }
+                };
+                let obj = self.unwrapped.as_ref().and(unwrapped_obj_path(out));
                 write_lightmap(
-                    (out, *preview),
+                    (out, *preview, obj.as_deref()),
                     (*size, *padding),
                     (indices, &values),
-                    Some((mesh, source, uv_set)),
+                    Some(mesh),
                     prov,
                     cancel,
                 )

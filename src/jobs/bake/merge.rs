@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
+use super::atlas::{unwrap_mesh, unwrapped_obj_path};
 use super::lightmap::MAX_LIGHTMAP_SIZE;
 use super::shard::{Shard, merge};
 use super::vertex::{scatter, vertex_normals};
@@ -43,7 +44,7 @@ pub struct MergeResult {
 /// Checks a merge's files: every output (`out`, `csv`, the PNG beside an `.exr`) can be
 /// written and is none of the shards (`parts`), the mesh (`mesh`, or `scene`: the one the
 /// shards record, once read) or another output (see [`PathCheck`]).
-fn check_paths(plan: &MergePlan, recorded: Option<&Path>) -> Result<()> {
+fn check_paths(plan: &MergePlan, recorded: Option<&Path>, obj: Option<&Path>) -> Result<()> {
     let mut check = PathCheck::new();
     for part in &plan.parts {
         check = check.input("parts", part);
@@ -60,6 +61,9 @@ fn check_paths(plan: &MergePlan, recorded: Option<&Path>) -> Result<()> {
     }
     if plan.preview && plan.out.extension().is_some_and(|e| e == "exr") {
         check = check.output("preview", &plan.out.with_extension("png"));
+    }
+    if let Some(obj) = obj {
+        check = check.output("unwrapped", obj);
     }
     check.check()
 }
@@ -95,7 +99,7 @@ fn check_scene_paths(parts: &[(PathBuf, Shard)]) -> Result<()> {
 /// record. The shards must name one mesh file: the same path, or paths that resolve to one
 /// file here, unless `plan.mesh` says which file to read (its hash is checked either way).
 pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
-    check_paths(plan, None)?;
+    check_paths(plan, None, None)?;
     let parts = plan
         .parts
         .iter()
@@ -123,7 +127,11 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
         .collect();
     let hash = param("mesh_hash")?;
     let scene = PathBuf::from(param("scene")?);
-    check_paths(plan, Some(&scene))?;
+    // An unwrapped lightmap's atlas is made again (the same, as a pure function of the mesh,
+    // the size and the padding) for the mesh written with the map.
+    let unwrap = merged.param("unwrap") == Some("true");
+    let obj = unwrap.then(|| unwrapped_obj_path(&plan.out)).flatten();
+    check_paths(plan, Some(&scene), obj.as_deref())?;
     let mesh_path = plan.mesh.clone().unwrap_or(scene);
     let check_mesh = || -> Result<()> {
         let actual = format!("{:016x}", hash_file(&mesh_path)?);
@@ -163,8 +171,16 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
                 let reason = "only per-vertex bakes have a CSV";
                 return Err(Error::invalid_field("csv", csv.display(), reason));
             }
-            // A GLB carries the mesh: read it, with the UV set the bake used.
-            let loaded = if is_glb(&plan.out) {
+            let number = |key: &str| -> Result<u32> {
+                param(key)?
+                    .parse()
+                    .map_err(|_| shard_error(format!("bad `{key}`")))
+            };
+            let size = number("size")?.min(MAX_LIGHTMAP_SIZE);
+            let padding = number("padding")?;
+            // A GLB or an unwrapped map carries the mesh: read it, with the UV set the bake
+            // used.
+            let loaded = if is_glb(&plan.out) || unwrap {
                 check_mesh()?;
                 let uv_set = match merged.param("uv_set") {
                     Some(n) => n.parse().map_err(|_| shard_error("bad `uv_set`".into()))?,
@@ -178,15 +194,16 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
                 }
                 None
             };
-            let mesh = loaded
-                .as_ref()
-                .map(|(l, uv_set)| (&l.mesh, l.gltf.as_deref(), *uv_set));
-            let number = |key: &str| -> Result<u32> {
-                param(key)?
-                    .parse()
-                    .map_err(|_| shard_error(format!("bad `{key}`")))
+            let unwrapped = match (&loaded, unwrap) {
+                (Some((l, _)), true) => Some(unwrap_mesh(&l.mesh, &mesh_path, size, padding)?),
+                _ => None,
             };
-            let size = number("size")?.min(MAX_LIGHTMAP_SIZE);
+            let mesh = match &unwrapped {
+                Some(u) => Some((&u.mesh, None, 0)),
+                None => loaded
+                    .as_ref()
+                    .map(|(l, uv_set)| (&l.mesh, l.gltf.as_deref(), *uv_set)),
+            };
             let texels = u64::from(size).pow(2);
             if merged
                 .indices
@@ -196,8 +213,8 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
                 return Err(shard_error("texel index past the map".into()));
             }
             write_lightmap(
-                (&plan.out, plan.preview),
-                (size, number("padding")?),
+                (&plan.out, plan.preview, obj.as_deref()),
+                (size, padding),
                 (&merged.indices, &merged.values),
                 mesh,
                 &prov,

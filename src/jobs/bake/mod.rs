@@ -7,6 +7,7 @@
 //! numbers are keyed by its stable index (the vertex index, or the texel index `y·size + x`),
 //! so the values do not depend on the thread count, the chunking or the sharding.
 
+mod atlas;
 mod job;
 pub mod lightmap;
 mod merge;
@@ -14,6 +15,7 @@ pub mod shard;
 pub mod vertex;
 mod write;
 
+pub use atlas::unwrapped_obj_path;
 pub use job::{
     BakePlan, BakeResult, BakeTarget, BakeWarning, PreparedBake, check_target, prepare_bake,
     run_bake,

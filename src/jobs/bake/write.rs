@@ -8,6 +8,7 @@ use std::sync::atomic::AtomicBool;
 use glam::Vec3;
 
 use super::BakeTarget;
+use super::atlas::unwrapped_obj_path;
 use super::lightmap::lightmap_film;
 use super::shard::{ShardSpec, shard_path};
 use super::vertex::vertex_normals;
@@ -49,11 +50,22 @@ pub fn check_paths(mesh: &Path, target: &BakeTarget, shard: Option<ShardSpec>) -
                 None => check,
             }
         }
-        (BakeTarget::Lightmap { out, preview, .. }, None) => {
-            let check = check.output("out", out);
-            match *preview && !is_glb(out) {
-                true => check.output("preview", &out.with_extension("png")),
-                false => check,
+        (
+            BakeTarget::Lightmap {
+                out,
+                preview,
+                unwrap,
+                ..
+            },
+            None,
+        ) => {
+            let mut check = check.output("out", out);
+            if *preview && !is_glb(out) {
+                check = check.output("preview", &out.with_extension("png"));
+            }
+            match unwrapped_obj_path(out) {
+                Some(obj) if *unwrap => check.output("unwrapped", &obj),
+                _ => check,
             }
         }
     };
@@ -94,10 +106,10 @@ pub(crate) fn write_vertex(
 pub(crate) type LightmapMesh<'a> = (&'a TriangleMesh, Option<&'a GltfSource>, usize);
 
 /// Writes a lightmap: the `size × size` film of the baked `texels`, dilated by `padding`, to
-/// `out`: an EXR and, with `preview`, the PNG beside it, or a GLB of `mesh` (which a GLB
-/// needs) with the map bound as its occlusion texture.
+/// `out`: an EXR and, with `preview`, the PNG beside it, and with `obj`, `mesh` as that OBJ;
+/// or a GLB of `mesh` with the map bound as its occlusion texture. A GLB or OBJ needs `mesh`.
 pub(crate) fn write_lightmap(
-    (out, preview): (&Path, bool),
+    (out, preview, obj): (&Path, bool, Option<&Path>),
     (size, padding): (u32, u32),
     (texels, values): (&[u32], &[f32]),
     mesh: Option<LightmapMesh<'_>>,
@@ -129,6 +141,14 @@ pub(crate) fn write_lightmap(
     if preview {
         let png = out.with_extension("png");
         set.push(output::write_png_preview(&png, &film, provenance)?);
+    }
+    if let Some(obj) = obj {
+        let Some((mesh, ..)) = mesh else {
+            let what = format!("{}: an unwrapped lightmap needs the mesh", obj.display());
+            return Err(Error::InvalidConfig(what));
+        };
+        let normals = vertex_normals(mesh).n;
+        set.push(output::write_obj(obj, mesh, &normals, provenance)?);
     }
     set.commit(cancel)
 }

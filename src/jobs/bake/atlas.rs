@@ -1,0 +1,32 @@
+//! Lightmaps over a new UV atlas ([`crate::scene::unwrap`]): the atlas made for the map's
+//! size and padding, and where the unwrapped mesh is written so the map can be used.
+
+use std::path::{Path, PathBuf};
+
+use super::write::is_glb;
+use crate::error::{Error, Result};
+use crate::scene::TriangleMesh;
+use crate::scene::unwrap::{Unwrapped, unwrap};
+
+/// The atlas of `mesh` (loaded from `path`) for a `size × size` map with `padding`, its
+/// failure an [`Error::Uv`] naming the mesh.
+pub(crate) fn unwrap_mesh(
+    mesh: &TriangleMesh,
+    path: &Path,
+    size: u32,
+    padding: u32,
+) -> Result<Unwrapped> {
+    unwrap(mesh, size, padding).map_err(|e| Error::Uv {
+        path: path.to_owned(),
+        message: match e {
+            Error::InvalidConfig(m) => m,
+            e => e.to_string(),
+        },
+    })
+}
+
+/// The OBJ that carries an unwrapped mesh beside the lightmap `out`: `out` with `.obj` for an
+/// EXR; none for a GLB, which carries the mesh itself.
+pub fn unwrapped_obj_path(out: &Path) -> Option<PathBuf> {
+    (!is_glb(out)).then(|| out.with_extension("obj"))
+}
