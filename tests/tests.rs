@@ -24,4 +24,5 @@ mod roundtrip;
 mod stability;
 mod stability_geometry;
 mod study_cli;
+mod unwrap;
 mod util;
