@@ -5,16 +5,22 @@ use glam::DVec2;
 
 use super::project::LaidChart;
 
-/// Where a chart lies in the map, in texels: `uv · scale + offset`.
+/// Where a chart lies in the map, in texels: `uv · scale + offset`, after a quarter turn
+/// counter-clockwise (which keeps the winding) where `turn` is the chart's height.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Placement {
     offset: DVec2,
     scale: f64,
+    turn: Option<f64>,
 }
 
 impl Placement {
     /// A chart point (world units) in texels.
     pub(crate) fn apply(&self, q: DVec2) -> DVec2 {
+        let q = match self.turn {
+            Some(height) => DVec2::new(height - q.y, q.x),
+            None => q,
+        };
         q * self.scale + self.offset
     }
 }
@@ -69,15 +75,24 @@ fn try_pack(charts: &[LaidChart], size: u32, padding: u32, scale: f64) -> Option
     let mut placed = vec![
         Placement {
             offset: DVec2::ZERO,
-            scale
+            scale,
+            turn: None,
         };
         charts.len()
     ];
     for i in order {
+        // Landscape or turned upright, whichever leaves the lower top (landscape on a tie).
         let (w, h) = rects[i];
-        let (x, y) = sky.place(w, h)?;
-        let corner = DVec2::new((x + pad) as f64 + 0.5, (y + pad) as f64 + 0.5);
-        placed[i].offset = corner;
+        let flat = sky.find(w, h).map(|(x, y)| (y + h, x, y, false));
+        let upright = sky.find(h, w).map(|(x, y)| (y + w, x, y, true));
+        let best = match (flat, upright) {
+            (Some(a), Some(b)) => Some(if (b.0, b.1) < (a.0, a.1) { b } else { a }),
+            (a, b) => a.or(b),
+        };
+        let (top, x, y, turned) = best?;
+        sky.raise(x, if turned { h } else { w }, top);
+        placed[i].offset = DVec2::new((x + pad) as f64 + 0.5, (y + pad) as f64 + 0.5);
+        placed[i].turn = turned.then_some(charts[i].extent.y);
     }
     Some(placed)
 }
@@ -96,9 +111,18 @@ impl Skyline {
         }
     }
 
-    /// Places a `w × h` rectangle where its top is lowest (then leftmost) and returns its
-    /// lower-left corner, or `None` where it fits nowhere.
+    /// Places a `w × h` rectangle where [`Skyline::find`] says and returns its lower-left
+    /// corner.
+    #[cfg(test)]
     fn place(&mut self, w: u64, h: u64) -> Option<(u64, u64)> {
+        let (x, y) = self.find(w, h)?;
+        self.raise(x, w, y + h);
+        Some((x, y))
+    }
+
+    /// Where a `w × h` rectangle's top is lowest (then leftmost): its lower-left corner, or
+    /// `None` where it fits nowhere.
+    fn find(&self, w: u64, h: u64) -> Option<(u64, u64)> {
         if w > self.size || h > self.size {
             return None;
         }
@@ -124,9 +148,7 @@ impl Skyline {
                 best = Some((x, y, start));
             }
         }
-        let (x, y, _) = best?;
-        self.raise(x, w, y + h);
-        Some((x, y))
+        best.map(|(x, y, _)| (x, y))
     }
 
     /// Sets the skyline over `[x, x + w)` to `top`.
