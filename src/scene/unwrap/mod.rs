@@ -1,16 +1,16 @@
 //! UV unwrapping: a texture atlas for a mesh without usable texture coordinates, made for a
 //! lightmap of known size and padding.
 //!
-//! 1. **Charts** ([`charts`]): triangles are grown into charts over their adjacency across
+//! 1. **Charts** (`charts`): triangles are grown into charts over their adjacency across
 //!    edges shared by exactly two triangles, corners welded by position. A chart takes a
 //!    neighbour while every face's normal stays within [`MAX_CONE_DEG`] of the chart's
 //!    area-weighted mean normal, so each chart is nearly planar.
-//! 2. **Projection** ([`project`]): each chart is projected onto the plane of its mean normal,
+//! 2. **Projection** (`project`): each chart is projected onto the plane of its mean normal,
 //!    keeping the winding (every face is in front of that plane, so no triangle flips). A
 //!    projection whose triangles overlap one another is split in two and checked again.
 //! 3. **Layout**: each chart is rotated to its minimal-area bounding rectangle (rotating
 //!    calipers over its convex hull) and laid landscape.
-//! 4. **Packing** ([`pack`]): charts are scaled by one texel density (texels per world unit,
+//! 4. **Packing** (`pack`): charts are scaled by one texel density (texels per world unit,
 //!    so every chart has the same density) and packed largest first into the map by a skyline,
 //!    each in a rectangle of whole texels with `padding` free texels on every side, so any two
 //!    charts' texels are at least `2·padding` texels apart and the lightmap's dilation never
