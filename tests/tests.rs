@@ -26,4 +26,5 @@ mod roundtrip;
 mod stability;
 mod stability_geometry;
 mod study_cli;
+mod unwrap;
 mod util;

@@ -9,6 +9,7 @@ use std::time::Instant;
 use super::bent::{
     BENT_VALUES_PER_ITEM, BentNormals, bake_items_bent, check_bent, pack, write_bent,
 };
+use super::atlas::{unwrap_mesh, unwrapped_obj_path};
 use super::lightmap::{MAX_SUPERSAMPLE, lightmap_work, rasterise};
 use super::shard::{Shard, ShardSpec, VALUES_PER_ITEM, shard_path};
 use super::vertex::{VertexNormals, scatter, vertex_normals, vertex_work};
@@ -21,6 +22,7 @@ use crate::jobs::dispatch::{Sampled, with_backend_job};
 use crate::jobs::{Progress, SamplerJob, Sampling, Tracing, memory};
 use crate::output::{self, OutputSet, Provenance};
 use crate::sampling::HemisphereSampler;
+use crate::scene::unwrap::{UnwrapStats, Unwrapped};
 use crate::scene::{Scene, TriangleMesh};
 
 /// What a bake produces.
@@ -49,6 +51,10 @@ pub enum BakeTarget {
         skip_degenerate_uvs: bool,
         /// Write the PNG preview (EXR only).
         preview: bool,
+        /// Replace the mesh's texture coordinates by a new atlas
+        /// ([`crate::scene::unwrap`]) and write the unwrapped mesh with the map: in the GLB, or
+        /// beside the EXR as an OBJ ([`super::unwrapped_obj_path`]).
+        unwrap: bool,
     },
 }
 
@@ -127,6 +133,7 @@ pub struct PreparedBake<'a> {
     mesh_hash: u64,
     prepare_secs: f64,
     warnings: Vec<BakeWarning>,
+    unwrapped: Option<Unwrapped>,
 }
 
 /// A finished bake.
@@ -185,17 +192,25 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     check_paths(&plan.scene.path, &plan.target, plan.shard, bent)?;
     let mesh_path = &plan.scene.path;
     let mesh_hash = hash_file(mesh_path)?;
-    let mesh = &plan.scene.mesh;
     let (kind, config) = (plan.tracing.kind, &plan.tracing.config);
     let prepare = Instant::now();
     let mut warnings = Vec::new();
+    let mut unwrapped = None;
     let (work, normals) = match &plan.target {
         BakeTarget::Lightmap {
             size,
+            padding,
             supersample,
             skip_degenerate_uvs,
+            unwrap,
             ..
         } => {
+            // The atlas keeps the triangles and their order: the work differs only in UVs.
+            if *unwrap {
+                let scene = &plan.scene;
+                unwrapped = Some(unwrap_mesh(&scene.mesh, mesh_path, *size, *padding)?);
+            }
+            let mesh = unwrapped.as_ref().map_or(&*plan.scene.mesh, |u| &u.mesh);
             // Checked before rasterising with the coverage the UV area implies, then with
             // the texels actually covered before the work list is built.
             let estimate =
@@ -234,6 +249,7 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
             (lightmap_work(mesh, &cov, *supersample), None)
         }
         BakeTarget::Vertex { .. } => {
+            let mesh = &plan.scene.mesh;
             memory::vertex_estimate(mesh, kind).check(config)?;
             let normals = vertex_normals(mesh);
             if normals.unused > 0 {
@@ -245,7 +261,10 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     let glb = match &plan.target {
         BakeTarget::Vertex { ply: out, .. } | BakeTarget::Lightmap { out, .. } => is_glb(out),
     };
-    if let (true, Some(source)) = (glb && plan.shard.is_none(), &plan.scene.gltf) {
+    if let (true, Some(source)) = (
+        glb && plan.shard.is_none() && unwrapped.is_none(),
+        &plan.scene.gltf,
+    ) {
         let lightmap = matches!(plan.target, BakeTarget::Lightmap { .. });
         let n = output::gltf_replaced(source, lightmap);
         if n > 0 {
@@ -266,6 +285,7 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
         mesh_hash,
         prepare_secs,
         warnings,
+        unwrapped,
     })
 }
 
@@ -335,6 +355,11 @@ impl PreparedBake<'_> {
         (self.part.points_per_item as u64 * spp) as f64
     }
 
+    /// The new atlas's measures, where the bake makes one.
+    pub fn unwrap_stats(&self) -> Option<UnwrapStats> {
+        self.unwrapped.as_ref().map(|u| u.stats)
+    }
+
     /// What the preparation found to warn about.
     pub fn warnings(&self) -> &[BakeWarning] {
         &self.warnings
@@ -376,6 +401,9 @@ impl PreparedBake<'_> {
                 output::push(&mut prov, "skip_degenerate_uvs", skip_degenerate_uvs);
                 if let Some(b) = &plan.bent_normals {
                     output::push(&mut prov, "bent_normals", b.space);
+                }
+                if self.unwrapped.is_some() {
+                    output::push(&mut prov, "unwrap", true);
                 }
                 out
             }
@@ -454,8 +482,6 @@ impl PreparedBake<'_> {
                 },
                 _,
             ) => {
-                let uv_set = self.plan.scene.asset.uv_set.unwrap_or(0);
-                let source = self.plan.scene.gltf.as_deref();
                 let extra = match (&self.plan.bent_normals, &bent) {
                     (Some(b), Some(bent)) => Some(write_bent(
                         &b.out,
@@ -465,11 +491,20 @@ impl PreparedBake<'_> {
                     )?),
                     _ => None,
                 };
+                // An unwrapped mesh is written alone, over its one UV set.
+                let mesh = match &self.unwrapped {
+                    Some(u) => (&u.mesh, None, 0),
+                    None => {
+                        let uv_set = self.plan.scene.asset.uv_set.unwrap_or(0);
+                        (&**mesh, self.plan.scene.gltf.as_deref(), uv_set)
+                    }
+                };
+                let obj = self.unwrapped.as_ref().and(unwrapped_obj_path(out));
                 write_lightmap(
-                    (out, *preview),
+                    (out, *preview, obj.as_deref()),
                     (*size, *padding),
                     (indices, &values),
-                    Some((mesh, source, uv_set)),
+                    Some(mesh),
                     prov,
                     extra,
                     cancel,

@@ -8,6 +8,7 @@
 //! so the values do not depend on the thread count, the chunking or the sharding.
 
 pub mod bent;
+mod atlas;
 mod job;
 pub mod lightmap;
 mod merge;
@@ -16,6 +17,7 @@ pub mod vertex;
 mod write;
 
 pub use bent::check_bent;
+pub use atlas::unwrapped_obj_path;
 pub use job::{
     BakePlan, BakeResult, BakeTarget, BakeWarning, PreparedBake, check_target, prepare_bake,
     run_bake,
