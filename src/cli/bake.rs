@@ -11,6 +11,7 @@ use obscurance::Error;
 use obscurance::jobs::bake::shard::ShardSpec;
 use obscurance::jobs::bake::{BakePlan, BakeTarget, check_paths, check_target, prepare_bake};
 
+use super::bake_geometry::{GEOMETRY_FLAGS, GeometryArgs};
 use super::{BackendArgs, SamplingArgs, flag_error, joined, progress_bar};
 
 /// `bake` options.
@@ -78,15 +79,25 @@ pub struct BakeArgs {
     /// Backend options.
     #[command(flatten)]
     pub backend: BackendArgs,
+    /// Transfer and occlusion options.
+    #[command(flatten)]
+    pub geometry: GeometryArgs,
 }
 
 /// The flags behind the bake plan's fields (`out` is `--per-vertex` for a per-vertex bake).
-const FLAGS: [(&str, &str); 5] = [
+const FLAGS: [(&str, &str); 12] = [
     ("size", "--lightmap"),
     ("supersample", "--supersample"),
     ("out", "--out"),
     ("csv", "--csv"),
     ("mesh", "the mesh"),
+    GEOMETRY_FLAGS[0],
+    GEOMETRY_FLAGS[1],
+    GEOMETRY_FLAGS[2],
+    GEOMETRY_FLAGS[3],
+    GEOMETRY_FLAGS[4],
+    GEOMETRY_FLAGS[5],
+    GEOMETRY_FLAGS[6],
 ];
 
 /// A bake error in the command line's words.
@@ -118,6 +129,7 @@ const DEFAULT_PADDING: u32 = 4;
 /// Refuses, in one line naming the flag, an option of one kind of bake given to the other
 /// (a lightmap option with --per-vertex, --csv with --lightmap): it would be ignored.
 fn check_flag_kinds(args: &BakeArgs) -> Result<()> {
+    args.geometry.check_flags()?;
     if args.per_vertex.is_some() {
         let lightmap_only = [
             ("--out", args.out.is_some()),
@@ -125,6 +137,7 @@ fn check_flag_kinds(args: &BakeArgs) -> Result<()> {
             ("--supersample", args.supersample.is_some()),
             ("--skip-degenerate-uvs", args.skip_degenerate_uvs),
             ("--no-preview", args.no_preview),
+            ("--miss-map", args.geometry.miss_map.is_some()),
         ];
         if let Some((flag, _)) = lightmap_only.iter().find(|(_, given)| *given) {
             bail!(
@@ -166,12 +179,14 @@ pub fn run(args: &BakeArgs) -> Result<()> {
     };
     let scene = super::load_scene(&args.mesh, &args.backend, &options)?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
+    let geometry = args.geometry.geometry(&scene.mesh)?;
     let plan = BakePlan {
         scene: &scene,
         target,
         shard: args.shard,
         sampling,
         tracing: args.backend.tracing(),
+        geometry,
     };
     let prepared = prepare_bake(plan).map_err(|e| bake_error(e, per_vertex))?;
     for w in prepared.warnings() {
@@ -199,11 +214,23 @@ pub fn run(args: &BakeArgs) -> Result<()> {
         }
     };
     bar.finish_and_clear();
+    if r.missed > 0 {
+        eprintln!(
+            "warning: {}: {} of {} {unit}' projections missed the --from meshes (value 0, alpha 0)",
+            args.mesh.display(),
+            r.missed,
+            r.items
+        );
+    }
     if !args.quiet {
         let prepared = if per_vertex { "normals" } else { "rasterise" };
         let written = joined(&r.written);
+        let missed = match r.missed {
+            0 => String::new(),
+            n => format!(" ({n} missed)"),
+        };
         eprintln!(
-            "wrote {written}: {} {unit} of {}; {prepared} {:.3} s, build {:.3} s, bake {:.3} s, {:.1} Mrays/s",
+            "wrote {written}: {} {unit} of {}{missed}; {prepared} {:.3} s, build {:.3} s, bake {:.3} s, {:.1} Mrays/s",
             r.items,
             r.total,
             r.prepare_secs,

@@ -2,6 +2,7 @@
 //! one file per command. Each command builds a plan and calls one library job.
 
 mod bake;
+mod bake_geometry;
 mod info;
 mod merge;
 mod points;

@@ -122,17 +122,25 @@ pub(crate) fn mismatch(path: &Path, what: String) -> Error {
     Error::InvalidConfig(format!("{}: {what}", path.display()))
 }
 
-/// `COLOR_0` (linear grey, A = 1) and `_OBSCURANCE` accessors of `values`, in `bin`.
+/// `COLOR_0` (linear grey, A = 1) and `_OBSCURANCE` accessors of `values`, in `bin`; a
+/// transfer bake's miss (NaN) is value 0 with A = 0.
 pub(crate) fn value_accessors(bin: &mut Bin, values: &[f32]) -> (usize, usize) {
     let rgba: Vec<f32> = values
         .iter()
-        .flat_map(|&v| {
-            let c = v.clamp(0.0, 1.0);
-            [c, c, c, 1.0]
+        .flat_map(|&v| match v.is_nan() {
+            true => [0.0; 4],
+            false => {
+                let c = v.clamp(0.0, 1.0);
+                [c, c, c, 1.0]
+            }
         })
         .collect();
     let color = bin.floats(&rgba, 4, "VEC4", false);
-    let value = bin.floats(values, 1, "SCALAR", false);
+    let values: Vec<f32> = values
+        .iter()
+        .map(|&v| if v.is_nan() { 0.0 } else { v })
+        .collect();
+    let value = bin.floats(&values, 1, "SCALAR", false);
     (color, value)
 }
 

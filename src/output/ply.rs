@@ -65,8 +65,13 @@ pub fn write_ply(
     for p in ["x", "y", "z", "nx", "ny", "nz", "obscurance"] {
         header.push_str(&format!("property float {p}\n"));
     }
+    // A transfer bake's misses (NaN) are written as value 0 with colour alpha 0.
+    let missed = values.iter().any(|v| v.is_nan());
     for p in ["red", "green", "blue"] {
         header.push_str(&format!("property uchar {p}\n"));
+    }
+    if missed {
+        header.push_str("property uchar alpha\n");
     }
     let uvs = mesh.uvs();
     if uvs.is_some() {
@@ -83,11 +88,16 @@ pub fn write_ply(
         for (i, (n, &v)) in normals.iter().zip(values).enumerate() {
             record.clear();
             let p = mesh.vertex(i as u32);
+            let hit = !v.is_nan();
+            let v = if hit { v } else { 0.0 };
             for f in [p.x, p.y, p.z, n.x, n.y, n.z, v] {
                 record.extend_from_slice(&f.to_le_bytes());
             }
             let grey = to_srgb_u8(v);
             record.extend_from_slice(&[grey, grey, grey]);
+            if missed {
+                record.push(if hit { 255 } else { 0 });
+            }
             if let Some(uv) = uvs.map(|t| t[i]) {
                 record.extend_from_slice(&uv.x.to_le_bytes());
                 record.extend_from_slice(&uv.y.to_le_bytes());

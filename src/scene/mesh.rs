@@ -21,6 +21,7 @@ pub struct TriangleMesh {
     skipped_degenerate: usize,
     contacts: OnceLock<ContactIndex>,
     scale: f32,
+    objects: Option<Vec<u32>>,
 }
 
 /// The least magnitude of a mesh's coordinates (its largest absolute coordinate) that gives
@@ -97,6 +98,7 @@ impl TriangleMesh {
             bounds,
             skipped_degenerate: skipped,
             contacts: OnceLock::new(),
+            objects: None,
         }
     }
 
@@ -105,6 +107,25 @@ impl TriangleMesh {
     pub fn with_uvs(mut self, uvs: Vec<Vec2>) -> Self {
         self.uvs = (uvs.len() == self.num_vertices()).then_some(uvs);
         self
+    }
+
+    /// This mesh with the object (an OBJ `o`/`g` object, a glTF node) each vertex belongs to,
+    /// one id per position; a triangle belongs to its first corner's object (the loaders give
+    /// each object its own vertices). A list of the wrong length is dropped.
+    pub fn with_vertex_objects(mut self, objects: Vec<u32>) -> Self {
+        self.objects = (objects.len() == self.num_vertices()).then(|| {
+            self.indices
+                .iter()
+                .map(|t| objects[t[0] as usize])
+                .collect()
+        });
+        self
+    }
+
+    /// The object of each triangle, where the loader recorded objects (else the whole mesh is
+    /// one object, 0).
+    pub fn triangle_objects(&self) -> Option<&[u32]> {
+        self.objects.as_deref()
     }
 
     /// The per-vertex texture coordinates, where the mesh has them.
@@ -227,6 +248,7 @@ impl TriangleMesh {
             + self.face_normals.len() * 12
             + self.vertex_normals.as_ref().map_or(0, |n| n.len() * 12)
             + self.uvs.as_ref().map_or(0, |t| t.len() * 8)
+            + self.objects.as_ref().map_or(0, |o| o.len() * 4)
     }
 }
 

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+use super::geometry::{BakeGeometry, bake_with};
 use super::lightmap::{MAX_SUPERSAMPLE, lightmap_work, rasterise};
 use super::shard::{Shard, ShardSpec, shard_path};
 use super::vertex::{VertexNormals, scatter, vertex_normals, vertex_work};
@@ -62,6 +63,9 @@ pub struct BakePlan<'a> {
     pub sampling: Sampling,
     /// Backend.
     pub tracing: Tracing,
+    /// What is traced besides the mesh: occluders, self-occlusion by object, a transfer's
+    /// high meshes ([`super::geometry`]).
+    pub geometry: BakeGeometry,
 }
 
 /// Something about the mesh a bake works around rather than fails on.
@@ -139,6 +143,8 @@ pub struct BakeResult {
     pub bake_secs: f64,
     /// Obscurance rays traced.
     pub rays: f64,
+    /// Items whose projection missed the high meshes (transfer bakes): value 0, A = 0.
+    pub missed: usize,
     /// The backend it was traced with.
     pub backend: BackendInfo,
     /// What the outputs record.
@@ -176,6 +182,8 @@ pub fn check_target(target: &BakeTarget, shard: Option<ShardSpec>) -> Result<()>
 pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     check_target(&plan.target, plan.shard)?;
     check_paths(&plan.scene.path, &plan.target, plan.shard)?;
+    let receiver = (plan.scene.path.as_path(), &*plan.scene.mesh);
+    plan.geometry.check(receiver, &plan.target, plan.shard)?;
     let mesh_path = &plan.scene.path;
     let mesh_hash = hash_file(mesh_path)?;
     let mesh = &plan.scene.mesh;
@@ -343,11 +351,19 @@ impl PreparedBake<'_> {
             cancel,
         };
         let sampler = plan.sampling.sampler;
-        let job = Sampled { sampler, job: body };
-        let ((values, bake_secs), backend) =
-            with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, job)?;
+        let ((values, bake_secs), backend) = if plan.geometry.is_plain() {
+            let job = Sampled { sampler, job: body };
+            with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, job)?
+        } else {
+            let run = (plan.sampling, &plan.tracing);
+            let (v, secs, info) =
+                bake_with(&plan.geometry, &mesh, run, &self.part, progress, cancel)?;
+            ((v, secs), info)
+        };
+        let missed = values.iter().filter(|v| v.is_nan()).count();
         let estimator = &plan.sampling.estimator;
         let mut prov = output::provenance(&plan.scene.path, &sampler, estimator, &backend);
+        plan.geometry.record(&mut prov)?;
         let out = match &plan.target {
             BakeTarget::Lightmap {
                 out,
@@ -377,6 +393,7 @@ impl PreparedBake<'_> {
             prepare_secs: self.prepare_secs,
             bake_secs,
             rays: self.part.len() as f64 * self.rays_per_item(),
+            missed,
             backend,
             provenance: prov,
         })
@@ -432,8 +449,10 @@ impl PreparedBake<'_> {
             ) => {
                 let uv_set = self.plan.scene.asset.uv_set.unwrap_or(0);
                 let source = self.plan.scene.gltf.as_deref();
+                let transfer = self.plan.geometry.transfer.as_ref();
+                let miss_map = transfer.and_then(|t| t.miss_map.as_deref());
                 write_lightmap(
-                    (out, *preview),
+                    (out, *preview, miss_map),
                     (*size, *padding),
                     (indices, &values),
                     Some((mesh, source, uv_set)),

@@ -196,7 +196,7 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
                 return Err(shard_error("texel index past the map".into()));
             }
             write_lightmap(
-                (&plan.out, plan.preview),
+                (&plan.out, plan.preview, None),
                 (size, number("padding")?),
                 (&merged.indices, &merged.values),
                 mesh,

@@ -7,13 +7,16 @@
 //! numbers are keyed by its stable index (the vertex index, or the texel index `y·size + x`),
 //! so the values do not depend on the thread count, the chunking or the sharding.
 
+pub mod geometry;
 mod job;
 pub mod lightmap;
 mod merge;
 pub mod shard;
+pub mod transfer;
 pub mod vertex;
 mod write;
 
+pub use geometry::{BakeGeometry, GeometrySource, SelfOcclusion, Transfer};
 pub use job::{
     BakePlan, BakeResult, BakeTarget, BakeWarning, PreparedBake, check_target, prepare_bake,
     run_bake,

@@ -84,7 +84,8 @@ pub(crate) fn write_vertex(
         set.push(output::write_ply(out, mesh, normals, values, provenance)?);
     }
     if let Some(csv) = csv {
-        set.push(output::write_vertex_csv(csv, mesh, normals, values)?);
+        let values: Vec<f32> = values.iter().map(|&v| unmissed(v)).collect();
+        set.push(output::write_vertex_csv(csv, mesh, normals, &values)?);
     }
     set.commit(cancel)
 }
@@ -93,19 +94,54 @@ pub(crate) fn write_vertex(
 /// baked.
 pub(crate) type LightmapMesh<'a> = (&'a TriangleMesh, Option<&'a GltfSource>, usize);
 
+/// A transfer bake's miss (NaN) as the value written: 0.
+fn unmissed(v: f32) -> f32 {
+    if v.is_nan() { 0.0 } else { v }
+}
+
 /// Writes a lightmap: the `size × size` film of the baked `texels`, dilated by `padding`, to
 /// `out`: an EXR and, with `preview`, the PNG beside it, or a GLB of `mesh` (which a GLB
-/// needs) with the map bound as its occlusion texture.
+/// needs) with the map bound as its occlusion texture. Texels whose value is NaN (a transfer
+/// bake's misses) are 0 with A = 0, padding included; with `miss_map`, a PNG marks them
+/// (red) among the baked texels (grey, their value) and the rest (black).
 pub(crate) fn write_lightmap(
-    (out, preview): (&Path, bool),
+    (out, preview, miss_map): (&Path, bool, Option<&Path>),
     (size, padding): (u32, u32),
     (texels, values): (&[u32], &[f32]),
     mesh: Option<LightmapMesh<'_>>,
     provenance: &Provenance,
     cancel: &AtomicBool,
 ) -> Result<Vec<PathBuf>> {
-    let film = lightmap_film(size, texels, values, padding);
+    let film = if values.iter().any(|v| v.is_nan()) {
+        let (hit, missed): (Vec<(u32, f32)>, Vec<(u32, f32)>) = texels
+            .iter()
+            .copied()
+            .zip(values.iter().copied())
+            .partition(|(_, v)| !v.is_nan());
+        let (t, v): (Vec<u32>, Vec<f32>) = hit.into_iter().unzip();
+        let mut film = lightmap_film(size, &t, &v, padding);
+        for (i, _) in missed {
+            film.y[i as usize] = 0.0;
+            film.a[i as usize] = 0.0;
+        }
+        film
+    } else {
+        lightmap_film(size, texels, values, padding)
+    };
     let mut set = OutputSet::new();
+    if let Some(path) = miss_map {
+        let mut rgb = vec![0u8; film.y.len() * 3];
+        for (&i, &v) in texels.iter().zip(values) {
+            let px = &mut rgb[i as usize * 3..i as usize * 3 + 3];
+            match v.is_nan() {
+                true => px.copy_from_slice(&[255, 0, 0]),
+                false => px.fill(output::to_u8(v)),
+            }
+        }
+        let dims = (size, size);
+        let png = output::write_png(path, dims, output::PngColor::Rgb, &rgb, provenance)?;
+        set.push(png);
+    }
     if is_glb(out) {
         let Some((mesh, source, tex_coord)) = mesh else {
             let what = format!("{}: a lightmap GLB needs the mesh", out.display());

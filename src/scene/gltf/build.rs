@@ -127,6 +127,14 @@ pub(super) fn build(
     let mut uvs: Vec<Vec2> = Vec::with_capacity(if uv_set.is_some() { total as usize } else { 0 });
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     let mut instances = Vec::with_capacity(drawn.len());
+    // Each node drawing a mesh is one object, numbered in placement order.
+    let mut vertex_objects: Vec<u32> = Vec::with_capacity(total as usize);
+    let object_of: HashMap<usize, u32> = placed
+        .iter()
+        .filter(|p| nodes[p.node].mesh().is_some())
+        .enumerate()
+        .map(|(i, p)| (p.node, i as u32))
+        .collect();
     let worlds: HashMap<usize, glam::DMat4> = placed.iter().map(|p| (p.node, p.world)).collect();
     for &(node, m, p) in &drawn {
         let (Some(d), Some(world)) = (decoded.get(&(m, p)), worlds.get(&node)) else {
@@ -145,6 +153,8 @@ pub(super) fn build(
             }
             positions.push(w);
         }
+        let object = object_of.get(&node).copied().unwrap_or(0);
+        vertex_objects.resize(positions.len(), object);
         if let Some(n) = &d.normals {
             let linear = DMat3::from_mat4(*world);
             let normal_matrix = linear.inverse().transpose();
@@ -169,7 +179,8 @@ pub(super) fn build(
             vertex_count: d.positions.len() as u32,
         });
     }
-    let mut mesh = TriangleMesh::new(positions, triangles, normals.then_some(all_normals));
+    let mut mesh = TriangleMesh::new(positions, triangles, normals.then_some(all_normals))
+        .with_vertex_objects(vertex_objects);
     if uv_set.is_some() {
         mesh = mesh.with_uvs(uvs);
     }

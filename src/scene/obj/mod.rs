@@ -42,7 +42,8 @@ pub(super) fn load_obj_bytes(
     };
     let parsed = parse::parse(bytes).map_err(located)?;
     let built = build(&parsed).map_err(located)?;
-    let mut mesh = TriangleMesh::new(built.positions, built.triangles, built.normals);
+    let mut mesh = TriangleMesh::new(built.positions, built.triangles, built.normals)
+        .with_vertex_objects(built.vertex_objects);
     let has_uvs = built.uvs.is_some();
     if let Some(uvs) = built.uvs {
         mesh = mesh.with_uvs(uvs);
@@ -82,6 +83,8 @@ struct Built {
     uvs: Option<Vec<Vec2>>,
     triangles: Vec<[u32; 3]>,
     objects: usize,
+    /// The object (0-based, in file order) of each vertex.
+    vertex_objects: Vec<u32>,
 }
 
 /// Numbers the vertices object by object, triangulates the faces and checks their indices
@@ -98,6 +101,7 @@ fn build(parsed: &Parsed) -> std::result::Result<Built, (usize, String)> {
     let mut uvs = Vec::new();
     let (mut all_normals, mut all_uvs) = (true, true);
     let mut triangles = Vec::new();
+    let mut vertex_objects = Vec::new();
     let mut objects = 0;
     let mut current = None;
     let mut numbering: HashMap<[u32; 3], u32> = HashMap::new();
@@ -136,6 +140,7 @@ fn build(parsed: &Parsed) -> std::result::Result<Built, (usize, String)> {
             let index = *numbering.entry(*corner).or_insert_with(|| {
                 let [v, vt, vn] = corner.map(|i| i as usize);
                 positions.push(parsed.positions[v]);
+                vertex_objects.push((objects - 1) as u32);
                 match parsed.normals.get(vn) {
                     Some(&n) => normals.push(n),
                     None => all_normals = false,
@@ -173,6 +178,7 @@ fn build(parsed: &Parsed) -> std::result::Result<Built, (usize, String)> {
         uvs: (all_uvs && any).then_some(uvs),
         triangles,
         objects,
+        vertex_objects,
     })
 }
 

@@ -1,0 +1,404 @@
+//! Which geometry a bake traces besides the mesh it bakes: occluders that shade but are not
+//! baked, self-occlusion by object, and transfer bakes from high-poly meshes
+//! ([`super::transfer`]).
+//!
+//! - **Occluders** are appended to the traced mesh after the baked one (the *receiver*), so
+//!   the receiver's triangle ids are unchanged; they occlude every point and take part in
+//!   contacts ([`crate::scene::ContactIndex`]): a vertex resting on an occluder floor is a
+//!   contact.
+//! - **Self-occlusion by object** ([`SelfOcclusion::Object`]): each object of the receiver
+//!   (an OBJ `o`/`g` object, a glTF node; PLY and STL are one object) is traced against its
+//!   own triangles and the occluders only, over a backend built for it.
+//! - Without any of them the bake traces the receiver alone, exactly as before.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use glam::Vec3;
+
+use super::shard::{ShardSpec, shard_path};
+use super::write::is_glb;
+use super::{BakeTarget, WorkList, bake_items};
+use crate::backend::{BackendInfo, RayBackend};
+use crate::error::{Error, Result};
+use crate::geom::spawn::OwnSurface;
+use crate::hash::hash_file;
+use crate::jobs::dispatch::{Sampled, with_backend_job};
+use crate::jobs::{Progress, SamplerJob, Sampling, Tracing};
+use crate::output::{self, PathCheck, Provenance};
+use crate::sampling::HemisphereSampler;
+use crate::scene::TriangleMesh;
+
+/// A mesh file a bake reads besides its own: its path and its loaded triangles.
+#[derive(Clone, Debug)]
+pub struct GeometrySource {
+    /// The file.
+    pub path: PathBuf,
+    /// Its mesh.
+    pub mesh: Arc<TriangleMesh>,
+}
+
+/// Which surfaces occlude a point of the receiver.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SelfOcclusion {
+    /// Every triangle of the receiver occludes every point.
+    #[default]
+    All,
+    /// Each object occludes only its own points (the occluders occlude every point).
+    Object,
+}
+
+/// A transfer bake: the values of the high-poly meshes' surface, projected onto the
+/// receiver's points (see [`super::transfer`]).
+#[derive(Clone, Debug)]
+pub struct Transfer {
+    /// The high-poly meshes, traced as one.
+    pub from: Vec<GeometrySource>,
+    /// A cage with the receiver's topology: rays start at its points instead of at the
+    /// extruded receiver.
+    pub cage: Option<GeometrySource>,
+    /// How far along its normal a receiver point is pushed out before the projection ray is
+    /// cast back (without a cage).
+    pub extrusion: f32,
+    /// How far past the receiver's surface the projection ray reaches.
+    pub max_ray_distance: f32,
+    /// The receiver occludes too (after the high meshes, before the occluders).
+    pub occlude_with_low: bool,
+    /// A lightmap's miss map: a PNG of the texels whose projection missed.
+    pub miss_map: Option<PathBuf>,
+}
+
+/// The geometry a bake traces besides its receiver; the default is none.
+#[derive(Clone, Debug, Default)]
+pub struct BakeGeometry {
+    /// A transfer bake.
+    pub transfer: Option<Transfer>,
+    /// Geometry that occludes every point but is not baked.
+    pub occluders: Vec<GeometrySource>,
+    /// Which of the receiver's triangles occlude which points.
+    pub self_occlusion: SelfOcclusion,
+}
+
+impl BakeGeometry {
+    /// Whether the bake traces its receiver alone.
+    pub fn is_plain(&self) -> bool {
+        self.transfer.is_none()
+            && self.occluders.is_empty()
+            && self.self_occlusion == SelfOcclusion::All
+    }
+
+    /// Every extra file, under its plan field.
+    fn files(&self) -> Vec<(&'static str, &Path)> {
+        let mut files = Vec::new();
+        if let Some(t) = &self.transfer {
+            files.extend(t.from.iter().map(|s| ("from", s.path.as_path())));
+            files.extend(t.cage.iter().map(|s| ("cage", s.path.as_path())));
+        }
+        files.extend(
+            self.occluders
+                .iter()
+                .map(|s| ("occluders", s.path.as_path())),
+        );
+        files
+    }
+
+    /// Checks the plan against the receiver: a transfer bake's options and its cage's
+    /// topology, the combinations that do not apply, and that no output is one of the extra
+    /// files (or another output).
+    pub fn check(
+        &self,
+        receiver: (&Path, &TriangleMesh),
+        target: &BakeTarget,
+        shard: Option<ShardSpec>,
+    ) -> Result<()> {
+        if let Some(t) = &self.transfer {
+            super::transfer::check(t, receiver, target, shard)?;
+            if self.self_occlusion == SelfOcclusion::Object {
+                let reason = "a transfer bake traces the high meshes, not the mesh's objects";
+                return Err(Error::invalid_field("self_occlusion", "object", reason));
+            }
+        }
+        let mut check = PathCheck::new().scene("mesh", receiver.0);
+        for (field, path) in self.files() {
+            check = check.input(field, path);
+        }
+        check = match (target, shard) {
+            (BakeTarget::Vertex { ply: out, .. } | BakeTarget::Lightmap { out, .. }, Some(s)) => {
+                check.output("out", &shard_path(out, s.k(), s.n()))
+            }
+            (BakeTarget::Vertex { ply, csv }, None) => {
+                let check = check.output("out", ply);
+                match csv {
+                    Some(csv) => check.output("csv", csv),
+                    None => check,
+                }
+            }
+            (BakeTarget::Lightmap { out, preview, .. }, None) => {
+                let check = check.output("out", out);
+                match *preview && !is_glb(out) {
+                    true => check.output("preview", &out.with_extension("png")),
+                    false => check,
+                }
+            }
+        };
+        if let Some(miss_map) = self.transfer.as_ref().and_then(|t| t.miss_map.as_ref()) {
+            check = check.output("miss_map", miss_map);
+        }
+        check.check()
+    }
+
+    /// Records the extra files (path and hash) and the options in `prov`, so that the outputs
+    /// say what they were traced against and shards of different plans do not merge.
+    pub fn record(&self, prov: &mut Provenance) -> Result<()> {
+        if self.is_plain() {
+            return Ok(());
+        }
+        for (i, (field, path)) in self.files().into_iter().enumerate() {
+            let hash = hash_file(path)?;
+            output::push(prov, &format!("{field}.{i}"), path.display());
+            output::push(prov, &format!("{field}.{i}.hash"), format!("{hash:016x}"));
+        }
+        if let Some(t) = &self.transfer {
+            if t.cage.is_none() {
+                output::push(prov, "extrusion", t.extrusion);
+            }
+            output::push(prov, "max_ray_distance", t.max_ray_distance);
+            output::push(prov, "occlude_with_low", t.occlude_with_low);
+        }
+        let mode = match self.self_occlusion {
+            SelfOcclusion::All => "all",
+            SelfOcclusion::Object => "object",
+        };
+        output::push(prov, "self_occlusion", mode);
+        Ok(())
+    }
+}
+
+/// The meshes in order as one mesh (positions and triangles appended, each mesh's vertex
+/// normals where it has them), for tracing: triangle `t` of mesh `k` becomes triangle `t`
+/// plus the triangles of the meshes before it.
+pub fn concat(meshes: &[&TriangleMesh]) -> Result<TriangleMesh> {
+    let nv: usize = meshes.iter().map(|m| m.num_vertices()).sum();
+    let nt: usize = meshes.iter().map(|m| m.num_triangles()).sum();
+    if nv > u32::MAX as usize {
+        let what = format!("the traced meshes have {nv} vertices, more than a mesh can index");
+        return Err(Error::InvalidConfig(what));
+    }
+    let mut positions = Vec::with_capacity(nv);
+    let mut triangles = Vec::with_capacity(nt);
+    let any_normals = meshes.iter().any(|m| m.has_vertex_normals());
+    let mut normals = Vec::with_capacity(if any_normals { nv } else { 0 });
+    for m in meshes {
+        let base = positions.len() as u32;
+        positions.extend((0..m.num_vertices() as u32).map(|i| m.vertex(i)));
+        triangles.extend(m.indices().iter().map(|t| t.map(|i| i + base)));
+        if any_normals {
+            match m.vertex_normals() {
+                Some(n) => normals.extend_from_slice(n),
+                // Zero normals: the face normal where used.
+                None => normals.resize(positions.len(), Vec3::ZERO),
+            }
+        }
+    }
+    let mesh = TriangleMesh::new(positions, triangles, any_normals.then_some(normals));
+    if mesh.num_triangles() != nt {
+        let what = format!(
+            "{} of the traced meshes' {nt} triangles are degenerate at their joint scale",
+            nt - mesh.num_triangles()
+        );
+        return Err(Error::InvalidConfig(what));
+    }
+    Ok(mesh)
+}
+
+/// The receiver's triangles `tris` followed by every occluder triangle, over all the
+/// receiver's positions (so vertex ids are unchanged).
+fn object_mesh(receiver: &TriangleMesh, tris: &[u32], occluders: &TriangleMesh) -> TriangleMesh {
+    let nv = receiver.num_vertices() as u32;
+    let positions = (0..nv)
+        .map(|i| receiver.vertex(i))
+        .chain((0..occluders.num_vertices() as u32).map(|i| occluders.vertex(i)))
+        .collect();
+    let triangles = tris
+        .iter()
+        .map(|&t| receiver.indices()[t as usize])
+        .chain(occluders.indices().iter().map(|t| t.map(|i| i + nv)))
+        .collect();
+    TriangleMesh::new(positions, triangles, None)
+}
+
+/// The obscurance of a work list on one traced mesh: [`bake_items`] as a [`SamplerJob`].
+pub(super) struct TraceJob<'a> {
+    /// The traced mesh (the contacts' mesh too).
+    pub mesh: &'a TriangleMesh,
+    /// Sampler and estimator.
+    pub sampling: Sampling,
+    /// The work.
+    pub work: &'a WorkList,
+    /// Progress, in the work list's items.
+    pub progress: Progress<'a>,
+    /// Cancellation.
+    pub cancel: &'a std::sync::atomic::AtomicBool,
+}
+
+impl SamplerJob for TraceJob<'_> {
+    type Output = Vec<f32>;
+
+    fn run<B: RayBackend, S: HemisphereSampler + Sync>(
+        &mut self,
+        backend: &B,
+        sampler: &S,
+    ) -> Result<Vec<f32>> {
+        let config = self.sampling.estimator;
+        bake_items(
+            backend,
+            self.mesh,
+            sampler,
+            config,
+            self.work,
+            self.progress,
+            self.cancel,
+        )
+    }
+}
+
+/// Traces `work` over `mesh` with a backend built for it: the values and the backend.
+pub(super) fn trace(
+    mesh: Arc<TriangleMesh>,
+    (sampling, tracing): (Sampling, &Tracing),
+    work: &WorkList,
+    progress: Progress<'_>,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<(Vec<f32>, BackendInfo)> {
+    let job = TraceJob {
+        mesh: &mesh,
+        sampling,
+        work,
+        progress,
+        cancel,
+    };
+    let job = Sampled {
+        sampler: sampling.sampler,
+        job,
+    };
+    with_backend_job(tracing.kind, mesh.clone(), &tracing.config, job)
+}
+
+/// The values of `part` (the receiver's work) traced with `geometry`: NaN for an item whose
+/// projection missed (transfer bakes). Returns the values, the tracing seconds (builds
+/// excluded) and the backend, its build seconds summed over every backend built.
+pub(super) fn bake_with(
+    geometry: &BakeGeometry,
+    receiver: &Arc<TriangleMesh>,
+    run: (Sampling, &Tracing),
+    part: &WorkList,
+    progress: Progress<'_>,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<(Vec<f32>, f64, BackendInfo)> {
+    let start = Instant::now();
+    let occluders: Vec<&TriangleMesh> = geometry.occluders.iter().map(|s| &*s.mesh).collect();
+    let (values, info) = if let Some(t) = &geometry.transfer {
+        super::transfer::bake(t, receiver, &occluders, run, part, progress, cancel)?
+    } else if geometry.self_occlusion == SelfOcclusion::Object {
+        let occluders = concat(&occluders)?;
+        by_object(receiver, &occluders, run, part, progress, cancel)?
+    } else {
+        let meshes: Vec<&TriangleMesh> = std::iter::once(&**receiver).chain(occluders).collect();
+        trace(Arc::new(concat(&meshes)?), run, part, progress, cancel)?
+    };
+    let secs = (start.elapsed().as_secs_f64() - info.build_secs).max(0.0);
+    Ok((values, secs, info))
+}
+
+/// `info` with `other`'s build time added.
+pub(super) fn add_build(mut info: BackendInfo, other: &BackendInfo) -> BackendInfo {
+    info.build_secs += other.build_secs;
+    info.memory_bytes = match (info.memory_bytes, other.memory_bytes) {
+        (Some(a), Some(b)) => Some(a.max(b)),
+        (a, b) => a.or(b),
+    };
+    info
+}
+
+/// Self-occlusion by object: each object's items traced over its own triangles and the
+/// occluders.
+fn by_object(
+    receiver: &TriangleMesh,
+    occluders: &TriangleMesh,
+    run: (Sampling, &Tracing),
+    part: &WorkList,
+    progress: Progress<'_>,
+    cancel: &std::sync::atomic::AtomicBool,
+) -> Result<(Vec<f32>, BackendInfo)> {
+    let nt = receiver.num_triangles();
+    let tri_object: Vec<u32> = match receiver.triangle_objects() {
+        Some(o) => o.to_vec(),
+        None => vec![0; nt],
+    };
+    let mut vertex_object = vec![0u32; receiver.num_vertices()];
+    for (tri, &o) in receiver.indices().iter().zip(&tri_object) {
+        for &i in tri {
+            vertex_object[i as usize] = o;
+        }
+    }
+    let k = part.points_per_item.max(1);
+    let item_object = |item: usize| match part.points[item * k].own {
+        OwnSurface::Triangle(t) => tri_object[t as usize],
+        _ => vertex_object[part.indices[item] as usize],
+    };
+    let mut objects: Vec<u32> = tri_object.clone();
+    objects.sort_unstable();
+    objects.dedup();
+    let mut values = vec![0.0f32; part.len()];
+    let mut info: Option<BackendInfo> = None;
+    for &object in &objects {
+        let tris: Vec<u32> = (0..nt as u32)
+            .filter(|&t| tri_object[t as usize] == object)
+            .collect();
+        // Each receiver triangle's index in the object's mesh.
+        let mut local = vec![u32::MAX; nt];
+        for (i, &t) in tris.iter().enumerate() {
+            local[t as usize] = i as u32;
+        }
+        let items: Vec<usize> = (0..part.len())
+            .filter(|&i| item_object(i) == object)
+            .collect();
+        if items.is_empty() {
+            continue;
+        }
+        let mut work = WorkList {
+            indices: items.iter().map(|&i| part.indices[i]).collect(),
+            points: Vec::with_capacity(items.len() * k),
+            points_per_item: k,
+        };
+        for &i in &items {
+            work.points
+                .extend(part.points[i * k..(i + 1) * k].iter().map(|p| {
+                    let mut p = *p;
+                    if let OwnSurface::Triangle(t) = p.own {
+                        p.own = OwnSurface::Triangle(local[t as usize]);
+                    }
+                    p
+                }));
+        }
+        let mesh = object_mesh(receiver, &tris, occluders);
+        if mesh.num_triangles() != tris.len() + occluders.num_triangles() {
+            let what = format!("object {object}: triangles degenerate at its own scale");
+            return Err(Error::InvalidConfig(what));
+        }
+        let (v, i) = trace(Arc::new(mesh), run, &work, progress, cancel)?;
+        for (&item, v) in items.iter().zip(v) {
+            values[item] = v;
+        }
+        info = Some(match info {
+            Some(prev) => add_build(prev, &i),
+            None => i,
+        });
+    }
+    let info = match info {
+        Some(i) => i,
+        None => trace(Arc::new(receiver.clone()), run, part, progress, cancel)?.1,
+    };
+    Ok((values, info))
+}
