@@ -3,8 +3,10 @@
 //!
 //! **Projection.** Each point of the low mesh's work list (a vertex, a texel's point) is
 //! projected onto the high meshes by one ray:
-//! - without a cage, from the low point pushed out along its normal (the per-vertex bake's
-//!   hemisphere axis, a texel's interpolated shading normal) by the extrusion `E`, back along
+//! - without a cage, from the low point pushed out along its normal by the extrusion `E`
+//!   (the interpolated vertex normals where the low mesh has them, else its welded smooth
+//!   normals, area-weighted by position and interpolated, so that a flat-shaded mesh leaves
+//!   no gaps at its hard edges), back along
 //!   −normal, accepting hits up to the maximum ray distance `D` past the low surface (ray
 //!   length `E + D`): the first high surface met coming from outside, within `E` above the
 //!   low surface and `D` below it;
@@ -112,11 +114,16 @@ fn barycentrics(p: Vec3, [a, b, c]: [Vec3; 3]) -> (f32, f32) {
 fn projection_rays(t: &Transfer, low: &TriangleMesh, work: &WorkList) -> Vec<Ray> {
     let k = work.points_per_item.max(1);
     let (e, d) = (t.extrusion, t.max_ray_distance);
+    let smooth = low.has_vertex_normals();
     work.points
         .iter()
         .enumerate()
         .map(|(j, point)| {
-            let along_normal = |e: f32| Ray::new(point.p + point.n * e, -point.n, e + d);
+            // The shading normal where the mesh has vertex normals, else the welded smooth
+            // normal the rays leave along (a flat face's normal would leave gaps at its
+            // edges: rays through a convex edge graze the neighbouring face).
+            let n = if smooth { point.n } else { point.leave_dir };
+            let along_normal = |e: f32| Ray::new(point.p + n * e, -n, e + d);
             let Some(cage) = &t.cage else {
                 return along_normal(e);
             };
