@@ -345,7 +345,7 @@ fn transfer_shards_merge_to_the_single_run_and_other_options_do_not_merge() {
         "bake",
         &low,
         "--from",
-        &high,
+        high,
         "--lightmap",
         "16",
         "--out",

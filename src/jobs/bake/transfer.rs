@@ -104,7 +104,7 @@ fn barycentrics(p: Vec3, [a, b, c]: [Vec3; 3]) -> (f32, f32) {
     let (d11, d12, d22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
     let (d1, d2) = (d.dot(e1), d.dot(e2));
     let det = d11 * d22 - d12 * d12;
-    if !(det.abs() > 0.0) {
+    if det == 0.0 || !det.is_finite() {
         return (1.0 / 3.0, 1.0 / 3.0);
     }
     ((d22 * d1 - d12 * d2) / det, (d11 * d2 - d12 * d1) / det)

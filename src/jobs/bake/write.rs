@@ -113,14 +113,11 @@ pub(crate) fn write_lightmap(
     cancel: &AtomicBool,
 ) -> Result<Vec<PathBuf>> {
     let film = if values.iter().any(|v| v.is_nan()) {
-        let (hit, missed): (Vec<(u32, f32)>, Vec<(u32, f32)>) = texels
-            .iter()
-            .copied()
-            .zip(values.iter().copied())
-            .partition(|(_, v)| !v.is_nan());
-        let (t, v): (Vec<u32>, Vec<f32>) = hit.into_iter().unzip();
+        let hit = |k: &usize| !values[*k].is_nan();
+        let t: Vec<u32> = (0..texels.len()).filter(hit).map(|k| texels[k]).collect();
+        let v: Vec<f32> = (0..texels.len()).filter(hit).map(|k| values[k]).collect();
         let mut film = lightmap_film(size, &t, &v, padding);
-        for (i, _) in missed {
+        for (&i, _) in texels.iter().zip(values).filter(|(_, v)| v.is_nan()) {
             film.y[i as usize] = 0.0;
             film.a[i as usize] = 0.0;
         }
