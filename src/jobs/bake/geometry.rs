@@ -22,7 +22,6 @@ use super::write::is_glb;
 use super::{BakeTarget, WorkList, bake_items};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::{Error, Result};
-use crate::geom::spawn::OwnSurface;
 use crate::hash::hash_file;
 use crate::jobs::dispatch::{Sampled, with_backend_job};
 use crate::jobs::{Progress, SamplerJob, Sampling, Tracing};
@@ -212,22 +211,6 @@ pub fn concat(meshes: &[&TriangleMesh]) -> Result<TriangleMesh> {
     Ok(mesh)
 }
 
-/// The receiver's triangles `tris` followed by every occluder triangle, over all the
-/// receiver's positions (so vertex ids are unchanged).
-fn object_mesh(receiver: &TriangleMesh, tris: &[u32], occluders: &TriangleMesh) -> TriangleMesh {
-    let nv = receiver.num_vertices() as u32;
-    let positions = (0..nv)
-        .map(|i| receiver.vertex(i))
-        .chain((0..occluders.num_vertices() as u32).map(|i| occluders.vertex(i)))
-        .collect();
-    let triangles = tris
-        .iter()
-        .map(|&t| receiver.indices()[t as usize])
-        .chain(occluders.indices().iter().map(|t| t.map(|i| i + nv)))
-        .collect();
-    TriangleMesh::new(positions, triangles, None)
-}
-
 /// The obscurance of a work list on one traced mesh: [`bake_items`] as a [`SamplerJob`].
 pub(super) struct TraceJob<'a> {
     /// The traced mesh (the contacts' mesh too).
@@ -302,7 +285,7 @@ pub(super) fn bake_with(
         super::transfer::bake(t, receiver, &occluders, run, part, progress, cancel)?
     } else if geometry.self_occlusion == SelfOcclusion::Object {
         let occluders = concat(&occluders)?;
-        by_object(receiver, &occluders, run, part, progress, cancel)?
+        super::objects::by_object(receiver, &occluders, run, part, progress, cancel)?
     } else {
         let meshes: Vec<&TriangleMesh> = std::iter::once(&**receiver).chain(occluders).collect();
         trace(Arc::new(concat(&meshes)?), run, part, progress, cancel)?
@@ -319,86 +302,4 @@ pub(super) fn add_build(mut info: BackendInfo, other: &BackendInfo) -> BackendIn
         (a, b) => a.or(b),
     };
     info
-}
-
-/// Self-occlusion by object: each object's items traced over its own triangles and the
-/// occluders.
-fn by_object(
-    receiver: &TriangleMesh,
-    occluders: &TriangleMesh,
-    run: (Sampling, &Tracing),
-    part: &WorkList,
-    progress: Progress<'_>,
-    cancel: &std::sync::atomic::AtomicBool,
-) -> Result<(Vec<f32>, BackendInfo)> {
-    let nt = receiver.num_triangles();
-    let tri_object: Vec<u32> = match receiver.triangle_objects() {
-        Some(o) => o.to_vec(),
-        None => vec![0; nt],
-    };
-    let mut vertex_object = vec![0u32; receiver.num_vertices()];
-    for (tri, &o) in receiver.indices().iter().zip(&tri_object) {
-        for &i in tri {
-            vertex_object[i as usize] = o;
-        }
-    }
-    let k = part.points_per_item.max(1);
-    let item_object = |item: usize| match part.points[item * k].own {
-        OwnSurface::Triangle(t) => tri_object[t as usize],
-        _ => vertex_object[part.indices[item] as usize],
-    };
-    let mut objects: Vec<u32> = tri_object.clone();
-    objects.sort_unstable();
-    objects.dedup();
-    let mut values = vec![0.0f32; part.len()];
-    let mut info: Option<BackendInfo> = None;
-    for &object in &objects {
-        let tris: Vec<u32> = (0..nt as u32)
-            .filter(|&t| tri_object[t as usize] == object)
-            .collect();
-        // Each receiver triangle's index in the object's mesh.
-        let mut local = vec![u32::MAX; nt];
-        for (i, &t) in tris.iter().enumerate() {
-            local[t as usize] = i as u32;
-        }
-        let items: Vec<usize> = (0..part.len())
-            .filter(|&i| item_object(i) == object)
-            .collect();
-        if items.is_empty() {
-            continue;
-        }
-        let mut work = WorkList {
-            indices: items.iter().map(|&i| part.indices[i]).collect(),
-            points: Vec::with_capacity(items.len() * k),
-            points_per_item: k,
-        };
-        for &i in &items {
-            work.points
-                .extend(part.points[i * k..(i + 1) * k].iter().map(|p| {
-                    let mut p = *p;
-                    if let OwnSurface::Triangle(t) = p.own {
-                        p.own = OwnSurface::Triangle(local[t as usize]);
-                    }
-                    p
-                }));
-        }
-        let mesh = object_mesh(receiver, &tris, occluders);
-        if mesh.num_triangles() != tris.len() + occluders.num_triangles() {
-            let what = format!("object {object}: triangles degenerate at its own scale");
-            return Err(Error::InvalidConfig(what));
-        }
-        let (v, i) = trace(Arc::new(mesh), run, &work, progress, cancel)?;
-        for (&item, v) in items.iter().zip(v) {
-            values[item] = v;
-        }
-        info = Some(match info {
-            Some(prev) => add_build(prev, &i),
-            None => i,
-        });
-    }
-    let info = match info {
-        Some(i) => i,
-        None => trace(Arc::new(receiver.clone()), run, part, progress, cancel)?.1,
-    };
-    Ok((values, info))
 }

@@ -11,6 +11,7 @@ pub mod geometry;
 mod job;
 pub mod lightmap;
 mod merge;
+mod objects;
 pub mod shard;
 pub mod transfer;
 pub mod vertex;

@@ -80,6 +80,10 @@ fn trs_and_matrix_transforms_and_the_hierarchy_place_the_mesh() {
     let m = load(&b.write_glb(dir.path(), "trs"));
     assert_eq!(m.info.objects, 2);
     assert_eq!(m.info.primitives, 2);
+    // Each node is an object, numbered parents first.
+    let objects = m.mesh.triangle_objects().expect("objects");
+    let half = objects.len() / 2;
+    assert!(objects[..half].iter().all(|&o| o == 0) && objects[half..].iter().all(|&o| o == 1));
     let (lo, hi) = bounds(&m);
     // The child's +5 in z becomes -10 in y after the parent's turn and scale.
     assert!(

@@ -216,6 +216,7 @@ fn objects_number_their_own_vertices() {
     assert_eq!(loaded.mesh.num_vertices(), 9);
     assert_eq!(loaded.mesh.indices(), [[0, 1, 2], [3, 4, 5], [6, 7, 8]]);
     assert_eq!((loaded.info.objects, loaded.info.primitives), (3, 3));
+    assert_eq!(loaded.mesh.triangle_objects(), Some(&[0, 1, 2][..]));
 }
 
 #[test]
