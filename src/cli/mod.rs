@@ -3,6 +3,7 @@
 
 mod bake;
 mod directions;
+mod bake_geometry;
 mod info;
 mod merge;
 mod points;

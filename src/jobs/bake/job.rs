@@ -6,10 +6,11 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+use super::atlas::{unwrap_mesh, unwrapped_obj_path};
 use super::bent::{
     BENT_VALUES_PER_ITEM, BentNormals, bake_items_bent, check_bent, pack, write_bent,
 };
-use super::atlas::{unwrap_mesh, unwrapped_obj_path};
+use super::geometry::{BakeGeometry, bake_with};
 use super::lightmap::{MAX_SUPERSAMPLE, lightmap_work, rasterise};
 use super::shard::{Shard, ShardSpec, VALUES_PER_ITEM, shard_path};
 use super::vertex::{VertexNormals, scatter, vertex_normals, vertex_work};
@@ -73,6 +74,9 @@ pub struct BakePlan<'a> {
     pub tracing: Tracing,
     /// Lightmaps: also bake bent normals into this EXR.
     pub bent_normals: Option<BentNormals>,
+    /// What is traced besides the mesh: occluders, self-occlusion by object, a transfer's
+    /// high meshes ([`super::geometry`]).
+    pub geometry: BakeGeometry,
 }
 
 /// Something about the mesh a bake works around rather than fails on.
@@ -151,6 +155,8 @@ pub struct BakeResult {
     pub bake_secs: f64,
     /// Obscurance rays traced.
     pub rays: f64,
+    /// Items whose projection missed the high meshes (transfer bakes): value 0, A = 0.
+    pub missed: usize,
     /// The backend it was traced with.
     pub backend: BackendInfo,
     /// What the outputs record.
@@ -188,8 +194,14 @@ pub fn check_target(target: &BakeTarget, shard: Option<ShardSpec>) -> Result<()>
 pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     check_target(&plan.target, plan.shard)?;
     check_bent(&plan.target, plan.bent_normals.as_ref())?;
+    if plan.bent_normals.is_some() && !plan.geometry.is_plain() {
+        let reason = "bent normals are baked from the mesh's own geometry only (no --from, --occluders or --self-occlusion object)";
+        return Err(Error::invalid_field("bent_normals", "given", reason));
+    }
     let bent = plan.bent_normals.as_ref().map(|b| b.out.as_path());
     check_paths(&plan.scene.path, &plan.target, plan.shard, bent)?;
+    let receiver = (plan.scene.path.as_path(), &*plan.scene.mesh);
+    plan.geometry.check(receiver, &plan.target, plan.shard)?;
     let mesh_path = &plan.scene.path;
     let mesh_hash = hash_file(mesh_path)?;
     let (kind, config) = (plan.tracing.kind, &plan.tracing.config);
@@ -380,11 +392,20 @@ impl PreparedBake<'_> {
             bent: plan.bent_normals.is_some(),
         };
         let sampler = plan.sampling.sampler;
-        let job = Sampled { sampler, job: body };
-        let ((values, bent, bake_secs), backend) =
-            with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, job)?;
+        let ((values, bent, bake_secs), backend) = if plan.geometry.is_plain() {
+            let job = Sampled { sampler, job: body };
+            with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, job)?
+        } else {
+            // Bent normals need plain geometry (checked by prepare_bake).
+            let run = (plan.sampling, &plan.tracing);
+            let (v, secs, info) =
+                bake_with(&plan.geometry, &mesh, run, &self.part, progress, cancel)?;
+            ((v, None, secs), info)
+        };
+        let missed = values.iter().filter(|v| v.is_nan()).count();
         let estimator = &plan.sampling.estimator;
         let mut prov = output::provenance(&plan.scene.path, &sampler, estimator, &backend);
+        plan.geometry.record(&mut prov)?;
         let out = match &plan.target {
             BakeTarget::Lightmap {
                 out,
@@ -420,6 +441,7 @@ impl PreparedBake<'_> {
             prepare_secs: self.prepare_secs,
             bake_secs,
             rays: self.part.len() as f64 * self.rays_per_item(),
+            missed,
             backend,
             provenance: prov,
         })
@@ -499,9 +521,11 @@ impl PreparedBake<'_> {
                         (&**mesh, self.plan.scene.gltf.as_deref(), uv_set)
                     }
                 };
+                let transfer = self.plan.geometry.transfer.as_ref();
+                let miss_map = transfer.and_then(|t| t.miss_map.as_deref());
                 let obj = self.unwrapped.as_ref().and(unwrapped_obj_path(out));
                 write_lightmap(
-                    (out, *preview, obj.as_deref()),
+                    (out, *preview, obj.as_deref(), miss_map),
                     (*size, *padding),
                     (indices, &values),
                     Some(mesh),

@@ -263,7 +263,7 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
                 _ => None,
             };
             write_lightmap(
-                (&plan.out, plan.preview, obj.as_deref()),
+                (&plan.out, plan.preview, obj.as_deref(), None),
                 (size, padding),
                 (&merged.indices, &values),
                 mesh,

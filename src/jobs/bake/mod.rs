@@ -9,15 +9,19 @@
 
 pub mod bent;
 mod atlas;
+pub mod geometry;
 mod job;
 pub mod lightmap;
 mod merge;
+mod objects;
 pub mod shard;
+pub mod transfer;
 pub mod vertex;
 mod write;
 
 pub use bent::check_bent;
 pub use atlas::unwrapped_obj_path;
+pub use geometry::{BakeGeometry, GeometrySource, SelfOcclusion, Transfer};
 pub use job::{
     BakePlan, BakeResult, BakeTarget, BakeWarning, PreparedBake, check_target, prepare_bake,
     run_bake,
