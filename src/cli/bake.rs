@@ -11,7 +11,7 @@ use obscurance::Error;
 use obscurance::jobs::bake::shard::ShardSpec;
 use obscurance::jobs::bake::{BakePlan, BakeTarget, check_paths, check_target, prepare_bake};
 
-use super::{BackendArgs, SamplingArgs, flag_error, joined, progress_bar};
+use super::{BackendArgs, SamplingArgs, advance, flag_error, joined, progress_bar};
 
 /// `bake` options.
 #[derive(Debug, Args)]
@@ -190,7 +190,7 @@ pub fn run(args: &BakeArgs) -> Result<()> {
     }
     let bar = progress_bar(len, unit, prepared.rays_per_item(), args.quiet);
     // Signals end the process (see `handle_signals`), so the bake is never cancelled here.
-    let result = pool.install(|| prepared.run(&|n| bar.inc(n), &AtomicBool::new(false)));
+    let result = pool.install(|| prepared.run(&|n| advance(&bar, n), &AtomicBool::new(false)));
     let r = match result {
         Ok(r) => r,
         Err(e) => {

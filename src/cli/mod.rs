@@ -356,6 +356,18 @@ fn progress_bar(len: u64, unit: &str, rays_per_item: f64, quiet: bool) -> Progre
     bar
 }
 
+/// Moves `bar` on by a job's progress report of `n` items; the report of 0 that marks the
+/// start of tracing restarts the bar's clock, so the rate and the ETA leave out loading, the
+/// preparation and the backend's build.
+fn advance(bar: &ProgressBar, n: u64) {
+    if n == 0 {
+        bar.reset_elapsed();
+        bar.reset_eta();
+    } else {
+        bar.inc(n);
+    }
+}
+
 /// `A` or `A and B and …`: the files a command wrote.
 fn joined(paths: &[std::path::PathBuf]) -> String {
     let names: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();

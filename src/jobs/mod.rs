@@ -38,7 +38,9 @@ pub struct Tracing {
     pub config: BackendConfig,
 }
 
-/// Progress: called from worker threads with the number of items just finished.
+/// Progress: called once with 0 when tracing starts (the backend built, before the first
+/// ray), so that a rate or an ETA counts tracing alone, then from worker threads with the
+/// number of items just finished.
 pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
 
 impl Default for Tracing {

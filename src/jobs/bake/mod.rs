@@ -82,7 +82,8 @@ pub fn shard_range(k: u32, n: u32, len: usize) -> std::ops::Range<usize> {
 }
 
 /// The value of each work item, in order: the mean obscurance of its points. `progress` is
-/// called with the number of items finished by each chunk, from worker threads; when `cancel`
+/// called with 0 before the first ray, then with the number of items finished by each chunk,
+/// from worker threads (see [`crate::jobs::Progress`]); when `cancel`
 /// becomes true the remaining chunks are skipped and the bake returns
 /// [`Error::Interrupted`].
 pub fn bake_items<B: RayBackend, S: HemisphereSampler + Sync>(
@@ -101,6 +102,7 @@ pub fn bake_items<B: RayBackend, S: HemisphereSampler + Sync>(
     mesh.contacts();
     let rays_per_item = k * sampler.samples_per_point() as usize;
     let chunk = (CHUNK_RAYS / rays_per_item.max(1)).clamp(1, CHUNK_ITEMS);
+    progress(0);
     work.points
         .par_chunks(chunk * k)
         .zip(out.par_chunks_mut(chunk))
@@ -148,6 +150,33 @@ mod tests {
                 assert_eq!(next, len);
             }
         }
+    }
+
+    /// The report of 0 comes first and once, before any item is finished, so the caller's
+    /// clock can start with the tracing; the other reports add up to the items.
+    #[test]
+    fn progress_reports_the_start_of_tracing_first() {
+        use std::sync::Mutex;
+
+        use crate::backend::BackendConfig;
+        use crate::backend::brute::BruteForceBackend;
+        use crate::estimator::Rho;
+        use crate::sampling::HaltonSampler;
+
+        let mesh = std::sync::Arc::new(crate::internals::testing::random_soup(20, 3, 1.0));
+        let normals = vertex::vertex_normals(&mesh);
+        let work = vertex::vertex_work(&mesh, &normals);
+        let backend = BruteForceBackend::new(mesh.clone(), &BackendConfig::default()).unwrap();
+        let sampler = HaltonSampler::new(4, 1, Default::default());
+        let config = EstimatorConfig::new(Rho::Step, 1.0).unwrap();
+        let calls = Mutex::new(Vec::new());
+        let progress = |n| calls.lock().unwrap().push(n);
+        let cancel = AtomicBool::new(false);
+        bake_items(&backend, &mesh, &sampler, config, &work, &progress, &cancel).unwrap();
+        let calls = calls.into_inner().unwrap();
+        assert_eq!(calls[0], 0);
+        assert!(calls[1..].iter().all(|&n| n > 0), "{calls:?}");
+        assert_eq!(calls.iter().sum::<u64>(), work.len() as u64);
     }
 
     #[test]
