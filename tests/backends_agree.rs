@@ -1,6 +1,6 @@
 //! Every compiled-in backend against the brute-force reference, on random rays through random
 //! triangle soups, boxes and a closed sphere, at scales 1, 1e-3 and 1e3, through the scalar and
-//! the batch methods.
+//! the batch methods, with back sides hit or ignored.
 //!
 //! obvhs intersects with the same Möller–Trumbore test as the reference, so it must agree
 //! exactly. Embree's watertight test may decide rays that graze an edge, or hit within rounding
@@ -130,23 +130,61 @@ fn compare<B: RayBackend>(
     grazing
 }
 
-/// Runs [`compare`] for the backend built by `build` on every scene and scale, and checks the
-/// grazing disagreements stay below [`MAX_GRAZING_FRACTION`].
+/// Runs [`compare`] for the backend built by `build` on every scene and scale, with back
+/// sides hit and ignored, and checks the grazing disagreements stay below
+/// [`MAX_GRAZING_FRACTION`].
 fn agree_everywhere<B: RayBackend>(
     build: impl Fn(Arc<TriangleMesh>, &BackendConfig) -> obscurance::Result<B>,
     exact: bool,
 ) {
-    let config = BackendConfig::default();
+    for ignore_backfaces in [false, true] {
+        let config = BackendConfig {
+            ignore_backfaces,
+            ..BackendConfig::default()
+        };
+        agree_with(&build, &config, exact);
+    }
+}
+
+/// [`agree_everywhere`] with one `config`.
+fn agree_with<B: RayBackend>(
+    build: impl Fn(Arc<TriangleMesh>, &BackendConfig) -> obscurance::Result<B>,
+    config: &BackendConfig,
+    exact: bool,
+) {
     let (mut total, mut grazing) = (0, 0);
     for (k, scale) in SCALES.into_iter().enumerate() {
         for (name, mesh) in scenes(scale) {
             let mesh = Arc::new(mesh);
             let rays = rays(&mesh, scale, 100 + k as u64);
-            let reference = BruteForceBackend::new(mesh.clone(), &config).expect("brute force");
-            let backend = build(mesh, &config).expect("the backend builds");
+            let reference = BruteForceBackend::new(mesh.clone(), config).expect("brute force");
             let hits = rays.iter().filter(|r| reference.occluded(r)).count();
-            assert!(hits > rays.len() / 5, "{name}: only {hits} hits");
-            let label = format!("{} on {name} at scale {scale}", backend.name());
+            // Ignoring back sides loses half the hits, and most inside the closed sphere.
+            let least = rays.len() / if config.ignore_backfaces { 20 } else { 5 };
+            assert!(hits > least, "{name}: only {hits} hits");
+            if config.ignore_backfaces {
+                // Some rays must hit only back sides, or the test would not test ignoring them.
+                let both = BruteForceBackend::new(mesh.clone(), &BackendConfig::default())
+                    .expect("brute force");
+                let through = rays
+                    .iter()
+                    .filter(|r| both.occluded(r) && !reference.occluded(r))
+                    .count();
+                assert!(
+                    through > rays.len() / 20,
+                    "{name}: {through} rays pass through"
+                );
+            }
+            let backend = build(mesh, config).expect("the backend builds");
+            let label = format!(
+                "{} on {name} at scale {scale}{}",
+                backend.name(),
+                if config.ignore_backfaces {
+                    " ignoring backfaces"
+                } else {
+                    ""
+                }
+            );
             let n = compare(&backend, &reference, &rays, exact, &label);
             eprintln!(
                 "{label}: {n} of {} rays disagree on grazing hits",

@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use glam::Vec3;
 
-use super::triangle::intersect_triangle;
+use super::triangle::{intersect_triangle, is_back_side};
 use super::{BackendConfig, BackendInfo, Hit, RayBackend};
 use crate::geom::Ray;
 use crate::scene::TriangleMesh;
@@ -16,22 +16,35 @@ use crate::scene::TriangleMesh;
 #[derive(Clone, Debug)]
 pub struct BruteForceBackend {
     triangles: Vec<[Vec3; 3]>,
+    /// Each triangle's face normal where back sides are ignored, else empty.
+    back_normals: Vec<Vec3>,
     build_secs: f64,
 }
 
 impl BruteForceBackend {
-    /// Copies the mesh's triangle corners. `config` is accepted for symmetry with the other
-    /// backends; there is nothing to build in parallel.
+    /// Copies the mesh's triangle corners (and face normals, where `config` ignores back
+    /// sides); there is nothing to build in parallel.
     pub fn new(mesh: Arc<TriangleMesh>, config: &BackendConfig) -> crate::Result<Self> {
-        let _ = config;
         let start = Instant::now();
         let triangles = (0..mesh.num_triangles() as u32)
             .map(|t| mesh.triangle(t))
             .collect();
+        let back_normals = match config.ignore_backfaces {
+            true => mesh.face_normals().to_vec(),
+            false => Vec::new(),
+        };
         Ok(BruteForceBackend {
             triangles,
+            back_normals,
             build_secs: start.elapsed().as_secs_f64(),
         })
+    }
+
+    /// Whether a hit on triangle `prim` counts for `ray`.
+    fn counts(&self, ray: &Ray, prim: usize) -> bool {
+        self.back_normals
+            .get(prim)
+            .is_none_or(|&n| !is_back_side(n, ray.dir))
     }
 }
 
@@ -41,9 +54,9 @@ impl RayBackend for BruteForceBackend {
     }
 
     fn occluded(&self, ray: &Ray) -> bool {
-        self.triangles
-            .iter()
-            .any(|&[a, b, c]| intersect_triangle(ray, a, b, c).is_some())
+        self.triangles.iter().enumerate().any(|(prim, &[a, b, c])| {
+            intersect_triangle(ray, a, b, c).is_some() && self.counts(ray, prim)
+        })
     }
 
     /// The hit with the smallest `t`; among equal `t`, the lowest triangle id.
@@ -52,6 +65,7 @@ impl RayBackend for BruteForceBackend {
         for (prim_id, &[a, b, c]) in self.triangles.iter().enumerate() {
             if let Some((t, b1, b2)) = intersect_triangle(ray, a, b, c)
                 && best.is_none_or(|h| t < h.t)
+                && self.counts(ray, prim_id)
             {
                 best = Some(Hit {
                     t,
@@ -72,6 +86,7 @@ impl RayBackend for BruteForceBackend {
             build_secs: self.build_secs,
             memory_bytes: Some(self.triangles.len() * std::mem::size_of::<[Vec3; 3]>()),
             robust: false,
+            ignore_backfaces: !self.back_normals.is_empty(),
         }
     }
 }

@@ -13,7 +13,7 @@ pub mod embree;
 pub mod obvhs;
 pub mod triangle;
 
-pub use self::triangle::intersect_triangle;
+pub use self::triangle::{intersect_triangle, is_back_side};
 
 use std::sync::Arc;
 
@@ -93,6 +93,9 @@ pub struct BackendConfig {
     /// (a closed cube's flat-normal vertex bake: 46 of 3.5 million rays escaped, none in robust
     /// mode), at a cost of 25–35% of the trace rate. The Rust backends' tests are exact either way.
     pub robust: bool,
+    /// Hits on a triangle's back side ([`is_back_side`]: the ray travels along its face
+    /// normal) do not count: the ray passes through, as if the face were one-sided.
+    pub ignore_backfaces: bool,
     /// Most bytes the job may need at its peak, checked against its estimate before its large
     /// buffers are allocated (see [`crate::jobs::memory`]); `None`: a fraction of the
     /// machine's memory.
@@ -114,6 +117,8 @@ pub struct BackendInfo {
     pub memory_bytes: Option<usize>,
     /// Whether Embree traced in robust mode (see [`BackendConfig::robust`]).
     pub robust: bool,
+    /// Whether hits on back sides were ignored (see [`BackendConfig::ignore_backfaces`]).
+    pub ignore_backfaces: bool,
 }
 
 /// Which backend to trace with; the values match the cargo features.

@@ -65,6 +65,10 @@ pub fn embree_with_build(
         EmbreeQuality::Medium => Q::RTC_BUILD_QUALITY_MEDIUM,
         EmbreeQuality::High => Q::RTC_BUILD_QUALITY_HIGH,
     };
-    let options = crate::backend::embree::BuildOptions { quality, robust };
+    let options = crate::backend::embree::BuildOptions {
+        quality,
+        robust,
+        ignore_backfaces: config.ignore_backfaces,
+    };
     EmbreeBackend::with_options(mesh, config, options)
 }

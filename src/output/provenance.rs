@@ -11,7 +11,8 @@ use crate::sampling::{CpMode, SamplerConfig, SamplerKind};
 pub type Provenance = Vec<(String, String)>;
 
 /// The provenance every estimating job records: version, scene, sampler, samples, seed, ρ,
-/// dmax, backend, then Halton's offset mode and Embree's robust flag where they apply.
+/// dmax, backend, then Halton's offset mode, Embree's robust flag and the ignored backfaces
+/// where they apply.
 pub fn provenance(
     scene: &Path,
     sampler: &SamplerConfig,
@@ -37,6 +38,9 @@ pub fn provenance(
     }
     if backend.robust {
         push(&mut p, "robust", "true");
+    }
+    if backend.ignore_backfaces {
+        push(&mut p, "ignore_backfaces", "true");
     }
     p
 }

@@ -162,6 +162,11 @@ impl TriangleMesh {
         self.face_normals[t as usize]
     }
 
+    /// Every triangle's face normal, in triangle order (see [`TriangleMesh::face_normal`]).
+    pub fn face_normals(&self) -> &[Vec3] {
+        &self.face_normals
+    }
+
     /// Whether the mesh carries per-vertex normals.
     pub fn has_vertex_normals(&self) -> bool {
         self.vertex_normals.is_some()

@@ -67,6 +67,7 @@ impl EmbreeBackend {
     pub fn new(mesh: Arc<TriangleMesh>, config: &BackendConfig) -> Result<Self> {
         let options = BuildOptions {
             robust: config.robust,
+            ignore_backfaces: config.ignore_backfaces,
             ..BuildOptions::default()
         };
         Self::with_options(mesh, config, options)
@@ -93,6 +94,7 @@ impl EmbreeBackend {
             build_secs,
             memory_bytes: usize::try_from(bytes).ok(),
             robust: options.robust,
+            ignore_backfaces: options.ignore_backfaces,
         };
         Ok(EmbreeBackend { scene, width, info })
     }

@@ -20,6 +20,9 @@ pub(crate) struct BuildOptions {
     pub(crate) quality: sys::RTCBuildQuality,
     /// Whether to set `RTC_SCENE_FLAG_ROBUST` (no arithmetic shortcuts in traversal).
     pub(crate) robust: bool,
+    /// Whether hits on back sides are rejected by a filter function (see
+    /// [`crate::backend::BackendConfig::ignore_backfaces`]).
+    pub(crate) ignore_backfaces: bool,
 }
 
 impl Default for BuildOptions {
@@ -30,6 +33,7 @@ impl Default for BuildOptions {
         BuildOptions {
             quality: sys::RTCBuildQuality::RTC_BUILD_QUALITY_MEDIUM,
             robust: false,
+            ignore_backfaces: false,
         }
     }
 }
@@ -91,7 +95,16 @@ impl Scene {
             sys::rtcSetSceneFlags(raw.as_ptr(), flags);
             sys::rtcSetSceneBuildQuality(raw.as_ptr(), options.quality);
         }
-        attach_triangles(&handle, options.quality)?;
+        if options.ignore_backfaces
+            && !handle
+                .device
+                .supports(sys::RTCDeviceProperty::RTC_DEVICE_PROPERTY_FILTER_FUNCTION_SUPPORTED)
+        {
+            return Err(Error::InvalidConfig(
+                "this Embree library was built without filter functions, which ignoring backfaces needs; use the obvhs backend".to_owned(),
+            ));
+        }
+        attach_triangles(&handle, options)?;
         Ok(Scene(handle))
     }
 
@@ -106,7 +119,8 @@ impl Scene {
 
 /// Attaches the mesh as one triangle geometry with shared buffers, then releases our reference
 /// to the geometry (the scene keeps its own).
-fn attach_triangles(handle: &Handle, quality: sys::RTCBuildQuality) -> Result<()> {
+fn attach_triangles(handle: &Handle, options: BuildOptions) -> Result<()> {
+    let quality = options.quality;
     let mesh = &handle.mesh;
     let positions = mesh.positions_padded();
     let indices = mesh.indices();
@@ -153,11 +167,58 @@ fn attach_triangles(handle: &Handle, quality: sys::RTCBuildQuality) -> Result<()
             mesh.num_triangles(),
         );
         sys::rtcSetGeometryBuildQuality(geometry, quality);
+        if options.ignore_backfaces {
+            // The filter reads the mesh's face normals, which the `Handle` keeps alive and
+            // unchanged for as long as the scene.
+            let normals = mesh.face_normals().as_ptr().cast_mut().cast();
+            sys::rtcSetGeometryUserData(geometry, normals);
+            sys::rtcSetGeometryIntersectFilterFunction(geometry, Some(reject_back_sides));
+            sys::rtcSetGeometryOccludedFilterFunction(geometry, Some(reject_back_sides));
+        }
         sys::rtcCommitGeometry(geometry);
         sys::rtcAttachGeometry(handle.raw.as_ptr(), geometry);
         sys::rtcReleaseGeometry(geometry);
     }
     handle.device.check("setting up the triangle geometry")
+}
+
+/// The intersection and occlusion filter where back sides are ignored: rejects (valid lane
+/// set to 0) every hit whose ray meets its triangle from behind, by
+/// [`crate::backend::is_back_side`] on the triangle's face normal (the geometry's user data)
+/// and the ray's direction, as every backend decides it. Embree calls it for single rays and
+/// packets alike, with `N` lanes.
+///
+/// # Safety
+/// Only Embree calls it, with arguments for a geometry whose user data points to its mesh's
+/// face normals.
+unsafe extern "C" fn reject_back_sides(args: *const sys::RTCFilterFunctionNArguments) {
+    // SAFETY: Embree passes live arguments for this call. `valid` has `N` lanes; `ray` and
+    // `hit` are `N`-wide structure-of-arrays packets (RTCRayN: org_x, org_y, org_z, tnear,
+    // dir_x, dir_y, dir_z, …, each `N` floats; RTCHitN: Ng_x, Ng_y, Ng_z, u, v, primID, …,
+    // each `N` 4-byte values), so the reads below stay inside them; `primID` indexes the
+    // geometry's triangles, whose face normals the user data holds (`Vec3` is three f32s).
+    unsafe {
+        let args = &*args;
+        let n = args.N as usize;
+        let ray = args.ray.cast::<f32>();
+        let hit = args.hit.cast::<u32>();
+        let normals = args.geometryUserPtr.cast::<glam::Vec3>();
+        for lane in 0..n {
+            let valid = args.valid.add(lane);
+            if *valid == 0 {
+                continue;
+            }
+            let dir = glam::Vec3::new(
+                *ray.add(4 * n + lane),
+                *ray.add(5 * n + lane),
+                *ray.add(6 * n + lane),
+            );
+            let prim = *hit.add(5 * n + lane) as usize;
+            if crate::backend::is_back_side(*normals.add(prim), dir) {
+                *valid = 0;
+            }
+        }
+    }
 }
 
 /// A committed scene: rays may be traced against it, from any number of threads at once.

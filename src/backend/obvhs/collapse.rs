@@ -61,6 +61,9 @@ pub(super) struct Bvh8 {
     pub(super) depth: usize,
     /// What the traversal runs with.
     pub isa: Isa,
+    /// Where back sides are ignored: each packet's face normals per axis per lane (zero for
+    /// padding lanes), beside [`Bvh8::packets`].
+    pub(super) back_normals: Option<Vec<[[f32; P]; 3]>>,
 }
 
 impl Bvh8 {
@@ -87,7 +90,32 @@ impl Bvh8 {
 
     /// Bytes held.
     pub(super) fn memory_bytes(&self) -> usize {
-        self.nodes.len() * size_of::<Node>() + self.packets.len() * size_of::<Packet>()
+        let normals = self.back_normals.as_ref().map_or(0, Vec::len);
+        self.nodes.len() * size_of::<Node>()
+            + self.packets.len() * size_of::<Packet>()
+            + normals * size_of::<[[f32; P]; 3]>()
+    }
+
+    /// Makes the traversal ignore hits on back sides, with `face_normal(mesh_id)` the normal
+    /// each triangle's side is told by.
+    pub(super) fn ignore_backfaces(&mut self, face_normal: impl Fn(u32) -> Vec3) {
+        let normals = self
+            .packets
+            .iter()
+            .map(|p| {
+                let mut n = [[0.0; P]; 3];
+                for (lane, &prim) in p.prim.iter().enumerate() {
+                    if prim != u32::MAX {
+                        let f = face_normal(prim);
+                        for axis in 0..3 {
+                            n[axis][lane] = f[axis];
+                        }
+                    }
+                }
+                n
+            })
+            .collect();
+        self.back_normals = Some(normals);
     }
 
     /// Adds obvhs node `index` (and below) and returns its reference and the depth of the

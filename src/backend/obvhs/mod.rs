@@ -93,7 +93,10 @@ impl ObvhsBackend {
     ) -> crate::Result<Self> {
         let start = Instant::now();
         let bvh2 = padded_bvh2(mesh, config, params, extra_passes)?;
-        let bvh = Bvh8::from_bvh2(&bvh2, |t| mesh.triangle(t));
+        let mut bvh = Bvh8::from_bvh2(&bvh2, |t| mesh.triangle(t));
+        if config.ignore_backfaces {
+            bvh.ignore_backfaces(|t| mesh.face_normal(t));
+        }
         Ok(ObvhsBackend {
             bvh,
             build_secs: start.elapsed().as_secs_f64(),
@@ -200,6 +203,7 @@ impl RayBackend for ObvhsBackend {
             build_secs: self.build_secs,
             memory_bytes: Some(memory_bytes),
             robust: false,
+            ignore_backfaces: self.bvh.back_normals.is_some(),
         }
     }
 }

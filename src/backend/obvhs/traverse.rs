@@ -4,7 +4,7 @@
 //! bounds widened by a few ulps so that rounding never culls a triangle the exact test hits.
 
 use super::SLACK_REL;
-use super::collapse::{Bvh8, COUNT_SHIFT, INDEX_MASK, LEAF, W};
+use super::collapse::{Bvh8, COUNT_SHIFT, INDEX_MASK, LEAF, P, W};
 #[cfg(target_arch = "x86_64")]
 use super::kernel::Avx2;
 use super::kernel::{Kernel, Portable};
@@ -286,10 +286,16 @@ impl Bvh8 {
             if cur & LEAF != 0 {
                 let first = (cur & INDEX_MASK) as usize;
                 let count = ((cur & !LEAF) >> COUNT_SHIFT) as usize + 1;
-                for p in &self.packets[first..first + count] {
-                    let (mask, t, b1, b2) = K::intersect(ray.ray, p);
+                for (k, p) in self.packets[first..first + count].iter().enumerate() {
+                    let (mut mask, t, b1, b2) = K::intersect(ray.ray, p);
                     if mask == 0 {
                         continue;
+                    }
+                    if let Some(normals) = &self.back_normals {
+                        mask &= !back_sides(&normals[first + k], ray.ray.dir);
+                        if mask == 0 {
+                            continue;
+                        }
                     }
                     if ANY {
                         let l = mask.trailing_zeros() as usize;
@@ -321,4 +327,15 @@ impl Bvh8 {
             }
         }
     }
+}
+
+/// A bit per lane of `n` (a packet's face normals) whose triangle `dir` meets from behind.
+#[inline(always)]
+fn back_sides(n: &[[f32; P]; 3], dir: glam::Vec3) -> u32 {
+    let mut mask = 0;
+    for l in 0..P {
+        let normal = glam::Vec3::new(n[0][l], n[1][l], n[2][l]);
+        mask |= u32::from(crate::backend::is_back_side(normal, dir)) << l;
+    }
+    mask
 }
