@@ -4,6 +4,7 @@ mod analytic;
 mod assets_util;
 mod backends_agree;
 mod bake;
+mod bake_maps;
 mod bake_shards;
 mod cli;
 mod contact;

@@ -5,10 +5,12 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
 use anyhow::{Result, bail};
-use clap::Args;
+use clap::{Args, ValueEnum};
 
 use obscurance::Error;
+use obscurance::jobs::bake::lightmap::MapSize;
 use obscurance::jobs::bake::shard::ShardSpec;
+use obscurance::jobs::bake::vertex::NormalsKind;
 use obscurance::jobs::bake::{BakePlan, BakeTarget, check_paths, check_target, prepare_bake};
 
 use super::{BackendArgs, SamplingArgs, advance, flag_error, joined, progress_bar};
@@ -32,17 +34,23 @@ pub struct BakeArgs {
         required_unless_present = "lightmap"
     )]
     pub per_vertex: Option<PathBuf>,
+    /// With --per-vertex: the hemisphere axis of each vertex. mesh: the file's normals where
+    /// it has them, else the smooth (welded, area-weighted) normal; smooth: always the smooth
+    /// normal, for meshes exported with flat normals [default: mesh].
+    #[arg(long, value_enum, value_name = "mesh|smooth")]
+    pub normals: Option<NormalsArg>,
     /// With --per-vertex: also write the values as CSV.
     #[arg(long, value_name = "OUT.csv", requires = "per_vertex")]
     pub csv: Option<PathBuf>,
-    /// Bake a SIZE×SIZE lightmap over the mesh's texture coordinates.
+    /// Bake a SIZE×SIZE lightmap, or a WIDTH×HEIGHT one (`512x256`), over the mesh's
+    /// texture coordinates.
     #[arg(
         long,
-        value_name = "SIZE",
+        value_name = "SIZE|WxH",
         conflicts_with = "per_vertex",
         requires = "out"
     )]
-    pub lightmap: Option<u32>,
+    pub lightmap: Option<MapSize>,
     /// With --lightmap: the EXR to write (channels Y, A; the preview goes to the same name
     /// with .png), or a GLB: the mesh with the map as a 16-bit PNG bound to every material's
     /// occlusionTexture over the --uv-set baked.
@@ -66,6 +74,14 @@ pub struct BakeArgs {
     /// Do not write the lightmap's PNG preview (a GLB has none).
     #[arg(long)]
     pub no_preview: bool,
+    /// With --lightmap: the PNG preview with the coverage as alpha (0 outside the charts, the
+    /// padding included) instead of opaque.
+    #[arg(long, conflicts_with_all = ["no_preview", "png16"])]
+    pub png_alpha: bool,
+    /// With --lightmap: the PNG preview as 16-bit grey (linear, as the 8-bit one and a GLB's
+    /// occlusion texture) instead of 8-bit.
+    #[arg(long, conflicts_with = "no_preview")]
+    pub png16: bool,
     /// Bake only part K of N (0-based) into OUT.shard-K-of-N; `obscurance merge` joins them.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<ShardSpec>,
@@ -78,6 +94,15 @@ pub struct BakeArgs {
     /// Backend options.
     #[command(flatten)]
     pub backend: BackendArgs,
+}
+
+/// `--normals` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum NormalsArg {
+    /// The file's normals where it has them, else the smooth normal.
+    Mesh,
+    /// The welded, area-weighted normal, the file's normals ignored.
+    Smooth,
 }
 
 /// The flags behind the bake plan's fields (`out` is `--per-vertex` for a per-vertex bake).
@@ -116,8 +141,11 @@ fn bake_error(e: Error, per_vertex: bool) -> anyhow::Error {
 const DEFAULT_PADDING: u32 = 4;
 
 /// Refuses, in one line naming the flag, an option of one kind of bake given to the other
-/// (a lightmap option with --per-vertex, --csv with --lightmap): it would be ignored.
+/// (a lightmap option with --per-vertex, a per-vertex one with --lightmap) or a preview
+/// option with a GLB: it would be ignored.
 fn check_flag_kinds(args: &BakeArgs) -> Result<()> {
+    let first =
+        |flags: &[(&'static str, bool)]| flags.iter().find(|(_, given)| *given).map(|f| f.0);
     if args.per_vertex.is_some() {
         let lightmap_only = [
             ("--out", args.out.is_some()),
@@ -125,14 +153,35 @@ fn check_flag_kinds(args: &BakeArgs) -> Result<()> {
             ("--supersample", args.supersample.is_some()),
             ("--skip-degenerate-uvs", args.skip_degenerate_uvs),
             ("--no-preview", args.no_preview),
+            ("--png-alpha", args.png_alpha),
+            ("--png16", args.png16),
         ];
-        if let Some((flag, _)) = lightmap_only.iter().find(|(_, given)| *given) {
+        if let Some(flag) = first(&lightmap_only) {
             bail!(
                 "{flag} is a lightmap option (with --lightmap); a per-vertex bake does not use it"
             );
         }
-    } else if args.csv.is_some() {
+        return Ok(());
+    }
+    if args.csv.is_some() {
         bail!("--csv is a per-vertex option (with --per-vertex); a lightmap bake writes no CSV");
+    }
+    if args.normals.is_some() {
+        bail!(
+            "--normals is a per-vertex option (with --per-vertex); a lightmap texel lies on one face and takes its interpolated shading normal"
+        );
+    }
+    let glb = args
+        .out
+        .as_ref()
+        .is_some_and(|o| o.extension().is_some_and(|e| e == "glb"));
+    if let (true, Some(flag)) = (
+        glb,
+        first(&[("--png-alpha", args.png_alpha), ("--png16", args.png16)]),
+    ) {
+        bail!(
+            "{flag} is a PNG preview option; a GLB has no preview (its occlusion texture is a 16-bit PNG)"
+        );
     }
     Ok(())
 }
@@ -144,6 +193,10 @@ pub fn run(args: &BakeArgs) -> Result<()> {
         (Some(ply), _, _) => BakeTarget::Vertex {
             ply: ply.clone(),
             csv: args.csv.clone(),
+            normals: match args.normals {
+                Some(NormalsArg::Smooth) => NormalsKind::Smooth,
+                Some(NormalsArg::Mesh) | None => NormalsKind::Mesh,
+            },
         },
         (None, Some(size), Some(out)) => BakeTarget::Lightmap {
             out: out.clone(),
@@ -151,7 +204,7 @@ pub fn run(args: &BakeArgs) -> Result<()> {
             padding: args.padding.unwrap_or(DEFAULT_PADDING),
             supersample: args.supersample.unwrap_or(1),
             skip_degenerate_uvs: args.skip_degenerate_uvs,
-            preview: !args.no_preview,
+            preview: super::map_preview(args.no_preview, args.png_alpha, args.png16),
         },
         _ => bail!("--per-vertex or --lightmap with --out: no output"),
     };

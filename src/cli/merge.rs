@@ -28,6 +28,12 @@ pub struct MergeArgs {
     /// Do not write the lightmap's PNG preview.
     #[arg(long)]
     pub no_preview: bool,
+    /// The lightmap's preview with the coverage as alpha (as `bake --png-alpha`).
+    #[arg(long, conflicts_with_all = ["no_preview", "png16"])]
+    pub png_alpha: bool,
+    /// The lightmap's preview as a 16-bit grey PNG (as `bake --png16`).
+    #[arg(long, conflicts_with = "no_preview")]
+    pub png16: bool,
     /// No summary line.
     #[arg(long, short)]
     pub quiet: bool,
@@ -66,7 +72,7 @@ pub fn run(args: &MergeArgs) -> Result<()> {
         out: args.out.clone(),
         csv: args.csv.clone(),
         mesh: args.mesh.clone(),
-        preview: !args.no_preview,
+        preview: super::map_preview(args.no_preview, args.png_alpha, args.png16),
     };
     let r = run_merge(&plan).map_err(merge_error)?;
     if !args.quiet {

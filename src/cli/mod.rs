@@ -18,6 +18,7 @@ use obscurance::backend::{BackendConfig, BackendKind};
 use obscurance::estimator::{EstimatorConfig, QueryMode, Rho};
 use obscurance::film::MAX_IMAGE_EDGE;
 use obscurance::jobs::{Sampling, Tracing};
+use obscurance::output::MapPreview;
 use obscurance::sampling::{CpMode, SampleCount, SamplerConfig, SamplerKind};
 use obscurance::scene::Scene;
 
@@ -125,6 +126,11 @@ pub struct BackendArgs {
     /// shared edges; costs 25–35% of the trace rate.
     #[arg(long)]
     pub robust: bool,
+    /// Hits on a face's back side (the ray travelling along its face normal) do not count:
+    /// the ray passes through, as if every face were one-sided (a floor under an up-facing
+    /// plane sees the sky).
+    #[arg(long)]
+    pub ignore_backfaces: bool,
     /// Most memory the job may need, e.g. 512M, 8G, 1.5GiB or plain bytes; a job estimated
     /// to need more is refused before it allocates [default: 80% of the machine's memory].
     #[arg(long, value_name = "SIZE", value_parser = parse_size)]
@@ -265,6 +271,7 @@ impl BackendArgs {
         let config = BackendConfig {
             threads: self.threads,
             robust: self.robust,
+            ignore_backfaces: self.ignore_backfaces,
             max_memory: self.max_memory,
         };
         Tracing { kind, config }
@@ -365,6 +372,16 @@ fn advance(bar: &ProgressBar, n: u64) {
         bar.reset_eta();
     } else {
         bar.inc(n);
+    }
+}
+
+/// The lightmap preview `--no-preview`, `--png-alpha` and `--png16` choose.
+fn map_preview(no_preview: bool, png_alpha: bool, png16: bool) -> Option<MapPreview> {
+    match (no_preview, png_alpha, png16) {
+        (true, _, _) => None,
+        (_, true, _) => Some(MapPreview::GreyAlpha),
+        (_, _, true) => Some(MapPreview::Grey16),
+        _ => Some(MapPreview::Grey),
     }
 }
 

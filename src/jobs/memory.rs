@@ -10,6 +10,8 @@
 //! (tested against a child process's peak on a mid-size job).
 
 use std::mem::size_of;
+
+use crate::jobs::bake::lightmap::MapSize;
 use std::path::Path;
 
 use crate::backend::{BackendConfig, BackendKind};
@@ -228,18 +230,19 @@ pub fn render_estimate(
     }
 }
 
-/// A lightmap bake's peak over a `size × size` map of which `covered` texels are baked, each
+/// A lightmap bake's peak over a map of `size` of which `covered` texels are baked, each
 /// with `supersample²` points: the larger of the rasterisation's per-texel buffers and the
 /// work list (points, indices, values) held with the film and its outputs; with the mesh and
 /// its BVH.
 pub fn lightmap_estimate(
     mesh: &TriangleMesh,
     kind: BackendKind,
-    size: u32,
+    size: impl Into<MapSize>,
     supersample: u32,
     covered: u64,
 ) -> MemoryEstimate {
-    let texels = u64::from(size).pow(2);
+    let size = size.into();
+    let texels = size.texels();
     let covered = covered.min(texels);
     let points = covered * u64::from(supersample).pow(2);
     // Nearest triangle, its distance and an overlap count per texel; the covered texels and
@@ -251,16 +254,20 @@ pub fn lightmap_estimate(
     MemoryEstimate {
         job: "lightmap bake",
         bytes: mesh_bytes(mesh, kind) + rasterise.max(work + write),
-        detail: format!("{size}×{size} lightmap, {supersample}×{supersample} points per texel"),
+        detail: format!(
+            "{} lightmap, {supersample}×{supersample} points per texel",
+            size.dims()
+        ),
     }
 }
 
-/// The texels a `size × size` lightmap of `mesh` will cover, before rasterising: the UV area
+/// The texels a lightmap of `size` over `mesh` will cover, before rasterising: the UV area
 /// of its triangles in texels plus a texel's border around each (conservative coverage),
 /// capped at the map. `None` without texture coordinates.
-pub fn lightmap_coverage_guess(mesh: &TriangleMesh, size: u32) -> Option<u64> {
+pub fn lightmap_coverage_guess(mesh: &TriangleMesh, size: impl Into<MapSize>) -> Option<u64> {
+    let size = size.into();
     let uvs = mesh.uvs()?;
-    let s = f64::from(size);
+    let s = glam::DVec2::new(f64::from(size.width), f64::from(size.height));
     let mut texels = 0.0f64;
     for tri in mesh.indices() {
         let [a, b, c] = tri.map(|i| uvs[i as usize].as_dvec2() * s);
@@ -268,7 +275,7 @@ pub fn lightmap_coverage_guess(mesh: &TriangleMesh, size: u32) -> Option<u64> {
         let perimeter = (b - a).length() + (c - b).length() + (a - c).length();
         texels += area + perimeter + 1.0;
     }
-    Some((texels.min(s * s)) as u64)
+    Some((texels.min(size.texels() as f64)) as u64)
 }
 
 /// A per-vertex bake's peak: the normals and their scratch, the work list and the values per

@@ -1,4 +1,5 @@
-//! EXR output (channels `Y` and `A`, 32-bit float) and the 8-bit PNG preview.
+//! EXR output (channels `Y` and `A`, 32-bit float) and the PNG previews: a render's (8-bit,
+//! coverage as alpha) and a lightmap's ([`MapPreview`]).
 
 use std::path::Path;
 
@@ -7,7 +8,7 @@ use ::exr::prelude::{
     Encoding, Image, Layer, LayerAttributes, SpecificChannels, Vec2, WritableImage,
 };
 
-use super::png::{PngColor, to_u8, write_png};
+use super::png::{PngColor, to_u8, to_u16_be, write_png};
 use super::{PendingFile, Provenance, write_error};
 use crate::error::{Error, Result};
 use crate::film::Film;
@@ -74,4 +75,41 @@ pub fn write_png_preview(path: &Path, film: &Film, provenance: &Provenance) -> R
     }
     let size = (film.width, film.height);
     write_png(path, size, PngColor::GreyAlpha, &data, provenance)
+}
+
+/// How a lightmap's PNG preview stores the map: every format holds the obscurance linearly
+/// (0..1 to the full range, as ambient-occlusion maps are stored and as a GLB's occlusion
+/// texture holds it), rows top to bottom.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MapPreview {
+    /// 8-bit grey, opaque: a texture as it is used, the padding's dilated values around the
+    /// charts and black where neither covered nor padded.
+    #[default]
+    Grey,
+    /// 8-bit grey with the coverage as alpha (255 on covered texels, 0 elsewhere, padding
+    /// included), as [`write_png_preview`] writes.
+    GreyAlpha,
+    /// 16-bit grey, opaque, as [`MapPreview::Grey`] with 256 times the levels.
+    Grey16,
+}
+
+/// Writes `film` as a lightmap's PNG preview in `format`, with `provenance` as text chunks.
+pub fn write_map_preview(
+    path: &Path,
+    film: &Film,
+    format: MapPreview,
+    provenance: &Provenance,
+) -> Result<PendingFile> {
+    let size = (film.width, film.height);
+    match format {
+        MapPreview::GreyAlpha => write_png_preview(path, film, provenance),
+        MapPreview::Grey => {
+            let data: Vec<u8> = film.y.iter().map(|&y| to_u8(y)).collect();
+            write_png(path, size, PngColor::Grey, &data, provenance)
+        }
+        MapPreview::Grey16 => {
+            let data = to_u16_be(&film.y);
+            write_png(path, size, PngColor::Grey16, &data, provenance)
+        }
+    }
 }

@@ -24,6 +24,7 @@ use glam::Vec3;
 use serde_json::{Map, Value, json};
 
 use super::glb::{Bin, write_glb_file};
+use super::png::PngColor;
 use super::{PendingFile, Provenance};
 use crate::error::{Error, Result};
 use crate::film::Film;
@@ -159,24 +160,12 @@ pub(crate) fn lightmap_texture(
     Ok(texture)
 }
 
-/// `film`'s values as a 16-bit grey PNG (rows top to bottom).
+/// `film`'s values as a 16-bit grey PNG (rows top to bottom, linear).
 fn grey16_png(path: &Path, film: &Film) -> Result<Vec<u8>> {
-    let png_error = |e: ::png::EncodingError| Error::Png {
-        path: path.to_owned(),
-        message: e.to_string(),
-    };
-    let data: Vec<u8> = film
-        .y
-        .iter()
-        .flat_map(|&v| ((v.clamp(0.0, 1.0) * 65535.0 + 0.5) as u16).to_be_bytes())
-        .collect();
     let mut out = Vec::new();
-    let mut encoder = ::png::Encoder::new(&mut out, film.width, film.height);
-    encoder.set_color(::png::ColorType::Grayscale);
-    encoder.set_depth(::png::BitDepth::Sixteen);
-    let mut writer = encoder.write_header().map_err(png_error)?;
-    writer.write_image_data(&data).map_err(png_error)?;
-    writer.finish().map_err(png_error)?;
+    let data = super::png::to_u16_be(&film.y);
+    let size = (film.width, film.height);
+    super::png::encode_png(&mut out, path, size, PngColor::Grey16, &data, &Vec::new())?;
     Ok(out)
 }
 

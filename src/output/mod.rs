@@ -18,11 +18,11 @@ mod provenance;
 
 pub use self::atomic::{OutputSet, PendingFile, TEMP_PREFIX, remove_temporaries, write_atomically};
 pub use self::csv::{PointRow, parse_points, point_lines, read_points, write_points};
-pub use self::exr::{write_exr, write_png_preview};
+pub use self::exr::{MapPreview, write_exr, write_map_preview, write_png_preview};
 pub use self::gltf::{GltfBake, gltf_replaced, write_gltf};
 pub use self::paths::{PathCheck, check_folder};
 pub use self::ply::{PLY_COLOUR_COMMENT, to_srgb_u8, write_ply, write_vertex_csv};
-pub use self::png::{PngColor, to_u8, write_png};
+pub use self::png::{PngColor, to_u8, to_u16_be, write_png};
 pub use self::provenance::{Provenance, provenance, push};
 
 use std::io::Write;

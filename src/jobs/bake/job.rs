@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use super::lightmap::{MAX_SUPERSAMPLE, lightmap_work, rasterise};
+use super::lightmap::{MAX_SUPERSAMPLE, MapSize, lightmap_work, rasterise};
 use super::shard::{Shard, ShardSpec, shard_path};
-use super::vertex::{VertexNormals, scatter, vertex_normals, vertex_work};
+use super::vertex::{NormalsKind, VertexNormals, scatter, vertex_normals_as, vertex_work};
 use super::write::{check_extension, check_paths, is_glb, write_lightmap, write_vertex};
 use super::{WorkList, bake_items};
 use crate::backend::{BackendInfo, RayBackend};
@@ -29,23 +29,25 @@ pub enum BakeTarget {
         ply: PathBuf,
         /// The CSV to write (not for a shard).
         csv: Option<PathBuf>,
+        /// The hemisphere axis: the file's normals or the welded smooth ones.
+        normals: NormalsKind,
     },
-    /// A `size × size` lightmap over the mesh's texture coordinates: an EXR (Y, A) and,
+    /// A lightmap over the mesh's texture coordinates: an EXR (Y, A) and,
     /// optionally, a PNG preview beside it; or a GLB of the mesh with the map as its
     /// occlusion texture (by the extension).
     Lightmap {
         /// The EXR or GLB to write.
         out: PathBuf,
-        /// Texels per edge.
-        size: u32,
+        /// Texels across and down.
+        size: MapSize,
         /// Texels of padding dilated into the gutter around the UV charts.
         padding: u32,
         /// Points per texel edge (N×N points averaged per texel).
         supersample: u32,
         /// Skip triangles whose texture coordinates have zero area (an error otherwise).
         skip_degenerate_uvs: bool,
-        /// Write the PNG preview (EXR only).
-        preview: bool,
+        /// The PNG preview to write beside an EXR, if any (a GLB has none).
+        preview: Option<output::MapPreview>,
     },
 }
 
@@ -150,7 +152,7 @@ pub struct BakeResult {
 /// [`prepare_bake`] checks them too.
 pub fn check_target(target: &BakeTarget, shard: Option<ShardSpec>) -> Result<()> {
     match target {
-        BakeTarget::Vertex { ply, csv } => {
+        BakeTarget::Vertex { ply, csv, .. } => {
             check_extension("out", ply, "ply")?;
             if let (Some(_), Some(csv)) = (shard, csv) {
                 let reason = "a shard writes no CSV; give the CSV to the merge";
@@ -209,8 +211,10 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
                 return Err(Error::Uv {
                     path: mesh_path.clone(),
                     message: format!(
-                        "no texel of the {size}×{size} lightmap is covered ({} triangle(s) skipped for degenerate texture coordinates, {} reaching outside the unit UV square): nothing to bake",
-                        cov.skipped_degenerate_uvs, cov.outside_triangles
+                        "no texel of the {} lightmap is covered ({} triangle(s) skipped for degenerate texture coordinates, {} reaching outside the unit UV square): nothing to bake",
+                        size.dims(),
+                        cov.skipped_degenerate_uvs,
+                        cov.outside_triangles
                     ),
                 });
             }
@@ -226,9 +230,9 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
             );
             (lightmap_work(mesh, &cov, *supersample), None)
         }
-        BakeTarget::Vertex { .. } => {
+        BakeTarget::Vertex { normals, .. } => {
             memory::vertex_estimate(mesh, kind).check(config)?;
-            let normals = vertex_normals(mesh);
+            let normals = vertex_normals_as(mesh, *normals);
             if normals.unused > 0 {
                 warnings.push(BakeWarning::UnusedVertices(normals.unused));
             }
@@ -358,14 +362,24 @@ impl PreparedBake<'_> {
                 ..
             } => {
                 output::push(&mut prov, "bake", "lightmap");
-                output::push(&mut prov, "size", size);
+                // A square map records its edge; another its width and height.
+                if size.is_square() {
+                    output::push(&mut prov, "size", size.width);
+                } else {
+                    output::push(&mut prov, "width", size.width);
+                    output::push(&mut prov, "height", size.height);
+                }
                 output::push(&mut prov, "padding", padding);
                 output::push(&mut prov, "supersample", supersample);
                 output::push(&mut prov, "skip_degenerate_uvs", skip_degenerate_uvs);
                 out
             }
-            BakeTarget::Vertex { ply, .. } => {
+            BakeTarget::Vertex { ply, normals, .. } => {
                 output::push(&mut prov, "bake", "vertex");
+                // Recorded only where not the default; the merge reads its absence as `mesh`.
+                if *normals != NormalsKind::Mesh {
+                    output::push(&mut prov, "normals", normals.name());
+                }
                 ply
             }
         };
@@ -415,8 +429,9 @@ impl PreparedBake<'_> {
             return set.commit(cancel);
         }
         match (&self.plan.target, &self.normals) {
-            (BakeTarget::Vertex { ply, csv }, Some(normals)) => {
-                let all = scatter(mesh.num_vertices(), indices, &values);
+            (BakeTarget::Vertex { ply, csv, .. }, Some(normals)) => {
+                let mut all = scatter(mesh.num_vertices(), indices, &values);
+                normals.copy_values(&mut all);
                 let paths = (ply.as_path(), csv.as_deref());
                 let mesh = (&**mesh, self.plan.scene.gltf.as_deref());
                 write_vertex(paths, mesh, &normals.n, &all, prov, cancel)

@@ -1,9 +1,10 @@
 //! The lightmap bake: every triangle rasterised in UV space, each covered texel mapped back to
 //! a surface point, and the gutter around the charts padded.
 //!
-//! - **Texels.** A `size × size` map over the unit UV square; texel (x, y) (rows top to
-//!   bottom, as images are stored) spans u ∈ [x, x+1]/size and v ∈ [size−y−1, size−y]/size
-//!   (OBJ's v points up). Its index, the key of its random numbers, is `y·size + x`.
+//! - **Texels.** A `width × height` map ([`MapSize`]) over the unit UV square; texel (x, y)
+//!   (rows top to bottom, as images are stored) spans u ∈ [x, x+1]/width and
+//!   v ∈ [height−y−1, height−y]/height (OBJ's v points up). Its index, the key of its random
+//!   numbers, is `y·width + x`.
 //! - **Conservative coverage.** A triangle covers every texel whose square it overlaps
 //!   (separating-axis test), so thin triangles still get texels. A texel covered by several
 //!   triangles takes the one nearest its centre in UV space (distance 0 when the centre lies
@@ -25,6 +26,7 @@
 use glam::{Vec2, Vec3};
 
 use super::WorkList;
+pub use super::map_size::MapSize;
 use crate::error::{Error, Result};
 use crate::estimator::SurfacePoint;
 use crate::film::Film;
@@ -46,8 +48,8 @@ const INSIDE_EPS: f32 = 1e-4;
 /// Which triangle each texel maps to.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Coverage {
-    /// Edge of the map in texels.
-    pub size: u32,
+    /// The map's texels across and down.
+    pub size: MapSize,
     /// Covered texels' indices, ascending.
     pub texels: Vec<u32>,
     /// The triangle each covered texel maps to.
@@ -120,19 +122,21 @@ impl UvTriangle {
     }
 }
 
-/// Rasterises every triangle of `mesh` into a `size × size` map (see the module docs).
-/// `path` names the mesh in errors.
+/// Rasterises every triangle of `mesh` into a map of `size` (see the module docs). `path`
+/// names the mesh in errors.
 pub fn rasterise(
     mesh: &TriangleMesh,
     path: &std::path::Path,
-    size: u32,
+    size: impl Into<MapSize>,
     skip_degenerate: bool,
 ) -> Result<Coverage> {
+    let size = size.into();
     let error = |message: String| Error::Uv {
         path: path.to_owned(),
         message,
     };
-    if size == 0 || size > MAX_LIGHTMAP_SIZE {
+    let edge_ok = |e: u32| (1..=MAX_LIGHTMAP_SIZE).contains(&e);
+    if !edge_ok(size.width) || !edge_ok(size.height) {
         return Err(Error::invalid_field(
             "size",
             size,
@@ -145,9 +149,9 @@ pub fn rasterise(
                 .into(),
         )
     })?;
-    let s = size as f32;
-    let to_texel = |uv: Vec2| Vec2::new(uv.x * s, (1.0 - uv.y) * s);
-    let n = size as usize * size as usize;
+    let (w, h) = (size.width as f32, size.height as f32);
+    let to_texel = |uv: Vec2| Vec2::new(uv.x * w, (1.0 - uv.y) * h);
+    let n = size.texels() as usize;
     let mut best_tri = vec![u32::MAX; n];
     let mut best_d2 = vec![f32::INFINITY; n];
     let mut inside = vec![0u8; n];
@@ -161,20 +165,20 @@ pub fn rasterise(
         };
         let lo = q[0].min(q[1]).min(q[2]);
         let hi = q[0].max(q[1]).max(q[2]);
-        if lo.x < 0.0 || lo.y < 0.0 || hi.x > s || hi.y > s {
+        if lo.x < 0.0 || lo.y < 0.0 || hi.x > w || hi.y > h {
             outside += 1;
         }
         let x0 = (lo.x.floor() as i64).max(0);
         let y0 = (lo.y.floor() as i64).max(0);
-        let x1 = (hi.x.floor() as i64).min(i64::from(size) - 1);
-        let y1 = (hi.y.floor() as i64).min(i64::from(size) - 1);
+        let x1 = (hi.x.floor() as i64).min(i64::from(size.width) - 1);
+        let y1 = (hi.y.floor() as i64).min(i64::from(size.height) - 1);
         for y in y0..=y1 {
             for x in x0..=x1 {
                 if !uvt.overlaps_texel(x as f32, y as f32) {
                     continue;
                 }
                 let c = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-                let i = y as usize * size as usize + x as usize;
+                let i = y as usize * size.width as usize + x as usize;
                 let (b1, b2) = uvt.bary(c);
                 if b1 > INSIDE_EPS && b2 > INSIDE_EPS && b1 + b2 < 1.0 - INSIDE_EPS {
                     inside[i] = inside[i].saturating_add(1);
@@ -213,7 +217,7 @@ pub fn rasterise(
 pub fn lightmap_work(mesh: &TriangleMesh, coverage: &Coverage, supersample: u32) -> WorkList {
     let welded = super::vertex::vertex_normals(mesh).leave_dir;
     let uvs = mesh.uvs().unwrap_or(&[]);
-    let s = coverage.size as f32;
+    let (w, h) = (coverage.size.width as f32, coverage.size.height as f32);
     let ss = supersample.max(1);
     let k = (ss * ss) as usize;
     let mut work = WorkList {
@@ -225,14 +229,15 @@ pub fn lightmap_work(mesh: &TriangleMesh, coverage: &Coverage, supersample: u32)
         let tri = mesh.indices()[t as usize];
         let q = tri.map(|i| {
             let uv = uvs[i as usize];
-            Vec2::new(uv.x * s, (1.0 - uv.y) * s)
+            Vec2::new(uv.x * w, (1.0 - uv.y) * h)
         });
         // `rasterise` assigns only triangles it could solve, with the same arithmetic.
         let uvt = UvTriangle::new(q).expect("covered texels map to non-degenerate UV triangles");
         let [a, b, c] = mesh.triangle(t);
         let face = mesh.face_normal(t);
         let corner_ng = tri.map(|i| welded[i as usize]);
-        let (x, y) = (texel % coverage.size, texel / coverage.size);
+        let width = coverage.size.width;
+        let (x, y) = (texel % width, texel / width);
         for j in 0..ss {
             for i in 0..ss {
                 let sub = Vec2::new(
@@ -276,18 +281,24 @@ fn leave_dir(face: Vec3, corners: [Vec3; 3], b1: f32, b2: f32) -> Vec3 {
 /// dilation into the gutter (each uncovered texel next to a filled one, in its 8-neighbourhood,
 /// takes the mean of those neighbours; A stays 0 there). Texels neither covered nor padded
 /// stay 0.
-pub fn lightmap_film(size: u32, texels: &[u32], values: &[f32], padding: u32) -> Film {
-    let mut film = Film::new(size, size);
+pub fn lightmap_film(
+    size: impl Into<MapSize>,
+    texels: &[u32],
+    values: &[f32],
+    padding: u32,
+) -> Film {
+    let size = size.into();
+    let mut film = Film::new(size.width, size.height);
     let mut filled = vec![false; film.y.len()];
     for (&i, &v) in texels.iter().zip(values) {
         film.y[i as usize] = v;
         film.a[i as usize] = 1.0;
         filled[i as usize] = true;
     }
-    let w = size as i64;
+    let (w, h) = (i64::from(size.width), i64::from(size.height));
     for _ in 0..padding {
         let mut next = Vec::new();
-        for y in 0..w {
+        for y in 0..h {
             for x in 0..w {
                 let i = (y * w + x) as usize;
                 if filled[i] {
@@ -297,7 +308,7 @@ pub fn lightmap_film(size: u32, texels: &[u32], values: &[f32], padding: u32) ->
                 for dy in -1..=1 {
                     for dx in -1..=1 {
                         let (nx, ny) = (x + dx, y + dy);
-                        if (0..w).contains(&nx) && (0..w).contains(&ny) {
+                        if (0..w).contains(&nx) && (0..h).contains(&ny) {
                             let j = (ny * w + nx) as usize;
                             if filled[j] {
                                 sum += film.y[j];

@@ -5,9 +5,9 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use super::lightmap::MAX_LIGHTMAP_SIZE;
+use super::lightmap::{MAX_LIGHTMAP_SIZE, MapSize};
 use super::shard::{Shard, merge};
-use super::vertex::{scatter, vertex_normals};
+use super::vertex::{NormalsKind, scatter, vertex_normals_as};
 use super::write::{check_extension, is_glb, write_lightmap, write_vertex};
 use crate::error::{Error, Result};
 use crate::hash::hash_file;
@@ -25,8 +25,8 @@ pub struct MergePlan {
     pub csv: Option<PathBuf>,
     /// The mesh, where it is not at the path recorded in the shards (its bytes must match).
     pub mesh: Option<PathBuf>,
-    /// Lightmaps: also write the PNG preview.
-    pub preview: bool,
+    /// Lightmaps: the PNG preview to write beside an EXR, if any.
+    pub preview: Option<crate::output::MapPreview>,
 }
 
 /// A finished merge.
@@ -58,7 +58,7 @@ fn check_paths(plan: &MergePlan, recorded: Option<&Path>) -> Result<()> {
     if let Some(csv) = &plan.csv {
         check = check.output("csv", csv);
     }
-    if plan.preview && plan.out.extension().is_some_and(|e| e == "exr") {
+    if plan.preview.is_some() && plan.out.extension().is_some_and(|e| e == "exr") {
         check = check.output("preview", &plan.out.with_extension("png"));
     }
     check.check()
@@ -151,8 +151,14 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
                     message: "the shards index past its vertices".into(),
                 });
             }
-            let normals = vertex_normals(&mesh);
-            let all = scatter(nv, &merged.indices, &merged.values);
+            let kind = match merged.param("normals") {
+                None => NormalsKind::Mesh,
+                Some("smooth") => NormalsKind::Smooth,
+                Some(other) => return Err(shard_error(format!("unknown normals `{other}`"))),
+            };
+            let normals = vertex_normals_as(&mesh, kind);
+            let mut all = scatter(nv, &merged.indices, &merged.values);
+            normals.copy_values(&mut all);
             let paths = (plan.out.as_path(), plan.csv.as_deref());
             let mesh = (&mesh, loaded.gltf.as_deref());
             write_vertex(paths, mesh, &normals.n, &all, &prov, &never)?
@@ -186,8 +192,18 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
                     .parse()
                     .map_err(|_| shard_error(format!("bad `{key}`")))
             };
-            let size = number("size")?.min(MAX_LIGHTMAP_SIZE);
-            let texels = u64::from(size).pow(2);
+            let size = match merged.param("size") {
+                Some(_) => MapSize::square(number("size")?),
+                None => MapSize {
+                    width: number("width")?,
+                    height: number("height")?,
+                },
+            };
+            let size = MapSize {
+                width: size.width.min(MAX_LIGHTMAP_SIZE),
+                height: size.height.min(MAX_LIGHTMAP_SIZE),
+            };
+            let texels = size.texels();
             if merged
                 .indices
                 .last()

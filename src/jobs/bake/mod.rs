@@ -4,11 +4,13 @@
 //! [`run_merge`] are the whole pipelines.
 //!
 //! Every bake is a list of work items (a vertex or a texel), each a surface point whose random
-//! numbers are keyed by its stable index (the vertex index, or the texel index `y·size + x`),
-//! so the values do not depend on the thread count, the chunking or the sharding.
+//! numbers are keyed by a stable key (a hash of the vertex's welded position, or the texel
+//! index `y·size + x`), so the values do not depend on the thread count, the chunking or the
+//! sharding.
 
 mod job;
 pub mod lightmap;
+mod map_size;
 mod merge;
 pub mod shard;
 pub mod vertex;

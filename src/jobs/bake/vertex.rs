@@ -3,20 +3,30 @@
 //!
 //! "Per vertex" means per vertex of the loaded mesh. The OBJ loader (one vertex per distinct
 //! `v/vt/vn` corner of each object) splits an OBJ vertex wherever its corners carry different
-//! normals or texture coordinates, so one OBJ position can be several mesh vertices; their
-//! geometric normals are *welded by position* (identical coordinates), so every copy along a
-//! UV seam gets the same smooth normal and the same value, and the seam does not show.
+//! normals or texture coordinates, so one OBJ position can be several mesh vertices; they are
+//! *welded by position* (identical coordinates, −0 counted as +0), so the copies along a UV
+//! seam get the same smooth normal and the same value, bit for bit, and the seam does not
+//! show.
 //!
 //! - The **geometric normal** of a vertex is the area-weighted average of the normals of all
 //!   triangles around its position (the sum of their unnormalised cross products). Where those
 //!   cancel (a two-sided sheet welded back to back) the vertex's own triangles are used.
-//! - The **hemisphere axis** is the OBJ's normal where the OBJ has them, else the geometric
-//!   normal.
+//! - The **hemisphere axis** ([`NormalsKind`]) is the mesh file's normal where it has them,
+//!   else the geometric normal; with [`NormalsKind::Smooth`] always the geometric normal (for
+//!   meshes exported with flat normals).
 //! - **Rays leave** along the geometric normal (offset by [`spawn::SpawnRule::origin`]): at a
 //!   concave corner it points into the corner, so the origin lies in front of every adjacent
 //!   face and no ray can pass through one of them; offsetting along one face's normal instead
-//!   would put the origin on the plane of the neighbouring faces. Where the OBJ's normal faces
-//!   away from the geometric one, rays leave along the OBJ's normal.
+//!   would put the origin on the plane of the neighbouring faces. Where the file's normal faces
+//!   away from the geometric one, rays leave along the file's normal.
+//! - **Random numbers** are keyed by the welded position (a hash of its bits at the mesh's unit
+//!   scale), not the vertex index, so every copy of a position, and the same position in a
+//!   mesh exported another way (flat, or with its vertices in another order) or scaled by a
+//!   power of two, gets the same numbers.
+//! - **Each copy is traced once**: copies with the same position, axis and leave direction
+//!   (bit for bit) are one work item, stored under the lowest of their indices, whose value
+//!   [`VertexNormals::copy_values`] gives every copy. Copies whose axes differ (a hard edge in
+//!   the file's normals) are items of their own, with the same random numbers.
 //! - Vertices that no triangle uses are not baked: they get value 0 and are counted.
 
 use glam::Vec3;
@@ -24,7 +34,29 @@ use glam::Vec3;
 use super::WorkList;
 use crate::estimator::SurfacePoint;
 use crate::geom::spawn::{self, OwnSurface};
+use crate::hash::fnv1a64;
 use crate::scene::TriangleMesh;
+
+/// Which normal a per-vertex bake takes as the hemisphere axis.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum NormalsKind {
+    /// The mesh file's vertex normals where it has them, else the welded geometric normal.
+    #[default]
+    Mesh,
+    /// The welded geometric normal (area-weighted over every triangle at the position), the
+    /// file's normals ignored: for meshes exported with flat (per-face) normals.
+    Smooth,
+}
+
+impl NormalsKind {
+    /// The name, as the command line and the provenance spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            NormalsKind::Mesh => "mesh",
+            NormalsKind::Smooth => "smooth",
+        }
+    }
+}
 
 /// The normals of a per-vertex bake.
 #[derive(Clone, Debug, PartialEq)]
@@ -33,16 +65,40 @@ pub struct VertexNormals {
     pub n: Vec<Vec3>,
     /// The direction rays leave each vertex along (zero for unused vertices).
     pub leave_dir: Vec<Vec3>,
+    /// The key of each vertex's random numbers: a hash of its welded position.
+    pub seed: Vec<u64>,
+    /// The vertex whose value each vertex takes: the lowest index with the same position, axis
+    /// and leave direction (the vertex itself where it is the first).
+    pub copy_of: Vec<u32>,
     /// Vertices that no triangle uses.
     pub unused: usize,
+}
+
+impl VertexNormals {
+    /// Gives every vertex the value of the one it copies ([`VertexNormals::copy_of`]), in a
+    /// `values` where only the baked vertices hold theirs (see [`scatter`]).
+    pub fn copy_values(&self, values: &mut [f32]) {
+        for (i, &from) in self.copy_of.iter().enumerate() {
+            // `from <= i`, and `from` copies itself, so one ascending pass is enough.
+            if from as usize != i {
+                values[i] = values[from as usize];
+            }
+        }
+    }
 }
 
 /// Below this fraction of the summed face-normal lengths, a welded normal sum counts as
 /// cancelled.
 const CANCELLED_FRACTION: f32 = 1e-3;
 
-/// The smooth normals of every vertex of `mesh` (see the module docs).
+/// The normals of every vertex of `mesh` with the file's normals as the axis where it has them
+/// ([`NormalsKind::Mesh`]).
 pub fn vertex_normals(mesh: &TriangleMesh) -> VertexNormals {
+    vertex_normals_as(mesh, NormalsKind::Mesh)
+}
+
+/// The normals of every vertex of `mesh`, the axis chosen by `kind` (see the module docs).
+pub fn vertex_normals_as(mesh: &TriangleMesh, kind: NormalsKind) -> VertexNormals {
     let nv = mesh.num_vertices();
     let mut own = vec![Vec3::ZERO; nv];
     let mut own_len = vec![0.0f32; nv];
@@ -64,6 +120,7 @@ pub fn vertex_normals(mesh: &TriangleMesh) -> VertexNormals {
     let mut order: Vec<u32> = (0..nv as u32).collect();
     order.sort_unstable_by_key(|&i| key(i));
     let mut ng = vec![Vec3::ZERO; nv];
+    let mut seed = vec![0u64; nv];
     let mut start = 0;
     while start < order.len() {
         let p = mesh.vertex(order[start]) + Vec3::ZERO;
@@ -72,10 +129,15 @@ pub fn vertex_normals(mesh: &TriangleMesh) -> VertexNormals {
             end += 1;
         }
         let group = &order[start..end];
+        // At unit scale (a power of two), so a mesh scaled by one gets the same keys.
+        let unit = (p * scale).to_array();
+        let bytes: Vec<u8> = unit.iter().flat_map(|c| c.to_le_bytes()).collect();
+        let position_hash = fnv1a64(&bytes);
         let sum: Vec3 = group.iter().map(|&i| own[i as usize]).sum();
         let total: f32 = group.iter().map(|&i| own_len[i as usize]).sum();
         for &i in group {
             let i = i as usize;
+            seed[i] = position_hash;
             ng[i] = if total > 0.0 && sum.length() > CANCELLED_FRACTION * total {
                 sum.normalize()
             } else if own_len[i] > 0.0 && own[i].length() > CANCELLED_FRACTION * own_len[i] {
@@ -87,7 +149,8 @@ pub fn vertex_normals(mesh: &TriangleMesh) -> VertexNormals {
         start = end;
     }
     let mut n = ng.clone();
-    if let Some(given) = mesh.vertex_normals() {
+    let given = mesh.vertex_normals().filter(|_| kind == NormalsKind::Mesh);
+    if let Some(given) = given {
         for ((n, ng), g) in n.iter_mut().zip(ng.iter_mut()).zip(given) {
             let len = g.length();
             if *ng != Vec3::ZERO && len > 0.0 && len.is_finite() {
@@ -97,27 +160,48 @@ pub fn vertex_normals(mesh: &TriangleMesh) -> VertexNormals {
         }
     }
     let unused = ng.iter().filter(|&&g| g == Vec3::ZERO).count();
+    let bits = |v: Vec3| v.to_array().map(f32::to_bits);
+    let copy_of = first_copies(nv, |i| {
+        let p = mesh.vertex(i as u32) + Vec3::ZERO;
+        (bits(p), bits(n[i]), bits(ng[i]))
+    });
     VertexNormals {
         n,
         leave_dir: ng,
+        seed,
+        copy_of,
         unused,
     }
 }
 
-/// The per-vertex bake's work: one item per used vertex, stored under the vertex index, its
-/// point keyed by the same index.
+/// For each of `n` vertices, the lowest index with the same `key`.
+fn first_copies<K: Ord>(n: usize, key: impl Fn(usize) -> K) -> Vec<u32> {
+    let mut copy_of: Vec<u32> = (0..n as u32).collect();
+    let mut sorted: Vec<(K, u32)> = (0..n).map(|i| (key(i), i as u32)).collect();
+    sorted.sort_unstable();
+    for pair in sorted.windows(2) {
+        if pair[0].0 == pair[1].0 {
+            copy_of[pair[1].1 as usize] = copy_of[pair[0].1 as usize];
+        }
+    }
+    copy_of
+}
+
+/// The per-vertex bake's work: one item per used vertex that copies no other (see
+/// [`VertexNormals::copy_of`]), stored under the vertex index, its point keyed by its welded
+/// position.
 pub fn vertex_work(mesh: &TriangleMesh, normals: &VertexNormals) -> WorkList {
     let mut work = WorkList {
         points_per_item: 1,
         ..WorkList::default()
     };
     for (i, (&n, &ng)) in normals.n.iter().zip(&normals.leave_dir).enumerate() {
-        if ng == Vec3::ZERO {
+        if ng == Vec3::ZERO || normals.copy_of[i] as usize != i {
             continue;
         }
         work.indices.push(i as u32);
         work.points.push(SurfacePoint {
-            id: i as u64,
+            id: normals.seed[i],
             p: mesh.vertex(i as u32),
             n,
             leave_dir: ng,
@@ -135,6 +219,10 @@ pub fn scatter(num_vertices: usize, indices: &[u32], values: &[f32]) -> Vec<f32>
     }
     out
 }
+
+#[cfg(test)]
+#[path = "vertex_tests.rs"]
+mod seam_tests;
 
 #[cfg(test)]
 mod tests {

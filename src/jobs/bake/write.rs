@@ -8,11 +8,11 @@ use std::sync::atomic::AtomicBool;
 use glam::Vec3;
 
 use super::BakeTarget;
-use super::lightmap::lightmap_film;
+use super::lightmap::{MapSize, lightmap_film};
 use super::shard::{ShardSpec, shard_path};
 use super::vertex::vertex_normals;
 use crate::error::{Error, Result};
-use crate::output::{self, GltfBake, OutputSet, PathCheck, Provenance};
+use crate::output::{self, GltfBake, MapPreview, OutputSet, PathCheck, Provenance};
 use crate::scene::TriangleMesh;
 use crate::scene::gltf::GltfSource;
 
@@ -42,7 +42,7 @@ pub fn check_paths(mesh: &Path, target: &BakeTarget, shard: Option<ShardSpec>) -
         (BakeTarget::Vertex { ply: out, .. } | BakeTarget::Lightmap { out, .. }, Some(s)) => {
             check.output("out", &shard_path(out, s.k(), s.n()))
         }
-        (BakeTarget::Vertex { ply, csv }, None) => {
+        (BakeTarget::Vertex { ply, csv, .. }, None) => {
             let check = check.output("out", ply);
             match csv {
                 Some(csv) => check.output("csv", csv),
@@ -51,7 +51,7 @@ pub fn check_paths(mesh: &Path, target: &BakeTarget, shard: Option<ShardSpec>) -
         }
         (BakeTarget::Lightmap { out, preview, .. }, None) => {
             let check = check.output("out", out);
-            match *preview && !is_glb(out) {
+            match preview.is_some() && !is_glb(out) {
                 true => check.output("preview", &out.with_extension("png")),
                 false => check,
             }
@@ -93,12 +93,12 @@ pub(crate) fn write_vertex(
 /// baked.
 pub(crate) type LightmapMesh<'a> = (&'a TriangleMesh, Option<&'a GltfSource>, usize);
 
-/// Writes a lightmap: the `size × size` film of the baked `texels`, dilated by `padding`, to
-/// `out`: an EXR and, with `preview`, the PNG beside it, or a GLB of `mesh` (which a GLB
+/// Writes a lightmap: the film of `size` of the baked `texels`, dilated by `padding`, to
+/// `out`: an EXR and, with `preview`, the PNG beside it in that format, or a GLB of `mesh` (which a GLB
 /// needs) with the map bound as its occlusion texture.
 pub(crate) fn write_lightmap(
-    (out, preview): (&Path, bool),
-    (size, padding): (u32, u32),
+    (out, preview): (&Path, Option<MapPreview>),
+    (size, padding): (MapSize, u32),
     (texels, values): (&[u32], &[f32]),
     mesh: Option<LightmapMesh<'_>>,
     provenance: &Provenance,
@@ -126,9 +126,9 @@ pub(crate) fn write_lightmap(
         return set.commit(cancel);
     }
     set.push(output::write_exr(out, &film, provenance)?);
-    if preview {
+    if let Some(format) = preview {
         let png = out.with_extension("png");
-        set.push(output::write_png_preview(&png, &film, provenance)?);
+        set.push(output::write_map_preview(&png, &film, format, provenance)?);
     }
     set.commit(cancel)
 }
