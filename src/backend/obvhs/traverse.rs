@@ -333,8 +333,8 @@ impl Bvh8 {
 #[inline(always)]
 fn back_sides(n: &[[f32; P]; 3], dir: glam::Vec3) -> u32 {
     let mut mask = 0;
-    for l in 0..P {
-        let normal = glam::Vec3::new(n[0][l], n[1][l], n[2][l]);
+    for (l, ((&x, &y), &z)) in n[0].iter().zip(&n[1]).zip(&n[2]).enumerate() {
+        let normal = glam::Vec3::new(x, y, z);
         mask |= u32::from(crate::backend::is_back_side(normal, dir)) << l;
     }
     mask
