@@ -3,20 +3,23 @@
 
 use std::path::{Path, PathBuf};
 
+use super::lightmap::MapSize;
 use super::write::is_glb;
 use crate::error::{Error, Result};
 use crate::scene::TriangleMesh;
 use crate::scene::unwrap::{Unwrapped, unwrap};
 
-/// The atlas of `mesh` (loaded from `path`) for a `size × size` map with `padding`, its
-/// failure an [`Error::Uv`] naming the mesh.
+/// The atlas of `mesh` (loaded from `path`) for a map of `size` with `padding`, its failure an
+/// [`Error::Uv`] naming the mesh. The atlas fills the unit UV square; a non-square map is
+/// unwrapped as the square of its shorter edge, so the gutter holds `padding` texels along
+/// both axes (more along the longer one).
 pub(crate) fn unwrap_mesh(
     mesh: &TriangleMesh,
     path: &Path,
-    size: u32,
+    size: MapSize,
     padding: u32,
 ) -> Result<Unwrapped> {
-    unwrap(mesh, size, padding).map_err(|e| Error::Uv {
+    unwrap(mesh, size.width.min(size.height), padding).map_err(|e| Error::Uv {
         path: path.to_owned(),
         message: match e {
             Error::InvalidConfig(m) => m,

@@ -15,7 +15,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::BakeTarget;
-use super::lightmap::lightmap_film;
+use super::lightmap::{MapSize, lightmap_film};
 use super::{CHUNK_ITEMS, CHUNK_RAYS, WorkList};
 use crate::backend::RayBackend;
 use crate::error::{Error, Result};
@@ -182,7 +182,7 @@ pub fn unpack(packed: &[f32]) -> (Vec<f32>, Vec<Vec3>) {
 /// `padding` as the lightmap is, with its coverage as A.
 pub fn write_bent(
     out: &Path,
-    (size, padding): (u32, u32),
+    (size, padding): (MapSize, u32),
     (texels, bent): (&[u32], &[Vec3]),
     provenance: &Provenance,
 ) -> Result<PendingFile> {
@@ -191,7 +191,12 @@ pub fn write_bent(
         lightmap_film(size, texels, &v, padding)
     };
     let (x, y, z) = (channel(|b| b.x), channel(|b| b.y), channel(|b| b.z));
-    output::write_exr_rgba(out, (size, size), [&x.y, &y.y, &z.y, &x.a], provenance)
+    output::write_exr_rgba(
+        out,
+        (size.width, size.height),
+        [&x.y, &y.y, &z.y, &x.a],
+        provenance,
+    )
 }
 
 #[cfg(test)]

@@ -126,7 +126,7 @@ impl BakeGeometry {
             (BakeTarget::Vertex { ply: out, .. } | BakeTarget::Lightmap { out, .. }, Some(s)) => {
                 check.output("out", &shard_path(out, s.k(), s.n()))
             }
-            (BakeTarget::Vertex { ply, csv }, None) => {
+            (BakeTarget::Vertex { ply, csv, .. }, None) => {
                 let check = check.output("out", ply);
                 match csv {
                     Some(csv) => check.output("csv", csv),
@@ -135,7 +135,7 @@ impl BakeGeometry {
             }
             (BakeTarget::Lightmap { out, preview, .. }, None) => {
                 let check = check.output("out", out);
-                match *preview && !is_glb(out) {
+                match preview.is_some() && !is_glb(out) {
                     true => check.output("preview", &out.with_extension("png")),
                     false => check,
                 }

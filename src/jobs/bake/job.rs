@@ -11,9 +11,9 @@ use super::bent::{
     BENT_VALUES_PER_ITEM, BentNormals, bake_items_bent, check_bent, pack, write_bent,
 };
 use super::geometry::{BakeGeometry, bake_with};
-use super::lightmap::{MAX_SUPERSAMPLE, lightmap_work, rasterise};
+use super::lightmap::{MAX_SUPERSAMPLE, MapSize, lightmap_work, rasterise};
 use super::shard::{Shard, ShardSpec, VALUES_PER_ITEM, shard_path};
-use super::vertex::{VertexNormals, scatter, vertex_normals, vertex_work};
+use super::vertex::{NormalsKind, VertexNormals, scatter, vertex_normals_as, vertex_work};
 use super::write::{check_extension, check_paths, is_glb, write_lightmap, write_vertex};
 use super::{WorkList, bake_items};
 use crate::backend::{BackendInfo, RayBackend};
@@ -35,23 +35,25 @@ pub enum BakeTarget {
         ply: PathBuf,
         /// The CSV to write (not for a shard).
         csv: Option<PathBuf>,
+        /// The hemisphere axis: the file's normals or the welded smooth ones.
+        normals: NormalsKind,
     },
-    /// A `size × size` lightmap over the mesh's texture coordinates: an EXR (Y, A) and,
+    /// A lightmap over the mesh's texture coordinates: an EXR (Y, A) and,
     /// optionally, a PNG preview beside it; or a GLB of the mesh with the map as its
     /// occlusion texture (by the extension).
     Lightmap {
         /// The EXR or GLB to write.
         out: PathBuf,
-        /// Texels per edge.
-        size: u32,
+        /// Texels across and down.
+        size: MapSize,
         /// Texels of padding dilated into the gutter around the UV charts.
         padding: u32,
         /// Points per texel edge (N×N points averaged per texel).
         supersample: u32,
         /// Skip triangles whose texture coordinates have zero area (an error otherwise).
         skip_degenerate_uvs: bool,
-        /// Write the PNG preview (EXR only).
-        preview: bool,
+        /// The PNG preview to write beside an EXR, if any (a GLB has none).
+        preview: Option<output::MapPreview>,
         /// Replace the mesh's texture coordinates by a new atlas
         /// ([`crate::scene::unwrap`]) and write the unwrapped mesh with the map: in the GLB, or
         /// beside the EXR as an OBJ ([`super::unwrapped_obj_path`]).
@@ -168,7 +170,7 @@ pub struct BakeResult {
 /// [`prepare_bake`] checks them too.
 pub fn check_target(target: &BakeTarget, shard: Option<ShardSpec>) -> Result<()> {
     match target {
-        BakeTarget::Vertex { ply, csv } => {
+        BakeTarget::Vertex { ply, csv, .. } => {
             check_extension("out", ply, "ply")?;
             if let (Some(_), Some(csv)) = (shard, csv) {
                 let reason = "a shard writes no CSV; give the CSV to the merge";
@@ -243,8 +245,10 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
                 return Err(Error::Uv {
                     path: mesh_path.clone(),
                     message: format!(
-                        "no texel of the {size}×{size} lightmap is covered ({} triangle(s) skipped for degenerate texture coordinates, {} reaching outside the unit UV square): nothing to bake",
-                        cov.skipped_degenerate_uvs, cov.outside_triangles
+                        "no texel of the {} lightmap is covered ({} triangle(s) skipped for degenerate texture coordinates, {} reaching outside the unit UV square): nothing to bake",
+                        size.dims(),
+                        cov.skipped_degenerate_uvs,
+                        cov.outside_triangles
                     ),
                 });
             }
@@ -260,10 +264,10 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
             );
             (lightmap_work(mesh, &cov, *supersample), None)
         }
-        BakeTarget::Vertex { .. } => {
+        BakeTarget::Vertex { normals, .. } => {
             let mesh = &plan.scene.mesh;
             memory::vertex_estimate(mesh, kind).check(config)?;
-            let normals = vertex_normals(mesh);
+            let normals = vertex_normals_as(mesh, *normals);
             if normals.unused > 0 {
                 warnings.push(BakeWarning::UnusedVertices(normals.unused));
             }
@@ -416,7 +420,13 @@ impl PreparedBake<'_> {
                 ..
             } => {
                 output::push(&mut prov, "bake", "lightmap");
-                output::push(&mut prov, "size", size);
+                // A square map records its edge; another its width and height.
+                if size.is_square() {
+                    output::push(&mut prov, "size", size.width);
+                } else {
+                    output::push(&mut prov, "width", size.width);
+                    output::push(&mut prov, "height", size.height);
+                }
                 output::push(&mut prov, "padding", padding);
                 output::push(&mut prov, "supersample", supersample);
                 output::push(&mut prov, "skip_degenerate_uvs", skip_degenerate_uvs);
@@ -428,8 +438,12 @@ impl PreparedBake<'_> {
                 }
                 out
             }
-            BakeTarget::Vertex { ply, .. } => {
+            BakeTarget::Vertex { ply, normals, .. } => {
                 output::push(&mut prov, "bake", "vertex");
+                // Recorded only where not the default; the merge reads its absence as `mesh`.
+                if *normals != NormalsKind::Mesh {
+                    output::push(&mut prov, "normals", normals.name());
+                }
                 ply
             }
         };
@@ -489,8 +503,9 @@ impl PreparedBake<'_> {
             return set.commit(cancel);
         }
         match (&self.plan.target, &self.normals) {
-            (BakeTarget::Vertex { ply, csv }, Some(normals)) => {
-                let all = scatter(mesh.num_vertices(), indices, &values);
+            (BakeTarget::Vertex { ply, csv, .. }, Some(normals)) => {
+                let mut all = scatter(mesh.num_vertices(), indices, &values);
+                normals.copy_values(&mut all);
                 let paths = (ply.as_path(), csv.as_deref());
                 let mesh = (&**mesh, self.plan.scene.gltf.as_deref());
                 write_vertex(paths, mesh, &normals.n, &all, prov, cancel)

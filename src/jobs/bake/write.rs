@@ -9,11 +9,11 @@ use glam::Vec3;
 
 use super::BakeTarget;
 use super::atlas::unwrapped_obj_path;
-use super::lightmap::lightmap_film;
+use super::lightmap::{MapSize, lightmap_film};
 use super::shard::{ShardSpec, shard_path};
 use super::vertex::vertex_normals;
 use crate::error::{Error, Result};
-use crate::output::{self, GltfBake, OutputSet, PathCheck, PendingFile, Provenance};
+use crate::output::{self, GltfBake, MapPreview, OutputSet, PathCheck, PendingFile, Provenance};
 use crate::scene::TriangleMesh;
 use crate::scene::gltf::GltfSource;
 
@@ -52,7 +52,7 @@ pub fn check_paths(
         (BakeTarget::Vertex { ply: out, .. } | BakeTarget::Lightmap { out, .. }, Some(s)) => {
             check.output("out", &shard_path(out, s.k(), s.n()))
         }
-        (BakeTarget::Vertex { ply, csv }, None) => {
+        (BakeTarget::Vertex { ply, csv, .. }, None) => {
             let check = check.output("out", ply);
             match csv {
                 Some(csv) => check.output("csv", csv),
@@ -69,7 +69,7 @@ pub fn check_paths(
             None,
         ) => {
             let mut check = check.output("out", out);
-            if *preview && !is_glb(out) {
+            if preview.is_some() && !is_glb(out) {
                 check = check.output("preview", &out.with_extension("png"));
             }
             match unwrapped_obj_path(out) {
@@ -120,15 +120,16 @@ fn unmissed(v: f32) -> f32 {
     if v.is_nan() { 0.0 } else { v }
 }
 
-/// Writes a lightmap: the `size × size` film of the baked `texels`, dilated by `padding`, to
-/// `out`: an EXR and, with `preview`, the PNG beside it, and with `obj`, `mesh` as that OBJ;
-/// or a GLB of `mesh` with the map bound as its occlusion texture. A GLB or OBJ needs `mesh`.
+/// Writes a lightmap: the film of `size` of the baked `texels`, dilated by `padding`, to
+/// `out`: an EXR and, with `preview`, the PNG beside it in that format, and with `obj`, `mesh`
+/// as that OBJ; or a GLB of `mesh` with the map bound as its occlusion texture. A GLB or OBJ
+/// needs `mesh`.
 /// `extra` (the bent normals) is committed with them. Texels whose value is NaN (a transfer
 /// bake's misses) are 0 with A = 0, padding included; with `miss_map`, a PNG marks them
 /// (red) among the baked texels (grey, their value) and the rest (black).
 pub(crate) fn write_lightmap(
-    (out, preview, obj, miss_map): (&Path, bool, Option<&Path>, Option<&Path>),
-    (size, padding): (u32, u32),
+    (out, preview, obj, miss_map): (&Path, Option<MapPreview>, Option<&Path>, Option<&Path>),
+    (size, padding): (MapSize, u32),
     (texels, values): (&[u32], &[f32]),
     mesh: Option<LightmapMesh<'_>>,
     provenance: &Provenance,
@@ -161,7 +162,7 @@ pub(crate) fn write_lightmap(
                 false => px.fill(output::to_u8(v)),
             }
         }
-        let dims = (size, size);
+        let dims = (size.width, size.height);
         let png = output::write_png(path, dims, output::PngColor::Rgb, &rgb, provenance)?;
         set.push(png);
     }
@@ -185,9 +186,9 @@ pub(crate) fn write_lightmap(
         return set.commit(cancel);
     }
     set.push(output::write_exr(out, &film, provenance)?);
-    if preview {
+    if let Some(format) = preview {
         let png = out.with_extension("png");
-        set.push(output::write_png_preview(&png, &film, provenance)?);
+        set.push(output::write_map_preview(&png, &film, format, provenance)?);
     }
     if let Some(obj) = obj {
         let Some((mesh, ..)) = mesh else {
