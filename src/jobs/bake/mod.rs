@@ -16,6 +16,7 @@ pub mod lightmap;
 mod map_size;
 mod merge;
 mod objects;
+mod plan;
 pub mod shard;
 pub mod transfer;
 pub mod vertex;
@@ -24,11 +25,9 @@ mod write;
 pub use atlas::unwrapped_obj_path;
 pub use bent::check_bent;
 pub use geometry::{BakeGeometry, GeometrySource, SelfOcclusion, Transfer};
-pub use job::{
-    BakePlan, BakeResult, BakeTarget, BakeWarning, PreparedBake, check_target, prepare_bake,
-    run_bake,
-};
+pub use job::{PreparedBake, prepare_bake, run_bake};
 pub use merge::{MergePlan, MergeResult, run_merge};
+pub use plan::{BakePlan, BakeResult, BakeTarget, BakeWarning, check_target};
 pub use write::check_paths;
 
 use std::sync::atomic::{AtomicBool, Ordering};
