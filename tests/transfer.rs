@@ -285,7 +285,20 @@ fn transfer_bakes_are_the_same_bytes_on_every_backend_and_thread_count() {
     // Gentle bumps: where rays graze the steep ones, the backends' own bakes differ too.
     let gentle = |p: Vec3| 0.03 * (4.0 * p.x).sin() * (4.0 * p.y).sin() * (4.0 * p.z).sin();
     let low = write(dir.path(), "low.obj", &cube_obj(2, |_| 0.0));
-    let high = write(dir.path(), "high.obj", &cube_obj(12, gentle));
+    // Shifted off the low cube's symmetry: unshifted, a point on a low edge projects exactly
+    // onto a high edge, a tie between two triangles' hits that each backend breaks its own
+    // way (so the point takes one face's normal or the other's).
+    let shifted: String = cube_obj(12, gentle)
+        .lines()
+        .map(|l| match l.strip_prefix("v ") {
+            Some(xyz) => {
+                let v: Vec<f32> = xyz.split(' ').map(|c| c.parse().expect("f32")).collect();
+                format!("v {} {} {}\n", v[0] + 0.013, v[1] - 0.007, v[2] + 0.004)
+            }
+            None => format!("{l}\n"),
+        })
+        .collect();
+    let high = write(dir.path(), "high.obj", &shifted);
     let mut first: Option<Vec<u8>> = None;
     for (k, mode) in backend_modes().iter().enumerate() {
         for threads in ["1", "2"] {

@@ -266,14 +266,6 @@ pub fn run(args: &BakeArgs) -> Result<()> {
         uv_set: args.uv_set,
     };
     let scene = super::load_scene(&args.mesh, &args.backend, &options)?;
-    if args.lightmap.is_some() && !args.unwrap && scene.mesh.uvs().is_none() {
-        let why = scene.asset.missing_uvs.as_deref();
-        let why = why.unwrap_or("the mesh has no texture coordinates (vt) for every vertex");
-        bail!(
-            "{}: {why}; a lightmap needs them: pass --unwrap to make a UV atlas",
-            args.mesh.display()
-        );
-    }
     let sampling = args.sampling.sampling(sampler, &scene)?;
     let geometry = args.geometry.geometry(&scene.mesh)?;
     let plan = BakePlan {

@@ -79,11 +79,16 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
             if let Some(guess) = memory::lightmap_coverage_guess(mesh, *size) {
                 estimate(guess).check(config)?;
             }
-            if let (None, Some(why)) = (mesh.uvs(), &plan.scene.asset.missing_uvs) {
+            if mesh.uvs().is_none() {
                 // The loader knows more than that the mesh has none (glTF: which set).
+                let why = plan.scene.asset.missing_uvs.as_deref();
+                let why =
+                    why.unwrap_or("the mesh has no texture coordinates (vt) for every vertex");
                 return Err(Error::Uv {
                     path: mesh_path.clone(),
-                    message: why.clone(),
+                    message: format!(
+                        "{why}; a lightmap needs them: pass --unwrap to make a UV atlas"
+                    ),
                 });
             }
             let cov = rasterise(mesh, mesh_path, *size, *skip_degenerate_uvs)?;
