@@ -19,7 +19,9 @@
 //! normal the high mesh's interpolated shading normal turned to the side the ray came from,
 //! its own surface the hit triangle, its random numbers keyed by the low point's key.
 //! Projection rays go to the backend as streams of [`PROJECT_CHUNK`] rays, traced in robust
-//! mode (Embree's), so that a ray through a shared edge or vertex hits one of its triangles.
+//! mode (Embree's), so that a ray through a shared edge or vertex hits one of its triangles;
+//! a ray that misses all the same is cast again from origins moved a few ulps off its line
+//! (`retry`), which closes the same gaps for the Rust backends.
 //!
 //! **Obscurance** is then estimated at the projected points against a second backend over the
 //! high meshes (then the low mesh with `occlude_with_low`, then the occluders). An item (a
@@ -168,6 +170,32 @@ fn projected(high: &TriangleMesh, ray: &Ray, hit: Hit, id: u64) -> SurfacePoint 
     }
 }
 
+/// A missed projection ray cast again from origins moved a few ulps off its line, in three
+/// fixed directions around it, the first hit taken. A ray along a shared edge or through a
+/// shared vertex of the high mesh (a low point on a high edge, as where both meshes share a
+/// box's edges) can slip between the triangles of a test that is not watertight (the Rust
+/// backends'; Embree's robust mode closes these gaps itself); the moved rays hit one of
+/// them. Deterministic, and the same on every backend: a ray that hits is never retried.
+fn retry<B: RayBackend>(backend: &B, ray: &Ray) -> Option<(Ray, Hit)> {
+    let frame = crate::geom::Frame::from_normal(ray.dir);
+    let o = ray.origin;
+    let ulps = 16.0 * f32::EPSILON * o.abs().max_element().max(ray.t_max);
+    let eps = ulps.max(1e-5 * ray.t_max);
+    let (c, s) = (-0.5f32, 0.866_025_4f32);
+    let offsets = [
+        frame.x,
+        frame.x * c + frame.y * s,
+        frame.x * c - frame.y * s,
+    ];
+    offsets.iter().find_map(|&d| {
+        let moved = Ray {
+            origin: o + d * eps,
+            ..*ray
+        };
+        backend.nearest_hit(&moved).map(|h| (moved, h))
+    })
+}
+
 /// Projects every ray onto the high mesh, in streams of [`PROJECT_CHUNK`].
 struct ProjectJob<'a> {
     high: &'a TriangleMesh,
@@ -195,7 +223,11 @@ impl BackendJob for ProjectJob<'_> {
                     hits.resize(rays.len(), None);
                     backend.nearest_hit_stream(stream.as_slice(), hits);
                     for (((o, ray), hit), &id) in out.iter_mut().zip(rays).zip(&*hits).zip(ids) {
-                        *o = hit.map(|h| projected(self.high, ray, h, id));
+                        *o = match hit {
+                            Some(h) => Some(projected(self.high, ray, *h, id)),
+                            None => retry(backend, ray)
+                                .map(|(ray, h)| projected(self.high, &ray, h, id)),
+                        };
                     }
                 },
             );
