@@ -269,6 +269,24 @@ fn an_atlas_that_cannot_fit_the_map_is_refused_in_one_line() {
         "{err}"
     );
     assert!(!out.exists() && !dir.path().join("lm.obj").exists());
+    // A non-square map is named as given.
+    let o = run(&[
+        "bake",
+        s(&mesh),
+        "--lightmap",
+        "16x8",
+        "--out",
+        s(&out),
+        "--unwrap",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(
+        err.contains(" do not fit a 16×8 lightmap (unwrapped as 8×8, its shorter edge) with 4 texels of padding;")
+            && err.lines().count() == 1,
+        "{err}"
+    );
+    assert!(!out.exists() && !dir.path().join("lm.obj").exists());
 }
 
 #[test]

@@ -19,9 +19,18 @@ pub(crate) fn unwrap_mesh(
     size: MapSize,
     padding: u32,
 ) -> Result<Unwrapped> {
-    unwrap(mesh, size.width.min(size.height), padding).map_err(|e| Error::Uv {
+    let edge = size.width.min(size.height);
+    unwrap(mesh, edge, padding).map_err(|e| Error::Uv {
         path: path.to_owned(),
         message: match e {
+            // The message names the square unwrapped; the user gave the map's own size.
+            Error::InvalidConfig(m) if !size.is_square() => m.replace(
+                &format!("{edge}×{edge} lightmap"),
+                &format!(
+                    "{}×{} lightmap (unwrapped as {edge}×{edge}, its shorter edge)",
+                    size.width, size.height
+                ),
+            ),
             Error::InvalidConfig(m) => m,
             e => e.to_string(),
         },
