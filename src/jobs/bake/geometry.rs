@@ -17,15 +17,14 @@ use std::time::Instant;
 
 use glam::Vec3;
 
-use super::shard::{ShardSpec, shard_path};
-use super::write::is_glb;
+use super::shard::ShardSpec;
 use super::{BakeTarget, WorkList, bake_items};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::{Error, Result};
 use crate::hash::hash_file;
 use crate::jobs::dispatch::{Sampled, with_backend_job};
 use crate::jobs::{Progress, SamplerJob, Sampling, Tracing};
-use crate::output::{self, PathCheck, Provenance};
+use crate::output::{self, Provenance};
 use crate::sampling::HemisphereSampler;
 use crate::scene::TriangleMesh;
 
@@ -118,29 +117,11 @@ impl BakeGeometry {
                 return Err(Error::invalid_field("self_occlusion", "object", reason));
             }
         }
-        let mut check = PathCheck::new().scene("mesh", receiver.0);
+        // Bent normals never come with extra geometry (refused by the bake's preparation).
+        let mut check = super::write::path_check(receiver.0, target, shard, None);
         for (field, path) in self.files() {
             check = check.input(field, path);
         }
-        check = match (target, shard) {
-            (BakeTarget::Vertex { ply: out, .. } | BakeTarget::Lightmap { out, .. }, Some(s)) => {
-                check.output("out", &shard_path(out, s.k(), s.n()))
-            }
-            (BakeTarget::Vertex { ply, csv, .. }, None) => {
-                let check = check.output("out", ply);
-                match csv {
-                    Some(csv) => check.output("csv", csv),
-                    None => check,
-                }
-            }
-            (BakeTarget::Lightmap { out, preview, .. }, None) => {
-                let check = check.output("out", out);
-                match preview.is_some() && !is_glb(out) {
-                    true => check.output("preview", &out.with_extension("png")),
-                    false => check,
-                }
-            }
-        };
         if let Some(miss_map) = self.transfer.as_ref().and_then(|t| t.miss_map.as_ref()) {
             check = check.output("miss_map", miss_map);
         }

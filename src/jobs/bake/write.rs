@@ -43,12 +43,22 @@ pub fn check_paths(
     shard: Option<ShardSpec>,
     bent: Option<&Path>,
 ) -> Result<()> {
+    path_check(mesh, target, shard, bent).check()
+}
+
+/// The checks of [`check_paths`], not yet run, for a caller to add its own files to.
+pub(crate) fn path_check(
+    mesh: &Path,
+    target: &BakeTarget,
+    shard: Option<ShardSpec>,
+    bent: Option<&Path>,
+) -> PathCheck {
     let check = PathCheck::new().scene("mesh", mesh);
     let check = match (bent, shard) {
         (Some(bent), None) => check.output("bent_normals", bent),
         _ => check,
     };
-    let check = match (target, shard) {
+    match (target, shard) {
         (BakeTarget::Vertex { ply: out, .. } | BakeTarget::Lightmap { out, .. }, Some(s)) => {
             check.output("out", &shard_path(out, s.k(), s.n()))
         }
@@ -77,8 +87,7 @@ pub fn check_paths(
                 _ => check,
             }
         }
-    };
-    check.check()
+    }
 }
 
 /// Writes a per-vertex bake: `out` (PLY, or GLB keeping the glTF `source` where the mesh was
