@@ -9,14 +9,13 @@
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use glam::Vec3;
-use rayon::prelude::*;
 
 use super::BakeTarget;
 use super::lightmap::{MapSize, lightmap_film};
-use super::{CHUNK_ITEMS, CHUNK_RAYS, WorkList};
+use super::{WorkList, bake_chunks, item_means};
 use crate::backend::RayBackend;
 use crate::error::{Error, Result};
 use crate::estimator::{Estimator, EstimatorConfig};
@@ -121,44 +120,30 @@ pub fn bake_items_bent<B: RayBackend, S: HemisphereSampler + Sync>(
     cancel: &AtomicBool,
 ) -> Result<(Vec<f32>, Vec<Vec3>)> {
     let k = work.points_per_item.max(1);
-    let mut out = vec![0.0; work.len()];
-    let mut bent = vec![Vec3::ZERO; work.len()];
     let spawn = mesh.spawn_rule();
-    mesh.contacts();
-    let rays_per_item = k * sampler.samples_per_point() as usize;
-    let chunk = (CHUNK_RAYS / rays_per_item.max(1)).clamp(1, CHUNK_ITEMS);
-    work.points
-        .par_chunks(chunk * k)
-        .zip(out.par_chunks_mut(chunk).zip(bent.par_chunks_mut(chunk)))
-        .for_each_init(
-            || {
-                let e = Estimator::new(backend, sampler, config, spawn).with_contacts(mesh);
-                (e, Vec::new(), Vec::new())
-            },
-            |(estimator, values, dirs), (points, (out, bent))| {
-                if cancel.load(Ordering::Relaxed) {
-                    return;
-                }
-                values.resize(points.len(), 0.0);
-                dirs.resize(points.len(), Vec3::ZERO);
-                estimator.estimate_batch_bent(points, values, dirs);
-                for (o, v) in out.iter_mut().zip(values.chunks_exact(k)) {
-                    let sum: f64 = v.iter().map(|&v| f64::from(v)).sum();
-                    *o = (sum / k as f64) as f32;
-                }
-                for (b, d) in bent.iter_mut().zip(dirs.chunks_exact(k)) {
-                    *b = match d {
-                        [one] => *one,
-                        _ => d.iter().fold(Vec3::ZERO, |s, &d| s + d).normalize_or(d[0]),
-                    };
-                }
-                progress(out.len() as u64);
-            },
-        );
-    if cancel.load(Ordering::Relaxed) {
-        return Err(Error::Interrupted);
-    }
-    Ok((out, bent))
+    let init = || {
+        let e = Estimator::new(backend, sampler, config, spawn).with_contacts(mesh);
+        (e, Vec::new(), Vec::new(), Vec::new())
+    };
+    let spp = sampler.samples_per_point() as usize;
+    let body = |(e, values, dirs, means): &mut (_, Vec<f32>, Vec<Vec3>, Vec<f32>),
+                points: &[_],
+                out: &mut [(f32, Vec3)]| {
+        values.resize(points.len(), 0.0);
+        dirs.resize(points.len(), Vec3::ZERO);
+        Estimator::estimate_batch_bent(e, points, values, dirs);
+        means.resize(out.len(), 0.0);
+        item_means(values, k, means);
+        for ((o, &m), d) in out.iter_mut().zip(&*means).zip(dirs.chunks_exact(k)) {
+            let bent = match d {
+                [one] => *one,
+                _ => d.iter().fold(Vec3::ZERO, |s, &d| s + d).normalize_or(d[0]),
+            };
+            *o = (m, bent);
+        }
+    };
+    let items = bake_chunks(work, spp, mesh, (progress, cancel), init, body)?;
+    Ok(items.into_iter().unzip())
 }
 
 /// Interleaves values and bent normals as a shard stores them: value, x, y, z per item.

@@ -105,40 +105,70 @@ pub fn bake_items<B: RayBackend, S: HemisphereSampler + Sync>(
     cancel: &AtomicBool,
 ) -> Result<Vec<f32>> {
     let k = work.points_per_item.max(1);
-    debug_assert_eq!(work.points.len(), work.len() * k);
-    let mut out = vec![0.0; work.len()];
     let spawn = mesh.spawn_rule();
+    let init = || {
+        let e = Estimator::new(backend, sampler, config, spawn).with_contacts(mesh);
+        (e, Vec::new())
+    };
+    let spp = sampler.samples_per_point() as usize;
+    bake_chunks(
+        work,
+        spp,
+        mesh,
+        (progress, cancel),
+        init,
+        |(e, values), points, out| {
+            values.resize(points.len(), 0.0);
+            e.estimate_batch(points, values);
+            item_means(values, k, out);
+        },
+    )
+}
+
+/// Runs `body` over the chunks of `work` in parallel: each chunk's points (whole items) and
+/// its items' outputs, with a per-thread state from `init`. Chunks hold about [`CHUNK_RAYS`]
+/// rays (`spp` per point), at most [`CHUNK_ITEMS`] items. The contact index of `mesh` is built
+/// first; `progress` gets 0 when tracing starts, then each chunk's items; `cancel` skips the
+/// remaining chunks and gives [`Error::Interrupted`].
+pub(crate) fn bake_chunks<T, St>(
+    work: &WorkList,
+    spp: usize,
+    mesh: &TriangleMesh,
+    (progress, cancel): (crate::jobs::Progress<'_>, &AtomicBool),
+    init: impl Fn() -> St + Sync + Send,
+    body: impl Fn(&mut St, &[SurfacePoint], &mut [T]) + Sync + Send,
+) -> Result<Vec<T>>
+where
+    T: Clone + Default + Send,
+{
+    let k = work.points_per_item.max(1);
+    debug_assert_eq!(work.points.len(), work.len() * k);
+    let mut out = vec![T::default(); work.len()];
     mesh.contacts();
-    let rays_per_item = k * sampler.samples_per_point() as usize;
-    let chunk = (CHUNK_RAYS / rays_per_item.max(1)).clamp(1, CHUNK_ITEMS);
+    let chunk = (CHUNK_RAYS / (k * spp).max(1)).clamp(1, CHUNK_ITEMS);
     progress(0);
     work.points
         .par_chunks(chunk * k)
         .zip(out.par_chunks_mut(chunk))
-        .for_each_init(
-            || {
-                (
-                    Estimator::new(backend, sampler, config, spawn).with_contacts(mesh),
-                    Vec::new(),
-                )
-            },
-            |(estimator, values), (points, out)| {
-                if cancel.load(Ordering::Relaxed) {
-                    return;
-                }
-                values.resize(points.len(), 0.0);
-                estimator.estimate_batch(points, values);
-                for (o, v) in out.iter_mut().zip(values.chunks_exact(k)) {
-                    let sum: f64 = v.iter().map(|&v| f64::from(v)).sum();
-                    *o = (sum / k as f64) as f32;
-                }
-                progress(out.len() as u64);
-            },
-        );
+        .for_each_init(init, |state, (points, out)| {
+            if cancel.load(Ordering::Relaxed) {
+                return;
+            }
+            body(state, points, out);
+            progress(out.len() as u64);
+        });
     if cancel.load(Ordering::Relaxed) {
         return Err(Error::Interrupted);
     }
     Ok(out)
+}
+
+/// The mean of each run of `k` values (one run per item), written to `out`, summed in f64.
+pub(crate) fn item_means(values: &[f32], k: usize, out: &mut [f32]) {
+    for (o, v) in out.iter_mut().zip(values.chunks_exact(k)) {
+        let sum: f64 = v.iter().map(|&v| f64::from(v)).sum();
+        *o = (sum / k as f64) as f32;
+    }
 }
 
 #[cfg(test)]
