@@ -121,6 +121,8 @@ pub fn vertex_normals_as(mesh: &TriangleMesh, kind: NormalsKind) -> VertexNormal
     order.sort_unstable_by_key(|&i| key(i));
     let mut ng = vec![Vec3::ZERO; nv];
     let mut seed = vec![0u64; nv];
+    // The welded groups: runs of `order` with one position, each in ascending index.
+    let mut groups = Vec::new();
     let mut start = 0;
     while start < order.len() {
         let p = mesh.vertex(order[start]) + Vec3::ZERO;
@@ -130,8 +132,10 @@ pub fn vertex_normals_as(mesh: &TriangleMesh, kind: NormalsKind) -> VertexNormal
         }
         let group = &order[start..end];
         // At unit scale (a power of two), so a mesh scaled by one gets the same keys.
-        let unit = (p * scale).to_array();
-        let bytes: Vec<u8> = unit.iter().flat_map(|c| c.to_le_bytes()).collect();
+        let mut bytes = [0u8; 12];
+        for (b, c) in bytes.chunks_exact_mut(4).zip((p * scale).to_array()) {
+            b.copy_from_slice(&c.to_le_bytes());
+        }
         let position_hash = fnv1a64(&bytes);
         let sum: Vec3 = group.iter().map(|&i| own[i as usize]).sum();
         let total: f32 = group.iter().map(|&i| own_len[i as usize]).sum();
@@ -146,6 +150,7 @@ pub fn vertex_normals_as(mesh: &TriangleMesh, kind: NormalsKind) -> VertexNormal
                 Vec3::ZERO
             };
         }
+        groups.push(start..end);
         start = end;
     }
     let mut n = ng.clone();
@@ -160,11 +165,23 @@ pub fn vertex_normals_as(mesh: &TriangleMesh, kind: NormalsKind) -> VertexNormal
         }
     }
     let unused = ng.iter().filter(|&&g| g == Vec3::ZERO).count();
+    // A copy: a lower index of the same welded group with the same axis and leave direction.
     let bits = |v: Vec3| v.to_array().map(f32::to_bits);
-    let copy_of = first_copies(nv, |i| {
-        let p = mesh.vertex(i as u32) + Vec3::ZERO;
-        (bits(p), bits(n[i]), bits(ng[i]))
-    });
+    let mut copy_of: Vec<u32> = (0..nv as u32).collect();
+    let mut keyed = Vec::new();
+    for group in groups.into_iter().filter(|g| g.len() > 1) {
+        keyed.clear();
+        keyed.extend(order[group].iter().map(|&i| {
+            let k = i as usize;
+            (bits(n[k]), bits(ng[k]), i)
+        }));
+        keyed.sort_unstable();
+        for pair in keyed.windows(2) {
+            if (pair[0].0, pair[0].1) == (pair[1].0, pair[1].1) {
+                copy_of[pair[1].2 as usize] = copy_of[pair[0].2 as usize];
+            }
+        }
+    }
     VertexNormals {
         n,
         leave_dir: ng,
@@ -172,19 +189,6 @@ pub fn vertex_normals_as(mesh: &TriangleMesh, kind: NormalsKind) -> VertexNormal
         copy_of,
         unused,
     }
-}
-
-/// For each of `n` vertices, the lowest index with the same `key`.
-fn first_copies<K: Ord>(n: usize, key: impl Fn(usize) -> K) -> Vec<u32> {
-    let mut copy_of: Vec<u32> = (0..n as u32).collect();
-    let mut sorted: Vec<(K, u32)> = (0..n).map(|i| (key(i), i as u32)).collect();
-    sorted.sort_unstable();
-    for pair in sorted.windows(2) {
-        if pair[0].0 == pair[1].0 {
-            copy_of[pair[1].1 as usize] = copy_of[pair[0].1 as usize];
-        }
-    }
-    copy_of
 }
 
 /// The per-vertex bake's work: one item per used vertex that copies no other (see
