@@ -248,45 +248,32 @@ fn an_atlas_that_cannot_fit_the_map_is_refused_in_one_line() {
     let dir = tempfile::tempdir().expect("tempdir");
     let mesh = write(dir.path(), "bumpy.obj", &bumpy_sphere_and_cube());
     let out = dir.path().join("lm.exr");
-    let o = run(&[
-        "bake",
-        s(&mesh),
-        "--lightmap",
-        "8",
-        "--out",
-        s(&out),
-        "--unwrap",
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    let err = stderr(&o);
-    assert!(
-        err.starts_with(&format!("error: {}: the atlas's ", mesh.display())),
-        "{err}"
-    );
-    assert!(
-        err.ends_with("use a larger --lightmap or a smaller --padding\n")
-            && err.lines().count() == 1,
-        "{err}"
-    );
-    assert!(!out.exists() && !dir.path().join("lm.obj").exists());
-    // A non-square map is named as given.
-    let o = run(&[
-        "bake",
-        s(&mesh),
-        "--lightmap",
-        "16x8",
-        "--out",
-        s(&out),
-        "--unwrap",
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    let err = stderr(&o);
-    assert!(
-        err.contains(" do not fit a 16×8 lightmap (unwrapped as 8×8, its shorter edge) with 4 texels of padding;")
-            && err.lines().count() == 1,
-        "{err}"
-    );
-    assert!(!out.exists() && !dir.path().join("lm.obj").exists());
+    // A non-square map is named as given, with the square it was unwrapped as.
+    for (size, map) in [
+        ("8", "8×8 lightmap"),
+        ("16x8", "16×8 lightmap (unwrapped as 8×8, its shorter edge)"),
+    ] {
+        let o = run(&[
+            "bake",
+            s(&mesh),
+            "--lightmap",
+            size,
+            "--out",
+            s(&out),
+            "--unwrap",
+        ]);
+        assert_eq!(o.status.code(), Some(1));
+        let err = stderr(&o);
+        let start = format!("error: {}: the atlas's ", mesh.display());
+        let end = format!(
+            " do not fit a {map} with 4 texels of padding; use a larger --lightmap or a smaller --padding\n"
+        );
+        assert!(
+            err.starts_with(&start) && err.ends_with(&end) && err.lines().count() == 1,
+            "{err}"
+        );
+        assert!(!out.exists() && !dir.path().join("lm.obj").exists());
+    }
 }
 
 #[test]

@@ -33,30 +33,10 @@ pub(crate) fn sphere(rings: u32, segments: u32, r: impl Fn(f32, f32) -> f32) -> 
     TriangleMesh::new(p, t, None)
 }
 
-/// A unit cube at `o`, outward winding, 8 shared corners.
-pub(crate) fn cube_at(o: Vec3, p: &mut Vec<Vec3>, t: &mut Vec<[u32; 3]>) {
-    let base = p.len() as u32;
-    p.extend((0..8).map(|i| o + Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, (i >> 2) as f32)));
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    for q in quads.map(|q| q.map(|i| i + base)) {
-        t.push([q[0], q[1], q[2]]);
-        t.push([q[0], q[2], q[3]]);
-    }
-}
-
+/// Unit cubes at `origins`, outward winding, 8 shared corners each.
 fn cubes(origins: &[Vec3]) -> TriangleMesh {
-    let (mut p, mut t) = (Vec::new(), Vec::new());
-    for &o in origins {
-        cube_at(o, &mut p, &mut t);
-    }
-    TriangleMesh::new(p, t, None)
+    let bounds: Vec<(Vec3, Vec3)> = origins.iter().map(|&o| (o, o + Vec3::ONE)).collect();
+    crate::internals::testing::boxes(&bounds)
 }
 
 /// Asserts the atlas's guarantees for `mesh` unwrapped for `size` and `padding`; returns it.
