@@ -2,7 +2,7 @@
 
 use glam::Vec2;
 
-use super::{CpMode, HemisphereSampler, PointId, SeedKey, hash_sample, hash_to_unit};
+use super::{CpMode, HemisphereSampler, PointId, SeedKey, Structure, hash_sample, hash_to_unit};
 
 /// The point id whose hash gives the single offset of [`CpMode::Global`].
 const GLOBAL_POINT: PointId = u64::MAX;
@@ -40,18 +40,20 @@ impl HaltonSampler {
 
     /// The Cranley–Patterson offset of `point` in dimension `dim`.
     pub fn offset(&self, point: PointId, dim: u32) -> f32 {
-        self.offsets(point, [dim])[0]
+        self.offsets(point, 0, [dim])[0]
     }
 
-    /// [`HaltonSampler::offset`] in each of `dims`, hashing the point once.
+    /// The offsets of one replicate of `point` in each of `dims`, hashing the point once.
+    /// [`CpMode::Global`] has one offset per replicate for the whole image, and
+    /// [`CpMode::None`] none at all, so its replicates are all the same points.
     #[inline]
-    fn offsets<const N: usize>(&self, point: PointId, dims: [u32; N]) -> [f32; N] {
+    fn offsets<const N: usize>(&self, point: PointId, replicate: u32, dims: [u32; N]) -> [f32; N] {
         let key = match self.cp {
             CpMode::Point => point,
             CpMode::Global => GLOBAL_POINT,
             CpMode::None => return [0.0; N],
         };
-        let key = self.seed.point_key(key);
+        let key = self.seed.replicate_key(key, replicate);
         dims.map(|dim| hash_to_unit(hash_sample(key, u32::MAX, dim)))
     }
 }
@@ -96,8 +98,8 @@ impl HemisphereSampler for HaltonSampler {
     /// Hashes the point's two offsets once, then rotates the tabled points, or computes them
     /// past the table.
     #[inline(always)]
-    fn fill(&self, point: PointId, first: u32, out: &mut [Vec2]) {
-        let [o1, o2] = self.offsets(point, [0, 1]);
+    fn fill_replicate(&self, point: PointId, replicate: u32, first: u32, out: &mut [Vec2]) {
+        let [o1, o2] = self.offsets(point, replicate, [0, 1]);
         let rotated = |h: Vec2| Vec2::new(rotate(h.x, o1), rotate(h.y, o2));
         let range = first as usize..first as usize + out.len();
         if let Some(table) = self.table.get(range) {
@@ -108,6 +110,12 @@ impl HemisphereSampler for HaltonSampler {
             for (k, u) in (first..).zip(out.iter_mut()) {
                 *u = rotated(unrotated(k));
             }
+        }
+    }
+
+    fn structure(&self) -> Structure {
+        Structure::Sequence {
+            power_of_two: false,
         }
     }
 

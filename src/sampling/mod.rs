@@ -37,14 +37,50 @@ pub const MAX_SAMPLES_PER_POINT: u32 = 1 << 20;
 /// any sample of any point can be asked for in any order.
 pub trait HemisphereSampler: Send + Sync {
     /// Dimensions 0 and 1 of samples `first, first + 1, …` of `point`, one per element of
-    /// `out`.
-    fn fill(&self, point: PointId, first: u32, out: &mut [Vec2]);
+    /// `out`: those of replicate 0.
+    #[inline(always)]
+    fn fill(&self, point: PointId, first: u32, out: &mut [Vec2]) {
+        self.fill_replicate(point, 0, first, out);
+    }
+
+    /// [`HemisphereSampler::fill`] for one of the point's independent randomisations: replicate
+    /// `r` is the same construction (grid, sequence) with its random offsets, scrambles and
+    /// jitters hashed from (seed, point, `r`), so different replicates are independent and
+    /// replicate 0 is [`HemisphereSampler::fill`]. Adaptive sampling estimates a point's error
+    /// from the spread of its replicates ([`Structure`]).
+    fn fill_replicate(&self, point: PointId, replicate: u32, first: u32, out: &mut [Vec2]);
+
+    /// How the sampler's samples may be extended and replicated ([`Structure`]).
+    fn structure(&self) -> Structure;
 
     /// Samples each point takes.
     fn samples_per_point(&self) -> u32;
 
     /// The sampler's name, as the CLI spells it.
     fn name(&self) -> &'static str;
+}
+
+/// How a sampler's samples may be extended, which decides the rounds adaptive sampling takes
+/// and how it estimates a point's error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Structure {
+    /// Every sample independent of every other (uniform random): any count, and the error
+    /// from the spread of the samples themselves.
+    Independent,
+    /// A randomised low-discrepancy sequence (Halton, Sobol): every prefix is balanced, and
+    /// most of all prefixes of a power-of-two length where `power_of_two` is set. A point's
+    /// error comes from the spread of independent replicates of equal length.
+    Sequence {
+        /// Whether only power-of-two prefixes keep the sequence's balance.
+        power_of_two: bool,
+    },
+    /// A whole grid of `samples` (systematic, stratified): only whole grids are balanced, so
+    /// a point takes whole grids, each a fresh replicate, and its error comes from the spread
+    /// of the grids' means.
+    Grid {
+        /// Samples per grid.
+        samples: u32,
+    },
 }
 
 /// Which sampler to use; the values match the CLI's `--sampler`.
@@ -277,6 +313,25 @@ impl SeedKey {
     #[inline]
     fn point_key(self, point: PointId) -> u64 {
         mix64(self.0 ^ point)
+    }
+
+    /// The key of one replicate of `point`: [`SeedKey::point_key`] for replicate 0, and for
+    /// the others that key mixed with the replicate number.
+    #[inline]
+    fn replicate_key(self, point: PointId, replicate: u32) -> u64 {
+        replicate_key(self.point_key(point), replicate)
+    }
+}
+
+/// A point key (from [`point_key`]) turned into the key of the point's replicate `replicate`:
+/// unchanged for replicate 0, so that replicate 0 is the point's only randomisation when it
+/// takes a fixed count.
+#[inline]
+pub fn replicate_key(key: u64, replicate: u32) -> u64 {
+    if replicate == 0 {
+        key
+    } else {
+        mix64(key ^ (u64::from(replicate) << 32 | 0x5eed_u64).wrapping_mul(0x9e37_79b9_7f4a_7c15))
     }
 }
 

@@ -3,7 +3,9 @@
 use glam::Vec2;
 
 use super::grid::Grid;
-use super::{HemisphereSampler, PointId, SampleCount, SeedKey, hash_sample, hash_to_unit2};
+use super::{
+    HemisphereSampler, PointId, SampleCount, SeedKey, Structure, hash_sample, hash_to_unit2,
+};
 
 /// Sample `k` of a point lies in cell `(i, j) = (k mod n1, k div n1)`, jittered by a fresh
 /// uniform (ξ_i, ξ_j) for that cell: `u = ((ξ_i + i)/n1, (ξ_j + j)/n2)` — the paper's
@@ -28,12 +30,18 @@ impl HemisphereSampler for StratifiedSampler {
     /// Hashes the point once; writes the jitters first, then places them in their cells: two
     /// simple loops that vectorise.
     #[inline(always)]
-    fn fill(&self, point: PointId, first: u32, out: &mut [Vec2]) {
-        let key = self.seed.point_key(point);
+    fn fill_replicate(&self, point: PointId, replicate: u32, first: u32, out: &mut [Vec2]) {
+        let key = self.seed.replicate_key(point, replicate);
         for (k, u) in (first..).zip(out.iter_mut()) {
             *u = hash_to_unit2(hash_sample(key, k, 0));
         }
         self.grid.place(first, out, |u| u);
+    }
+
+    fn structure(&self) -> Structure {
+        Structure::Grid {
+            samples: self.grid.samples(),
+        }
     }
 
     fn samples_per_point(&self) -> u32 {

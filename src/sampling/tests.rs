@@ -170,6 +170,42 @@ fn different_points_get_different_shifts() {
     assert_eq!(bits(&fill(&g, 1, 0, 16)), bits(&fill(&g, 999, 0, 16)));
 }
 
+/// Replicate 0 is `fill`; other replicates are fresh randomisations: no two replicates of a
+/// point are the same, and their values are uncorrelated.
+#[test]
+fn replicates_are_independent_randomisations() {
+    for (kind, s) in samplers(SampleCount::grid(4, 4)) {
+        let replicate = |p: PointId, r: u32| {
+            let mut out = vec![Vec2::ZERO; 16];
+            s.fill_replicate(p, r, 0, &mut out);
+            out
+        };
+        assert_eq!(bits(&replicate(5, 0)), bits(&fill(&*s, 5, 0, 16)), "{kind}");
+        let distinct: HashSet<Vec<[u32; 2]>> = (0..64).map(|r| bits(&replicate(5, r))).collect();
+        assert_eq!(distinct.len(), 64, "{kind}");
+        // The first sample's x of replicates r and r + 1 over many points: correlation ≈ 0.
+        let pairs: Vec<(f64, f64)> = (0..4000)
+            .map(|p| {
+                (
+                    f64::from(replicate(p, 1)[0].x),
+                    f64::from(replicate(p, 2)[0].x),
+                )
+            })
+            .collect();
+        let n = pairs.len() as f64;
+        let (ma, mb) = pairs
+            .iter()
+            .fold((0.0, 0.0), |(a, b), &(x, y)| (a + x / n, b + y / n));
+        let cov = pairs.iter().map(|&(x, y)| (x - ma) * (y - mb)).sum::<f64>() / n;
+        // Each value has variance 1/12; 4000 pairs give a correlation error of about 0.016.
+        assert!(
+            (cov * 12.0).abs() < 0.07,
+            "{kind}: correlation {}",
+            cov * 12.0
+        );
+    }
+}
+
 #[test]
 fn different_seeds_give_different_samples() {
     let count = SampleCount::grid(4, 4);
