@@ -1,5 +1,6 @@
 //! The integration tests, built as one binary.
 
+mod adaptive;
 mod analytic;
 mod assets_util;
 mod backends_agree;

@@ -20,7 +20,8 @@ use crate::sampling::HemisphereSampler;
 use crate::sampling::warp::{cosine_cone_xyz, uniform_cone_xyz};
 
 /// Writes rays `first .. first + take` of each of `points` into `rays` (already holding
-/// `points.len() * take` rays), point-major: a point's origin (`origins`, one per point), `t_max`, and
+/// `points.len() * take` rays), point-major, those of replicate `replicates[k]` for point `k`
+/// (replicate 0 for every point where `replicates` is empty): a point's origin (`origins`, one per point), `t_max`, and
 /// its samples from `sampler` warped around its normal by `warp`; for a weighted warp, each
 /// ray's weight into `weights` (resized to the rays; left alone otherwise). The whole pass,
 /// sampler included, is compiled for the widest instruction set the CPU has.
@@ -29,6 +30,7 @@ pub(crate) fn generate_rays<S: HemisphereSampler>(
     sampler: &S,
     points: &[SurfacePoint],
     origins: &[Vec3],
+    replicates: &[u32],
     first: u32,
     take: usize,
     t_max: f32,
@@ -41,6 +43,7 @@ pub(crate) fn generate_rays<S: HemisphereSampler>(
         sampler: &S,
         points: &[SurfacePoint],
         origins: &[Vec3],
+        replicates: &[u32],
         first: u32,
         take: usize,
         t_max: f32,
@@ -57,6 +60,7 @@ fn generate_rays_body<S: HemisphereSampler>(
     sampler: &S,
     points: &[SurfacePoint],
     origins: &[Vec3],
+    replicates: &[u32],
     first: u32,
     take: usize,
     t_max: f32,
@@ -80,7 +84,10 @@ fn generate_rays_body<S: HemisphereSampler>(
     } = rays;
     for (k, (point, &origin)) in points.iter().zip(origins).enumerate() {
         let frame = Frame::from_normal(point.n);
-        sampler.fill(point.id, first, us);
+        match replicates.get(k) {
+            Some(&r) => sampler.fill_replicate(point.id, r, first, us),
+            None => sampler.fill(point.id, first, us),
+        }
         let run = k * take..(k + 1) * take;
         if let Warp::UniformCosine {
             one_minus_cos_max,

@@ -1,6 +1,7 @@
 //! The obscurance estimator: W(P) ≈ mean of ρ(d) over cosine-weighted directions around n
 //! (or another distribution, weight, cone and near limit: [`directions`]).
 
+pub mod adaptive;
 mod bent;
 pub mod directions;
 pub(crate) mod kernel;
@@ -8,6 +9,7 @@ mod options;
 mod query;
 mod rho;
 
+pub use adaptive::{AdaptiveConfig, AdaptiveEstimate, AdaptiveSchedule};
 pub use directions::{Distribution, Weight};
 pub use query::QueryMode;
 pub use rho::Rho;
@@ -228,15 +230,30 @@ impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
     /// Makes the batch's rays those `first .. first + take` of each of `points`, starting
     /// `min_distance` along their directions.
     fn generate(&mut self, points: &[SurfacePoint], first: usize, take: usize) {
-        self.rays.resize(points.len() * take);
         let mut origins = std::mem::take(&mut self.origins);
         origins.clear();
         origins.extend(points.iter().map(|p| self.origin(p)));
+        self.generate_with(points, &origins, &[], first, take);
+        self.origins = origins;
+    }
+
+    /// [`Self::generate`] from the points' `origins`, each point's rays those of its replicate
+    /// in `replicates` (replicate 0 for all where it is empty).
+    fn generate_with(
+        &mut self,
+        points: &[SurfacePoint],
+        origins: &[Vec3],
+        replicates: &[u32],
+        first: usize,
+        take: usize,
+    ) {
+        self.rays.resize(points.len() * take);
         let near = self.config.min_distance;
         kernel::generate_rays(
             self.sampler,
             points,
-            &origins,
+            origins,
+            replicates,
             first as u32,
             take,
             self.config.max_distance - near,
@@ -248,7 +265,6 @@ impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
         if near > 0.0 {
             kernel::advance_origins(&mut self.rays, near);
         }
-        self.origins = origins;
     }
 
     /// Traces the pending rays (whole points of `spp` rays each, point-major) and leaves their

@@ -24,6 +24,7 @@ pub fn generate_rays<S: HemisphereSampler>(
         sampler,
         points,
         origins,
+        &[],
         first,
         take,
         t_max,

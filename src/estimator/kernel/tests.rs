@@ -62,6 +62,7 @@ fn generated_rays_are_the_scalar_warp_bit_for_bit() {
                 &sampler,
                 &points,
                 &origins,
+                &[],
                 first,
                 take,
                 0.5,
