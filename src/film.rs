@@ -14,6 +14,18 @@ pub struct Film {
     pub y: Vec<f32>,
     /// 1 where a surface was hit, 0 on background.
     pub a: Vec<f32>,
+    /// What adaptive sampling did per pixel, where the image was sampled adaptively.
+    pub adaptive: Option<AdaptiveMaps>,
+}
+
+/// Per pixel of an adaptively sampled image: the samples taken and the estimated half-width
+/// of the confidence interval (both 0 on background).
+#[derive(Clone, Debug, PartialEq)]
+pub struct AdaptiveMaps {
+    /// Samples each pixel took.
+    pub samples: Vec<u32>,
+    /// The half-width of each pixel's confidence interval.
+    pub half_width: Vec<f32>,
 }
 
 impl Film {
@@ -25,6 +37,19 @@ impl Film {
             height,
             y: vec![0.0; n],
             a: vec![0.0; n],
+            adaptive: None,
+        }
+    }
+
+    /// A black, empty film with empty adaptive maps.
+    pub fn new_adaptive(width: u32, height: u32) -> Self {
+        let n = width as usize * height as usize;
+        Film {
+            adaptive: Some(AdaptiveMaps {
+                samples: vec![0; n],
+                half_width: vec![0.0; n],
+            }),
+            ..Film::new(width, height)
         }
     }
 

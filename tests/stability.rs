@@ -93,7 +93,7 @@ fn render_floor(sc: SamplerConfig, size: (u32, u32)) -> Film {
     let camera = Camera::new(&spec, size.0, size.1).expect("camera");
     let config = EstimatorConfig::new(Rho::Sqrt, 0.6).expect("config");
     with_sampler!(sc, |s| render(
-        &b, &mesh, &s, config, &camera, size.0, size.1
+        &b, &mesh, &s, config, None, &camera, size.0, size.1
     ))
 }
 

@@ -79,6 +79,7 @@ impl SamplerJob for RenderBody<'_> {
             self.mesh,
             sampler,
             self.sampling.estimator,
+            None,
             &self.camera,
             w,
             h,

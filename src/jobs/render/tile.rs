@@ -5,7 +5,9 @@ use rayon::prelude::*;
 
 use super::Camera;
 use crate::backend::{Hit, RayBackend};
-use crate::estimator::{Estimator, EstimatorConfig, SurfacePoint};
+use crate::estimator::{
+    AdaptiveEstimate, AdaptiveSchedule, Estimator, EstimatorConfig, SurfacePoint,
+};
 use crate::film::Film;
 use crate::geom::RayStream;
 use crate::geom::spawn::{self, OwnSurface};
@@ -24,20 +26,24 @@ struct Tile {
     y1: u32,
 }
 
-/// A tile's result: its covered pixels' (index, Y).
+/// A tile's result: its covered pixels' (index, Y, samples, half-width; the last two 0 for
+/// a fixed count).
 struct TileResult {
-    pixels: Vec<(usize, f32)>,
+    pixels: Vec<(usize, AdaptiveEstimate)>,
 }
 
 /// Renders the obscurance seen through `camera` into a `width × height` film. Pixel (x, y) is
 /// point `y·width + x` for the sampler, so the image does not depend on threads or tile order.
 /// The hemisphere axis is the shading normal and rays leave from the side of the geometric
-/// normal that faces the camera.
+/// normal that faces the camera. With a `schedule`, every pixel is sampled adaptively and the
+/// film carries the samples and half-widths ([`crate::film::AdaptiveMaps`]).
+#[allow(clippy::too_many_arguments)]
 pub fn render<B: RayBackend, S: HemisphereSampler + Sync>(
     backend: &B,
     mesh: &TriangleMesh,
     sampler: &S,
     config: EstimatorConfig,
+    schedule: Option<&AdaptiveSchedule>,
     camera: &Camera,
     width: u32,
     height: u32,
@@ -64,15 +70,28 @@ pub fn render<B: RayBackend, S: HemisphereSampler + Sync>(
                 )
             },
             |(estimator, buffers), tile| {
-                render_tile(backend, mesh, camera, width, *tile, estimator, buffers)
+                let view = TileView {
+                    backend,
+                    mesh,
+                    camera,
+                    width,
+                };
+                render_tile(&view, *tile, schedule, estimator, buffers)
             },
         )
         .collect();
-    let mut film = Film::new(width, height);
+    let mut film = match schedule {
+        Some(_) => Film::new_adaptive(width, height),
+        None => Film::new(width, height),
+    };
     for result in results {
-        for (i, y) in result.pixels {
-            film.y[i] = y;
+        for (i, e) in result.pixels {
+            film.y[i] = e.value;
             film.a[i] = 1.0;
+            if let Some(maps) = &mut film.adaptive {
+                maps.samples[i] = e.samples;
+                maps.half_width[i] = e.half_width;
+            }
         }
     }
     film
@@ -86,22 +105,36 @@ struct TileBuffers {
     hits: Vec<Option<Hit>>,
     points: Vec<SurfacePoint>,
     values: Vec<f32>,
+    estimates: Vec<AdaptiveEstimate>,
+}
+
+/// What every tile sees the scene through.
+struct TileView<'a, B> {
+    backend: &'a B,
+    mesh: &'a TriangleMesh,
+    camera: &'a Camera,
+    width: u32,
 }
 
 fn render_tile<B: RayBackend, S: HemisphereSampler>(
-    backend: &B,
-    mesh: &TriangleMesh,
-    camera: &Camera,
-    width: u32,
+    view: &TileView<'_, B>,
     tile: Tile,
+    schedule: Option<&AdaptiveSchedule>,
     estimator: &mut Estimator<'_, B, S>,
     buffers: &mut TileBuffers,
 ) -> TileResult {
+    let TileView {
+        backend,
+        mesh,
+        camera,
+        width,
+    } = *view;
     let TileBuffers {
         camera_rays,
         hits,
         points,
         values,
+        estimates,
     } = buffers;
     // The tile's camera rays, row by row, traced as one batch (coherent packets).
     camera_rays.clear();
@@ -134,13 +167,31 @@ fn render_tile<B: RayBackend, S: HemisphereSampler>(
             own: OwnSurface::Triangle(hit.prim_id),
         });
     }
-    values.resize(points.len(), 0.0);
-    estimator.estimate_batch(points, values);
-    TileResult {
-        pixels: points
-            .iter()
-            .zip(values.iter())
-            .map(|(pt, &v)| (pt.id as usize, v))
-            .collect(),
-    }
+    let pixels = match schedule {
+        Some(schedule) => {
+            estimates.resize(points.len(), AdaptiveEstimate::default());
+            estimator.estimate_batch_adaptive(points, schedule, estimates);
+            points
+                .iter()
+                .zip(estimates.iter())
+                .map(|(pt, &e)| (pt.id as usize, e))
+                .collect()
+        }
+        None => {
+            values.resize(points.len(), 0.0);
+            estimator.estimate_batch(points, values);
+            points
+                .iter()
+                .zip(values.iter())
+                .map(|(pt, &value)| {
+                    let e = AdaptiveEstimate {
+                        value,
+                        ..AdaptiveEstimate::default()
+                    };
+                    (pt.id as usize, e)
+                })
+                .collect()
+        }
+    };
+    TileResult { pixels }
 }

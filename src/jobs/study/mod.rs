@@ -261,6 +261,7 @@ impl SamplerJob for RenderBody<'_> {
             self.mesh,
             sampler,
             self.estimator,
+            None,
             self.camera,
             w,
             h,
