@@ -1,4 +1,13 @@
-//! Warps from the unit square to the hemisphere around +z, in triples: sample, pdf, inverse.
+//! Warps from the unit square to the hemisphere around +z, in triples: sample, pdf, inverse;
+//! and the concentric map of the square onto itself that may come before them
+//! ([`concentric_square`]).
+
+mod concentric;
+
+pub use concentric::{
+    concentric_disk_pdf, concentric_square, concentric_square_pdf, concentric_square_xy,
+    invert_concentric_disk, invert_concentric_square, sample_concentric_disk,
+};
 
 use std::f32::consts::{FRAC_1_PI, PI, TAU};
 
