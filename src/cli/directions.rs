@@ -1,10 +1,10 @@
-//! The flags that choose the estimator's directions: distribution, weight, spread and
-//! minimum distance ([`obscurance::estimator::directions`]).
+//! The flags that choose the estimator's directions: distribution, weight, spread, minimum
+//! distance and warp ([`obscurance::estimator::directions`]).
 
 use anyhow::{Result, bail};
 use clap::Args;
 
-use obscurance::estimator::{Distribution, EstimatorConfig, Weight};
+use obscurance::estimator::{Distribution, EstimatorConfig, WarpKind, Weight};
 
 use super::flag_error;
 
@@ -42,6 +42,12 @@ pub struct DirectionArgs {
         allow_negative_numbers = true
     )]
     pub min_distance: f32,
+    /// How the sampler's unit-square points reach the direction warps: polar (φ = 2π u1, θ
+    /// from u2, the paper's) or concentric (Shirley–Chiu's concentric map of the square onto
+    /// the disk first, which keeps each stratum compact; with the cosine distribution it is
+    /// Malley's method). Every distribution, weight and spread works with either.
+    #[arg(long, default_value = "polar")]
+    pub warp: WarpKind,
 }
 
 impl DirectionArgs {
@@ -62,6 +68,7 @@ impl DirectionArgs {
             .with_distribution(distribution, self.weight)
             .and_then(|e| e.with_spread(self.spread))
             .and_then(|e| e.with_min_distance(self.min_distance))
+            .map(|e| e.with_warp(self.warp))
             .map_err(error)
     }
 }

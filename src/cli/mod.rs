@@ -113,7 +113,7 @@ pub struct SamplingArgs {
     /// (packet), or whole tiles/chunks in the sampler's layout (stream).
     #[arg(long, default_value = "stream")]
     pub queries: QueryMode,
-    /// Distribution, weight, spread and minimum distance of the directions.
+    /// Distribution, weight, spread, minimum distance and warp of the directions.
     #[command(flatten)]
     pub directions: directions::DirectionArgs,
 }

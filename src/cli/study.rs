@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
-use obscurance::estimator::Rho;
+use obscurance::estimator::{Rho, WarpKind};
 use obscurance::jobs::study::chart::Crop;
 use obscurance::jobs::study::{StudyEvent, StudyPlan, StudySampler, SweepConfig, run_study};
 use obscurance::sampling::SampleCount;
@@ -28,6 +28,11 @@ pub struct StudyArgs {
         default_value = "random,systematic,stratified,halton"
     )]
     pub samplers: Vec<StudySampler>,
+    /// Warps to compare, comma-separated (polar, concentric): every sampler runs with each,
+    /// and a sampler with a warp other than polar is named `SAMPLER+WARP` in the outputs
+    /// [default: --warp's].
+    #[arg(long, value_delimiter = ',')]
+    pub warps: Option<Vec<WarpKind>>,
     /// Sample counts per pixel, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "2x2,3x3,4x4,5x5,6x6")]
     pub series: Vec<SampleCount>,
@@ -63,8 +68,8 @@ pub struct StudyArgs {
     /// bounding-box diagonal].
     #[arg(long, allow_negative_numbers = true)]
     pub dmax: Option<f32>,
-    /// Distribution, weight, spread and minimum distance of the directions (the reference
-    /// uses the same).
+    /// Distribution, weight, spread, minimum distance and warp of the directions (the
+    /// reference uses the same).
     #[command(flatten)]
     pub directions: super::directions::DirectionArgs,
     /// No progress bar and no summary line.
@@ -122,11 +127,13 @@ pub fn run(args: &StudyArgs) -> Result<()> {
             height: (height / 3).max(1),
         },
     };
-    if args.samplers.is_empty() || args.series.is_empty() {
-        bail!("--samplers and --series must each name at least one");
+    let warps = warps(args);
+    if args.samplers.is_empty() || args.series.is_empty() || warps.is_empty() {
+        bail!("--samplers, --series and --warps must each name at least one");
     }
+    let samplers = StudySampler::cross(&args.samplers, &warps);
     let pool = args.backend.pool()?;
-    obscurance::jobs::study::check_paths(&args.scene, &args.out, &args.samplers)
+    obscurance::jobs::study::check_paths(&args.scene, &args.out, &samplers)
         .map_err(|e| flag_error(e, &[("out", "--out")]))?;
     let scene = super::load_scene(&args.scene, &args.backend, &Default::default())?;
     let plan = StudyPlan {
@@ -137,7 +144,7 @@ pub fn run(args: &StudyArgs) -> Result<()> {
             .or_else(default_cache)
             .unwrap_or_else(|| args.out.join(".cache")),
         sweep: SweepConfig {
-            samplers: args.samplers.clone(),
+            samplers,
             series: args.series.clone(),
             runs: args.runs,
             first_seed: args.seed,
@@ -196,10 +203,25 @@ pub fn run(args: &StudyArgs) -> Result<()> {
     Ok(())
 }
 
+/// `--warps`, or `--warp` alone without it.
+fn warps(args: &StudyArgs) -> Vec<WarpKind> {
+    args.warps
+        .clone()
+        .unwrap_or_else(|| vec![args.directions.warp])
+}
+
 fn command_line(args: &StudyArgs) -> String {
     let list = |v: Vec<String>| v.join(",");
+    let warps = warps(args);
+    let warp_flags = match (args.directions.warp, &warps[..]) {
+        (WarpKind::Polar, [WarpKind::Polar]) => String::new(),
+        (warp, _) => format!(
+            " --warp {warp} --warps {}",
+            list(warps.iter().map(|w| w.to_string()).collect())
+        ),
+    };
     format!(
-        "obscurance study {} --out {} --samplers {} --series {} --runs {} --seed {} --width {} --height {} --reference-samples {} --rho {}{}",
+        "obscurance study {} --out {} --samplers {} --series {} --runs {} --seed {} --width {} --height {} --reference-samples {} --rho {}{}{warp_flags}",
         args.scene.display(),
         args.out.display(),
         list(args.samplers.iter().map(|s| s.name()).collect()),

@@ -1,6 +1,7 @@
 //! Which directions the estimator samples and how it weights them: the distribution of the
 //! directions (cosine or uniform), the weight each direction's ρ gets (cosine or none), the
-//! cone they are drawn from (the spread) and the distance below which hits do not count.
+//! cone they are drawn from (the spread), the distance below which hits do not count, and
+//! whether the sampler's points pass through the concentric map first ([`WarpKind`]).
 //!
 //! With a cone of half-angle α around the normal (α = 90° is the hemisphere), the estimate is
 //! - weight cosine: W = ∫ ρ cos θ dω / ∫ cos θ dω over the cone, which is
@@ -34,6 +35,30 @@ pub enum Weight {
     Cosine,
     /// Not at all: W = (1/2π) ∫ ρ dω over the hemisphere (the unweighted ambient occlusion some bakers compute).
     Unweighted,
+}
+
+/// How the sampler's unit-square points reach the polar warps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum WarpKind {
+    /// As they are: φ = 2π u.x and the distribution's θ from u.y (the paper's warp).
+    #[default]
+    Polar,
+    /// Through the concentric map first ([`crate::sampling::warp::concentric_square`]):
+    /// Shirley and Chiu's disk point, so each stratum stays compact on the hemisphere.
+    Concentric,
+}
+
+impl WarpKind {
+    /// Every warp, in the CLI's order.
+    pub const ALL: [WarpKind; 2] = [WarpKind::Polar, WarpKind::Concentric];
+
+    /// The name, as the CLI spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            WarpKind::Polar => "polar",
+            WarpKind::Concentric => "concentric",
+        }
+    }
 }
 
 impl Distribution {
@@ -96,6 +121,7 @@ macro_rules! named {
 
 named!(Distribution, "distribution", "cosine or uniform");
 named!(Weight, "weight", "cosine or none");
+named!(WarpKind, "warp", "polar or concentric");
 
 /// The warp the ray kernel applies to each unit-square sample, with the cone folded in, and
 /// whether each sample's ρ is weighted.
@@ -155,6 +181,13 @@ mod tests {
         for w in Weight::ALL {
             assert_eq!(w.name().parse::<Weight>(), Ok(w));
         }
+        for k in WarpKind::ALL {
+            assert_eq!(k.name().parse::<WarpKind>(), Ok(k));
+        }
+        assert_eq!(
+            "shirley".parse::<WarpKind>(),
+            Err("unknown warp `shirley` (expected polar or concentric)".to_owned())
+        );
         assert_eq!(
             "Cosine".parse::<Distribution>(),
             Err("unknown distribution `Cosine` (expected cosine or uniform)".to_owned())

@@ -5,23 +5,25 @@
 //! portable build still runs 8 or 16 lanes wide where the CPU has them. Every version does the same IEEE operations in
 //! the same order (Rust never fuses a multiply and an add on its own), so they give the same
 //! bits as each other and as the scalar warps [`sample_cosine_cone`] and
-//! [`sample_uniform_cone`].
+//! [`sample_uniform_cone`], after [`concentric_square`] with the concentric warp.
 //!
 //! [`sample_cosine_cone`]: crate::sampling::warp::sample_cosine_cone
 //! [`sample_uniform_cone`]: crate::sampling::warp::sample_uniform_cone
+//! [`concentric_square`]: crate::sampling::warp::concentric_square
 
 use glam::{Vec2, Vec3};
 
-use super::directions::Warp;
+use super::directions::{Warp, WarpKind};
 use super::{Rho, SurfacePoint};
 use crate::cpu::dispatch;
 use crate::geom::{Frame, RayStream};
 use crate::sampling::HemisphereSampler;
-use crate::sampling::warp::{cosine_cone_xyz, uniform_cone_xyz};
+use crate::sampling::warp::{concentric_square_xy, cosine_cone_xyz, uniform_cone_xyz};
 
 /// Writes rays `first .. first + take` of each of `points` into `rays` (already holding
 /// `points.len() * take` rays), point-major: a point's origin (`origins`, one per point), `t_max`, and
-/// its samples from `sampler` warped around its normal by `warp`; for a weighted warp, each
+/// its samples from `sampler` (through the concentric map first where `square` says so) warped
+/// around its normal by `warp`; for a weighted warp, each
 /// ray's weight into `weights` (resized to the rays; left alone otherwise). The whole pass,
 /// sampler included, is compiled for the widest instruction set the CPU has.
 #[allow(clippy::too_many_arguments)]
@@ -33,6 +35,7 @@ pub(crate) fn generate_rays<S: HemisphereSampler>(
     take: usize,
     t_max: f32,
     warp: Warp,
+    square: WarpKind,
     us: &mut Vec<Vec2>,
     rays: &mut RayStream,
     weights: &mut Vec<f32>,
@@ -45,6 +48,7 @@ pub(crate) fn generate_rays<S: HemisphereSampler>(
         take: usize,
         t_max: f32,
         warp: Warp,
+        square: WarpKind,
         us: &mut Vec<Vec2>,
         rays: &mut RayStream,
         weights: &mut Vec<f32>
@@ -61,6 +65,7 @@ fn generate_rays_body<S: HemisphereSampler>(
     take: usize,
     t_max: f32,
     warp: Warp,
+    square: WarpKind,
     us: &mut Vec<Vec2>,
     rays: &mut RayStream,
     weights: &mut Vec<f32>,
@@ -81,6 +86,12 @@ fn generate_rays_body<S: HemisphereSampler>(
     for (k, (point, &origin)) in points.iter().zip(origins).enumerate() {
         let frame = Frame::from_normal(point.n);
         sampler.fill(point.id, first, us);
+        if matches!(square, WarpKind::Concentric) {
+            for u in us.iter_mut() {
+                let (t, s) = concentric_square_xy(u.x, u.y);
+                *u = Vec2::new(t, s);
+            }
+        }
         let run = k * take..(k + 1) * take;
         if let Warp::UniformCosine {
             one_minus_cos_max,

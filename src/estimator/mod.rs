@@ -8,7 +8,7 @@ mod options;
 mod query;
 mod rho;
 
-pub use directions::{Distribution, Weight};
+pub use directions::{Distribution, WarpKind, Weight};
 pub use query::QueryMode;
 pub use rho::Rho;
 
@@ -67,6 +67,9 @@ pub struct EstimatorConfig {
     /// Hits nearer than this do not count: every ray starts this far along its direction
     /// from its origin (0 by default).
     pub min_distance: f32,
+    /// How the sampler's points reach the polar warps (as they are, [`WarpKind::Polar`], by
+    /// default).
+    pub warp: WarpKind,
 }
 
 impl EstimatorConfig {
@@ -87,6 +90,7 @@ impl EstimatorConfig {
             weight: Weight::default(),
             spread_degrees: Self::HEMISPHERE_DEGREES,
             min_distance: 0.0,
+            warp: WarpKind::default(),
         })
     }
 
@@ -124,7 +128,7 @@ impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
             backend,
             sampler,
             config,
-            warp: config.warp(),
+            warp: config.kernel_warp(),
             spawn,
             contacts: None,
             near: Vec::new(),
@@ -241,6 +245,7 @@ impl<'a, B: RayBackend, S: HemisphereSampler> Estimator<'a, B, S> {
             take,
             self.config.max_distance - near,
             self.warp,
+            self.config.warp,
             &mut self.us,
             &mut self.rays,
             &mut self.weights,

@@ -2,7 +2,7 @@
 //! outputs record, and the kernel's warp.
 
 use super::EstimatorConfig;
-use super::directions::{self, Distribution, Weight};
+use super::directions::{self, Distribution, WarpKind, Weight};
 use crate::error::{Error, Result};
 
 impl EstimatorConfig {
@@ -60,6 +60,12 @@ impl EstimatorConfig {
         })
     }
 
+    /// The same configuration with the sampler's points reaching the polar warps through
+    /// `warp`.
+    pub fn with_warp(self, warp: WarpKind) -> Self {
+        EstimatorConfig { warp, ..self }
+    }
+
     /// The options that differ from their defaults, as (key, value) pairs in a fixed order:
     /// what outputs record on top of ρ and dmax, so default outputs keep their bytes.
     pub fn direction_options(&self) -> Vec<(&'static str, String)> {
@@ -76,11 +82,14 @@ impl EstimatorConfig {
         if self.min_distance != 0.0 {
             v.push(("min_distance", self.min_distance.to_string()));
         }
+        if self.warp != WarpKind::default() {
+            v.push(("warp", self.warp.to_string()));
+        }
         v
     }
 
-    /// The kernel's warp for these options.
-    pub(crate) fn warp(&self) -> directions::Warp {
+    /// The kernel's polar warp for these options.
+    pub(crate) fn kernel_warp(&self) -> directions::Warp {
         directions::Warp::new(self.distribution, self.weight, self.spread_degrees)
     }
 }

@@ -3,11 +3,12 @@
 use glam::{Vec2, Vec3};
 
 use crate::estimator::SurfacePoint;
-use crate::estimator::directions::Warp;
+use crate::estimator::directions::{Warp, WarpKind};
 use crate::geom::RayStream;
 use crate::sampling::HemisphereSampler;
 
-/// The estimator's ray generation with the default directions (cosine over the hemisphere):
+/// The estimator's ray generation with the default directions (cosine over the hemisphere,
+/// polar):
 /// rays `first .. first + take` of each of `points` into `rays`, point-major.
 #[allow(clippy::too_many_arguments)]
 pub fn generate_rays<S: HemisphereSampler>(
@@ -28,6 +29,7 @@ pub fn generate_rays<S: HemisphereSampler>(
         take,
         t_max,
         Warp::Cosine { sin2_max: 1.0 },
+        WarpKind::Polar,
         us,
         rays,
         &mut Vec::new(),

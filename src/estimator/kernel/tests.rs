@@ -3,10 +3,12 @@
 use glam::Vec3;
 
 use super::*;
-use crate::estimator::{Distribution, Weight};
+use crate::estimator::{Distribution, WarpKind, Weight};
 use crate::geom::Ray;
 use crate::geom::spawn::SpawnRule;
-use crate::sampling::warp::{sample_cosine_cone, sample_cosine_hemisphere, sample_uniform_cone};
+use crate::sampling::warp::{
+    concentric_square, sample_cosine_cone, sample_cosine_hemisphere, sample_uniform_cone,
+};
 use crate::sampling::{CpMode, HaltonSampler, hash_to_unit2, hash4};
 
 #[test]
@@ -34,8 +36,16 @@ fn generated_rays_are_the_scalar_warp_bit_for_bit() {
             warps.push(Warp::new(d, w, spread));
         }
     }
-    for warp in warps {
-        // The scalar reference: the warp's own sample function and the weight it implies.
+    for (warp, square) in warps
+        .into_iter()
+        .flat_map(|w| WarpKind::ALL.map(|k| (w, k)))
+    {
+        // The scalar reference: the concentric map where it applies, then the warp's own
+        // sample function and the weight it implies.
+        let mapped = |u: Vec2| match square {
+            WarpKind::Polar => u,
+            WarpKind::Concentric => concentric_square(u),
+        };
         let reference = |u: Vec2| match warp {
             Warp::Cosine { sin2_max } => (sample_cosine_cone(u, sin2_max), None),
             Warp::Uniform { one_minus_cos_max } => {
@@ -66,6 +76,7 @@ fn generated_rays_are_the_scalar_warp_bit_for_bit() {
                 take,
                 0.5,
                 warp,
+                square,
                 &mut us,
                 &mut rays,
                 &mut weights,
@@ -76,7 +87,7 @@ fn generated_rays_are_the_scalar_warp_bit_for_bit() {
                 let frame = Frame::from_normal(pt.n);
                 let origin = spawn.origin(pt.p, pt.leave_dir);
                 for (i, &u) in u.iter().enumerate() {
-                    let (local, weight) = reference(u);
+                    let (local, weight) = reference(mapped(u));
                     let want = Ray::new(origin, frame.to_world(local), 0.5);
                     let got = rays.as_slice().ray(k * take + i);
                     let bits = |r: Ray| {
@@ -87,7 +98,11 @@ fn generated_rays_are_the_scalar_warp_bit_for_bit() {
                         ]
                         .map(|a| a.map(f32::to_bits))
                     };
-                    assert_eq!(bits(got), bits(want), "{warp:?} point {k} sample {i}");
+                    assert_eq!(
+                        bits(got),
+                        bits(want),
+                        "{warp:?} {square} point {k} sample {i}"
+                    );
                     if let Some(w) = weight {
                         assert_eq!(weights[k * take + i].to_bits(), w.to_bits(), "{warp:?}");
                     }

@@ -44,7 +44,7 @@ fn register_fonts() {
     });
 }
 
-/// Draws the log-log MSE-against-seconds chart of `summary`, one series per sampler.
+/// Draws the log-log MSE-against-seconds chart of `summary`, one series per sampler (and warp).
 fn draw_mse_vs_time<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
@@ -83,20 +83,50 @@ fn draw_mse_vs_time<DB: DrawingBackend>(
             samplers.push(&s.sampler);
         }
     }
-    for (i, name) in samplers.iter().enumerate() {
+    // A sampler with a warp other than polar (`halton+concentric`) takes its sampler's colour
+    // and a dashed line.
+    let mut bases: Vec<&str> = Vec::new();
+    for name in &samplers {
+        let base = name.split('+').next().unwrap_or(name);
+        if !bases.contains(&base) {
+            bases.push(base);
+        }
+    }
+    for name in &samplers {
+        let (base, warped) = match name.split_once('+') {
+            Some((base, _)) => (base, true),
+            None => (*name, false),
+        };
+        let i = bases.iter().position(|b| *b == base).unwrap_or(0);
         let colour = PALETTE[i % PALETTE.len()];
         let pts: Vec<(f64, f64)> = summary
             .iter()
             .filter(|s| s.sampler == *name)
             .map(|s| (s.mean_seconds, s.mean_mse))
             .collect();
-        chart
-            .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
-            .map_err(err)?
-            .label(*name)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
-            });
+        let style = colour.stroke_width(2);
+        if warped {
+            chart
+                .draw_series(DashedLineSeries::new(pts.clone(), 8, 5, style))
+                .map_err(err)?
+                .label(*name)
+                .legend(move |(x, y)| {
+                    plotters::element::DashedPathElement::new(
+                        vec![(x, y), (x + 24, y)],
+                        6,
+                        3,
+                        colour.stroke_width(3),
+                    )
+                });
+        } else {
+            chart
+                .draw_series(LineSeries::new(pts.clone(), style))
+                .map_err(err)?
+                .label(*name)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
+                });
+        }
         chart
             .draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))
             .map_err(err)?;

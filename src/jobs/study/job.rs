@@ -215,7 +215,7 @@ impl BackendJob for StudyBody<'_> {
             b,
             self.mesh,
             &self.camera,
-            estimator,
+            estimator.with_warp(first.0.warp),
             first.0,
             first.1,
             0,

@@ -1,5 +1,5 @@
-//! The sampler study: for every sampler × sample count × run, the wall time of one image and
-//! its MSE against a high-sample reference, as in Méndez-Feliu & Sbert's comparison.
+//! The sampler study: for every sampler × warp × sample count × run, the wall time of one
+//! image and its MSE against a high-sample reference, as in Méndez-Feliu & Sbert's comparison.
 //!
 //! [`run_study`] is the whole job; [`run_sweep`] renders; [`report`] writes and reads the
 //! CSVs, which stay the source of truth: the summary, the chart and the report are computed
@@ -24,7 +24,7 @@ use std::time::Instant;
 
 use crate::backend::RayBackend;
 use crate::error::{Error, Result as LibResult};
-use crate::estimator::EstimatorConfig;
+use crate::estimator::{EstimatorConfig, WarpKind};
 use crate::film::Film;
 use crate::jobs::render::{Camera, render};
 use crate::jobs::{SamplerJob, with_sampler_job};
@@ -34,13 +34,16 @@ use crate::scene::TriangleMesh;
 use metrics::PixelStats;
 
 /// A sampler as the study names it: one of the CLI's four, or `halton-norot` (plain Halton,
-/// the same points for every pixel), which only the study and the tests use.
+/// the same points for every pixel), which only the study and the tests use; with the warp
+/// its points take.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct StudySampler {
     /// The sampler.
     pub kind: SamplerKind,
     /// Halton's offset mode (ignored by the others).
     pub cp: CpMode,
+    /// How its points reach the direction warps.
+    pub warp: WarpKind,
 }
 
 impl StudySampler {
@@ -48,6 +51,7 @@ impl StudySampler {
     pub const HALTON_NOROT: StudySampler = StudySampler {
         kind: SamplerKind::Halton,
         cp: CpMode::None,
+        warp: WarpKind::Polar,
     };
 
     /// The paper's four, in the order of its figures.
@@ -58,20 +62,40 @@ impl StudySampler {
         StudySampler::of(SamplerKind::Halton),
     ];
 
-    /// `kind` with its default offset mode (one per pixel).
+    /// `kind` with its default offset mode (one per pixel) and the polar warp.
     pub const fn of(kind: SamplerKind) -> Self {
         StudySampler {
             kind,
             cp: CpMode::Point,
+            warp: WarpKind::Polar,
         }
     }
 
-    /// The name used in the CSVs, the file names and `--samplers`.
+    /// The same sampler with its points through `warp`.
+    pub const fn with_warp(self, warp: WarpKind) -> Self {
+        StudySampler { warp, ..self }
+    }
+
+    /// Every sampler of `samplers` with every warp of `warps`, sampler-major: what a study
+    /// with those lists compares.
+    pub fn cross(samplers: &[StudySampler], warps: &[WarpKind]) -> Vec<StudySampler> {
+        samplers
+            .iter()
+            .flat_map(|s| warps.iter().map(|&w| s.with_warp(w)))
+            .collect()
+    }
+
+    /// The name used in the CSVs, the file names and the charts: `--samplers`'s, and with a
+    /// warp other than polar `+` and the warp's (`halton+concentric`).
     pub fn name(self) -> String {
-        match (self.kind, self.cp) {
-            (SamplerKind::Halton, CpMode::None) => "halton-norot".to_owned(),
-            (SamplerKind::Halton, CpMode::Global) => "halton-global".to_owned(),
-            (kind, _) => kind.name().to_owned(),
+        let sampler = match (self.kind, self.cp) {
+            (SamplerKind::Halton, CpMode::None) => "halton-norot",
+            (SamplerKind::Halton, CpMode::Global) => "halton-global",
+            (kind, _) => kind.name(),
+        };
+        match self.warp {
+            WarpKind::Polar => sampler.to_owned(),
+            warp => format!("{sampler}+{warp}"),
         }
     }
 
@@ -100,8 +124,8 @@ impl FromStr for StudySampler {
         match s {
             "halton-norot" => Ok(StudySampler::HALTON_NOROT),
             "halton-global" => Ok(StudySampler {
-                kind: SamplerKind::Halton,
                 cp: CpMode::Global,
+                ..StudySampler::of(SamplerKind::Halton)
             }),
             _ => s
                 .parse::<SamplerKind>()
@@ -158,7 +182,8 @@ pub struct Sweep {
     pub map_images: Vec<Film>,
 }
 
-/// Renders every sampler × count × run through `camera` and compares it with `reference`.
+/// Renders every sampler × count × run through `camera` and compares it with `reference`,
+/// each sampler's points through its own warp (`estimator`'s other options for all).
 /// Runs are interleaved (run-major, then count, then sampler) so that a machine getting busier
 /// or quieter affects every sampler alike. Only [`render`] is timed. `progress` sees each row
 /// as it is made.
@@ -186,7 +211,7 @@ pub fn run_sweep<B: RayBackend>(
                 let mut body = RenderBody {
                     mesh,
                     camera,
-                    estimator,
+                    estimator: estimator.with_warp(sampler.warp),
                     size: (config.width, config.height),
                 };
                 let start = Instant::now();
@@ -217,7 +242,8 @@ pub fn run_sweep<B: RayBackend>(
     Ok(sweep)
 }
 
-/// Renders the reference image: `sampler` at `count` with `seed`.
+/// Renders the reference image: `sampler` at `count` with `seed`, with `estimator`'s options
+/// (its warp included; the sampler's is not used).
 #[allow(clippy::too_many_arguments)]
 pub fn render_reference<B: RayBackend>(
     backend: &B,
@@ -280,6 +306,19 @@ mod tests {
         {
             assert_eq!(s.name().parse::<StudySampler>(), Ok(s));
         }
+        let names: Vec<String> = StudySampler::cross(&StudySampler::PAPER[..2], &WarpKind::ALL)
+            .into_iter()
+            .map(StudySampler::name)
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "random",
+                "random+concentric",
+                "systematic",
+                "systematic+concentric"
+            ]
+        );
         assert!("sobolx".parse::<StudySampler>().is_err());
         assert!(
             StudySampler::of(SamplerKind::Systematic)
