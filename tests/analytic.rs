@@ -29,7 +29,7 @@ use crate::util::{icosphere, quad};
 /// What an f32 estimate may differ from the exact value beyond its standard errors: the
 /// rounding of the per-sample values and their sum (a few ulps of 1 over hundreds of
 /// samples), which is all that is left where every ray agrees and the standard error is 0.
-const ROUNDING: f64 = 1e-5;
+pub(crate) const ROUNDING: f64 = 1e-5;
 
 /// The exponential integral E1(x) for x > 0 (series; accurate to ~1e-12 for x ≤ 10).
 fn e1(x: f64) -> f64 {
@@ -44,7 +44,7 @@ fn e1(x: f64) -> f64 {
 }
 
 /// W for a point facing a parallel plane at height h.
-fn plane_exact(rho: Rho, h: f64, dmax: f64) -> f64 {
+pub(crate) fn plane_exact(rho: Rho, h: f64, dmax: f64) -> f64 {
     let a = h / dmax;
     if a >= 1.0 {
         return 1.0;
@@ -91,7 +91,7 @@ fn plane_quadrature(rho: Rho, h: f64, dmax: f64) -> f64 {
 
 /// Mean and standard error of the estimate at `point` over `runs` seeds.
 #[allow(clippy::too_many_arguments)]
-fn estimate_over_seeds<B: RayBackend>(
+pub(crate) fn estimate_over_seeds<B: RayBackend>(
     backend: &B,
     mesh: &TriangleMesh,
     kind: SamplerKind,
@@ -121,7 +121,7 @@ fn estimate_over_seeds<B: RayBackend>(
     (mean, (var / n).sqrt())
 }
 
-const RHOS: [Rho; 4] = [Rho::Step, Rho::Linear, Rho::Sqrt, Rho::Exp { k: 3.0 }];
+pub(crate) const RHOS: [Rho; 4] = [Rho::Step, Rho::Linear, Rho::Sqrt, Rho::Exp { k: 3.0 }];
 
 #[test]
 fn closed_forms_match_quadrature() {
@@ -139,7 +139,7 @@ fn closed_forms_match_quadrature() {
 
 /// A point at height h under a plane (the plane at z = h, the point at the origin facing +z),
 /// scaled by `scale`.
-fn plane_case(h: f32, dmax: f32, scale: f32) -> (TriangleMesh, SurfacePoint) {
+pub(crate) fn plane_case(h: f32, dmax: f32, scale: f32) -> (TriangleMesh, SurfacePoint) {
     let mesh = quad(Vec3::new(0.0, 0.0, h) * scale, 1.05 * dmax * scale);
     let point = SurfacePoint {
         id: 0,

@@ -68,7 +68,13 @@ fn stats<B: RayBackend>(
 }
 
 /// W for ρ = step under the plane (module docs).
-fn step_exact(h: f64, dmax: f64, min_distance: f64, spread_degrees: f64, weight: Weight) -> f64 {
+pub(crate) fn step_exact(
+    h: f64,
+    dmax: f64,
+    min_distance: f64,
+    spread_degrees: f64,
+    weight: Weight,
+) -> f64 {
     let c0 = if spread_degrees >= 90.0 {
         0.0
     } else {

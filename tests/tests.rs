@@ -31,3 +31,4 @@ mod study_cli;
 mod transfer;
 mod unwrap;
 mod util;
+mod warp;
