@@ -32,3 +32,4 @@ mod study_cli;
 mod transfer;
 mod unwrap;
 mod util;
+mod warp;

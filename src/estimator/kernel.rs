@@ -5,24 +5,26 @@
 //! portable build still runs 8 or 16 lanes wide where the CPU has them. Every version does the same IEEE operations in
 //! the same order (Rust never fuses a multiply and an add on its own), so they give the same
 //! bits as each other and as the scalar warps [`sample_cosine_cone`] and
-//! [`sample_uniform_cone`].
+//! [`sample_uniform_cone`], after [`concentric_square`] with the concentric warp.
 //!
 //! [`sample_cosine_cone`]: crate::sampling::warp::sample_cosine_cone
 //! [`sample_uniform_cone`]: crate::sampling::warp::sample_uniform_cone
+//! [`concentric_square`]: crate::sampling::warp::concentric_square
 
 use glam::{Vec2, Vec3};
 
-use super::directions::Warp;
+use super::directions::{Warp, WarpKind};
 use super::{Rho, SurfacePoint};
 use crate::cpu::dispatch;
 use crate::geom::{Frame, RayStream};
 use crate::sampling::HemisphereSampler;
-use crate::sampling::warp::{cosine_cone_xyz, uniform_cone_xyz};
+use crate::sampling::warp::{concentric_square_xy, cosine_cone_xyz, uniform_cone_xyz};
 
 /// Writes rays `first .. first + take` of each of `points` into `rays` (already holding
 /// `points.len() * take` rays), point-major, those of replicate `replicates[k]` for point `k`
-/// (replicate 0 for every point where `replicates` is empty): a point's origin (`origins`, one per point), `t_max`, and
-/// its samples from `sampler` warped around its normal by `warp`; for a weighted warp, each
+/// (replicate 0 for every point where `replicates` is empty): a point's origin (`origins`, one
+/// per point), `t_max`, and its samples from `sampler` (through the concentric map first where
+/// `square` says so) warped around its normal by `warp`; for a weighted warp, each
 /// ray's weight into `weights` (resized to the rays; left alone otherwise). The whole pass,
 /// sampler included, is compiled for the widest instruction set the CPU has.
 #[allow(clippy::too_many_arguments)]
@@ -35,6 +37,7 @@ pub(crate) fn generate_rays<S: HemisphereSampler>(
     take: usize,
     t_max: f32,
     warp: Warp,
+    square: WarpKind,
     us: &mut Vec<Vec2>,
     rays: &mut RayStream,
     weights: &mut Vec<f32>,
@@ -48,6 +51,7 @@ pub(crate) fn generate_rays<S: HemisphereSampler>(
         take: usize,
         t_max: f32,
         warp: Warp,
+        square: WarpKind,
         us: &mut Vec<Vec2>,
         rays: &mut RayStream,
         weights: &mut Vec<f32>
@@ -65,6 +69,7 @@ fn generate_rays_body<S: HemisphereSampler>(
     take: usize,
     t_max: f32,
     warp: Warp,
+    square: WarpKind,
     us: &mut Vec<Vec2>,
     rays: &mut RayStream,
     weights: &mut Vec<f32>,
@@ -87,6 +92,12 @@ fn generate_rays_body<S: HemisphereSampler>(
         match replicates.get(k) {
             Some(&r) => sampler.fill_replicate(point.id, r, first, us),
             None => sampler.fill(point.id, first, us),
+        }
+        if matches!(square, WarpKind::Concentric) {
+            for u in us.iter_mut() {
+                let (t, s) = concentric_square_xy(u.x, u.y);
+                *u = Vec2::new(t, s);
+            }
         }
         let run = k * take..(k + 1) * take;
         if let Warp::UniformCosine {
