@@ -7,6 +7,7 @@
 mod grid;
 mod halton;
 mod random;
+mod sobol;
 mod stratified;
 mod systematic;
 pub mod warp;
@@ -18,6 +19,7 @@ use glam::Vec2;
 
 pub use halton::{HaltonSampler, radical_inverse};
 pub use random::RandomSampler;
+pub use sobol::SobolSampler;
 pub use stratified::StratifiedSampler;
 pub use systematic::SystematicSampler;
 
@@ -94,15 +96,18 @@ pub enum SamplerKind {
     Systematic,
     /// One uniform sample inside each of the n1×n2 strata.
     Stratified,
+    /// Sobol (dimensions 0 and 1) with a hash-based Owen scramble per point.
+    Sobol,
 }
 
 impl SamplerKind {
-    /// Every kind, in the paper's order.
-    pub const ALL: [SamplerKind; 4] = [
+    /// Every kind: the paper's four in its order, then Sobol.
+    pub const ALL: [SamplerKind; 5] = [
         SamplerKind::Random,
         SamplerKind::Halton,
         SamplerKind::Systematic,
         SamplerKind::Stratified,
+        SamplerKind::Sobol,
     ];
 
     /// The name, as the CLI spells it.
@@ -112,6 +117,7 @@ impl SamplerKind {
             SamplerKind::Halton => "halton",
             SamplerKind::Systematic => "systematic",
             SamplerKind::Stratified => "stratified",
+            SamplerKind::Sobol => "sobol",
         }
     }
 
@@ -135,7 +141,9 @@ impl FromStr for SamplerKind {
             .into_iter()
             .find(|k| k.name() == s)
             .ok_or_else(|| {
-                format!("unknown sampler `{s}` (expected random, halton, systematic or stratified)")
+                format!(
+                    "unknown sampler `{s}` (expected random, halton, systematic, stratified or sobol)"
+                )
             })
     }
 }
@@ -274,6 +282,10 @@ macro_rules! with_sampler {
             }
             $crate::sampling::SamplerKind::Stratified => {
                 let $s = $crate::sampling::StratifiedSampler::new(config.count, config.seed);
+                $body
+            }
+            $crate::sampling::SamplerKind::Sobol => {
+                let $s = $crate::sampling::SobolSampler::new(config.count.total(), config.seed);
                 $body
             }
         }

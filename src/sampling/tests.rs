@@ -146,6 +146,17 @@ fn every_sampler_keeps_its_elementary_intervals() {
                     }
                 }
             }
+            // Every power-of-two prefix is a (0,m,2)-net: one sample in each box of area 2^-m,
+            // of every shape (the sampler's own tests go to 2^12 and past the prefixes).
+            SamplerKind::Sobol => {
+                for (p, m) in (0..100).flat_map(|p| (0..5).map(move |m| (p, m))) {
+                    let points = fill(&*s, p, 0, 1 << m);
+                    for a in 0..=m {
+                        let what = format!("sobol point {p}");
+                        assert_one_per_box(&points, (1 << a, 1 << (m - a)), 0.0, &what);
+                    }
+                }
+            }
         }
     }
 }
@@ -270,6 +281,8 @@ fn values_are_pinned() {
         assert_eq!(digest(&s), systematic, "systematic {count}");
         let s = StratifiedSampler::new(count, seed);
         assert_eq!(digest(&s), stratified, "stratified {count}");
+        let s = SobolSampler::new(count.total(), seed);
+        assert_eq!(digest(&s), 0x108e_c09d_7ab2_7cd1, "sobol {count}");
     }
 }
 
