@@ -203,6 +203,8 @@ fn estimates_are_unbiased_over_many_seeds_at_1x1_and_odd_counts() {
         (SamplerKind::Stratified, SampleCount::grid(3, 2)),
         (SamplerKind::Random, "7".parse().expect("count")),
         (SamplerKind::Halton, "7".parse().expect("count")),
+        (SamplerKind::Sobol, SampleCount::grid(1, 1)),
+        (SamplerKind::Sobol, "7".parse().expect("count")),
     ] {
         for cp in [CpMode::Point, CpMode::Global] {
             let (mean, se) = estimate_over_seeds(&b, &mesh, kind, count, cp, config, point, 2000);

@@ -7,7 +7,7 @@ use crate::util::{read_exr, run, s, scene, stderr, write};
 #[test]
 fn render_writes_an_exr_and_a_preview_for_every_sampler() {
     let dir = tempfile::tempdir().expect("tempdir");
-    for sampler in ["random", "halton", "systematic", "stratified"] {
+    for sampler in ["random", "halton", "systematic", "stratified", "sobol"] {
         let out = dir.path().join(format!("{sampler}.exr"));
         let o = run(&[
             "render",
@@ -79,7 +79,7 @@ fn background_has_zero_coverage_and_no_preview_means_no_png() {
 fn the_same_seed_gives_the_same_bytes_whatever_the_thread_count() {
     let dir = tempfile::tempdir().expect("tempdir");
     let box_obj = scene("box.obj");
-    for sampler in ["halton", "stratified"] {
+    for sampler in ["halton", "stratified", "sobol"] {
         let mut outputs = Vec::new();
         for threads in ["1", "2", "3"] {
             let out = dir.path().join(format!("{sampler}-{threads}.exr"));

@@ -112,8 +112,8 @@ fn error_autocorrelation(film: &Film, reference: &Film) -> f64 {
 #[test]
 fn plain_halton_errors_are_shared_by_neighbours_and_rotated_ones_are_not() {
     // Without a rotation every pixel gets the same directions, so neighbours (nearly the same
-    // geometry) make nearly the same error: a pattern. With one offset per pixel (Halton,
-    // systematic, stratified alike) neighbouring errors are independent.
+    // geometry) make nearly the same error: a pattern. With one offset or scramble per pixel
+    // (Halton, systematic, stratified, Sobol alike) neighbouring errors are independent.
     let size = (48, 36);
     let count = SampleCount::grid(4, 4);
     let reference = render_floor(
@@ -135,6 +135,7 @@ fn plain_halton_errors_are_shared_by_neighbours_and_rotated_ones_are_not() {
         SamplerKind::Halton,
         SamplerKind::Systematic,
         SamplerKind::Stratified,
+        SamplerKind::Sobol,
     ] {
         let film = render_floor(sampler(kind, count, 1, CpMode::Point), size);
         let r = error_autocorrelation(&film, &reference);
@@ -259,12 +260,14 @@ fn extreme_counts_one_sample_non_square_and_huge() {
     let exact = 0.25;
     let pts = replicates(Vec3::ZERO, Vec3::Z, 0, 3000);
     each_backend!(mesh, |b| {
-        // Non-square grids for every kind, and plain counts for random and Halton: unbiased.
+        // Non-square grids for every kind, and plain counts for random, Halton and Sobol:
+        // unbiased.
         for (kind, count) in [
             (SamplerKind::Random, SampleCount::grid(2, 7)),
             (SamplerKind::Halton, SampleCount::grid(7, 2)),
             (SamplerKind::Random, "5".parse().expect("count")),
             (SamplerKind::Halton, "13".parse().expect("count")),
+            (SamplerKind::Sobol, "13".parse().expect("count")),
             (SamplerKind::Systematic, SampleCount::grid(5, 2)),
             (SamplerKind::Stratified, SampleCount::grid(1, 6)),
         ] {

@@ -30,7 +30,7 @@ fn study(out: &Path, cache: &Path, extra: &[&str]) -> Output {
         .expect("runs")
 }
 
-const OUTPUTS: [&str; 14] = [
+const OUTPUTS: [&str; 16] = [
     "runs.csv",
     "summary.csv",
     "mse_vs_time.svg",
@@ -41,10 +41,12 @@ const OUTPUTS: [&str; 14] = [
     "mse_map_systematic.png",
     "mse_map_stratified.png",
     "mse_map_halton.png",
+    "mse_map_sobol.png",
     "variance_map_random.png",
     "variance_map_systematic.png",
     "variance_map_stratified.png",
     "variance_map_halton.png",
+    "variance_map_sobol.png",
 ];
 
 #[test]
@@ -63,7 +65,7 @@ fn study_writes_every_output_and_reuses_its_reference() {
     }
     let runs = std::fs::read_to_string(out.join("runs.csv")).expect("runs.csv");
     let rows: Vec<&str> = runs.lines().skip(1).collect();
-    assert_eq!(rows.len(), 4 * 2 * 3, "samplers x counts x runs");
+    assert_eq!(rows.len(), 5 * 2 * 3, "samplers x counts x runs");
     assert!(rows.iter().all(|r| r.starts_with("box,")));
     // The summary's mean MSE of random 2x2 is the mean of its three rows.
     let mse: Vec<f64> = rows

@@ -90,7 +90,7 @@ fn handle_signals() {
 /// Options every estimating command shares.
 #[derive(Debug, Args)]
 pub struct SamplingArgs {
-    /// Hemisphere sampler: random, halton, systematic or stratified.
+    /// Hemisphere sampler: random, halton, systematic, stratified or sobol.
     #[arg(long, default_value = "halton")]
     pub sampler: SamplerKind,
     /// Samples per point: N or N1xN2 (systematic and stratified need a grid).

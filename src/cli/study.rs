@@ -25,7 +25,7 @@ pub struct StudyArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "random,systematic,stratified,halton"
+        default_value = "random,systematic,stratified,halton,sobol"
     )]
     pub samplers: Vec<StudySampler>,
     /// Sample counts per pixel, comma-separated.

@@ -33,7 +33,7 @@ use crate::scene::TriangleMesh;
 
 use metrics::PixelStats;
 
-/// A sampler as the study names it: one of the CLI's four, or `halton-norot` (plain Halton,
+/// A sampler as the study names it: one of the CLI's five, or `halton-norot` (plain Halton,
 /// the same points for every pixel), which only the study and the tests use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct StudySampler {
@@ -274,10 +274,10 @@ mod tests {
 
     #[test]
     fn study_sampler_names_round_trip() {
-        for s in StudySampler::PAPER
-            .into_iter()
-            .chain([StudySampler::HALTON_NOROT])
-        {
+        for s in StudySampler::PAPER.into_iter().chain([
+            StudySampler::of(SamplerKind::Sobol),
+            StudySampler::HALTON_NOROT,
+        ]) {
             assert_eq!(s.name().parse::<StudySampler>(), Ok(s));
         }
         assert!("sobolx".parse::<StudySampler>().is_err());
