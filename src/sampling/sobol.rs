@@ -13,7 +13,8 @@ use super::{HemisphereSampler, PointId, SeedKey, Structure, hash_sample};
 /// estimate is unbiased and different points and replicates are independent.
 ///
 /// The index is not shuffled: a point's samples are one 2D set, so there are no other
-/// dimensions to decorrelate it from, and every prefix of any length stays the sequence's own.
+/// dimensions to decorrelate it from, and a point's first N samples are the sequence's first N
+/// points for every N.
 #[derive(Clone, Debug)]
 pub struct SobolSampler {
     samples: u32,
@@ -57,8 +58,10 @@ fn sobol_1_reversed(index: u32) -> u32 {
 /// A nested uniform scramble of digits held bit-reversed (the first digit in bit 0): Laine and
 /// Karras's hash with Burley's constants. Bit `r` of the result depends only on bits `0..=r` of
 /// `x` and on `seed` (an addition carries upwards, and a product with an even constant moves
-/// every bit upwards), so the digits' permutation at each level depends on the digits above
-/// it only: an Owen scramble.
+/// every bit upwards), so each digit is flipped or not according to the digits before it
+/// only, as in Owen's scramble, with the hash standing in for an independent random flip per
+/// prefix. Each digit string maps to a uniform one over the seed, since `x + seed` is uniform
+/// and the rest is a bijection.
 #[inline(always)]
 fn laine_karras(mut x: u32, seed: u32) -> u32 {
     x = x.wrapping_add(seed);
