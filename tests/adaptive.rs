@@ -13,7 +13,7 @@ use obscurance::sampling::{CpMode, HemisphereSampler, SampleCount, SamplerConfig
 use obscurance::scene::TriangleMesh;
 use obscurance::with_sampler;
 
-use crate::util::{each_backend, quad};
+use crate::util::{each_backend, quad, random_soup};
 
 /// `n` points at the origin facing +z, each its own id (so its own randomisation).
 fn points(n: u64) -> Vec<SurfacePoint> {
@@ -134,13 +134,14 @@ fn open_points_stop_at_the_unseen_share_bound() {
 /// stop at other rounds, whatever the backend.
 #[test]
 fn estimates_depend_on_their_own_samples_only() {
-    // Points at several heights under a plane, so that they stop at different rounds.
-    let mesh = quad(Vec3::new(0.0, 0.0, 0.5), 2.0);
+    // Points along a line through a soup of triangles, so that they see more or less clutter
+    // and stop at different rounds.
+    let mesh = random_soup(60, 5, 1.0);
     let config = EstimatorConfig::new(Rho::Step, 1.0).expect("config");
     let pts: Vec<SurfacePoint> = (0..40u64)
         .map(|id| SurfacePoint {
             id,
-            p: Vec3::new(0.0, 0.0, -(id as f32) * 0.02),
+            p: Vec3::new(0.0, 0.0, -1.6 + id as f32 * 0.08),
             n: Vec3::Z,
             leave_dir: Vec3::Z,
             own: Default::default(),
