@@ -37,6 +37,7 @@
 //!     tracing: Tracing::default(),
 //!     out: None,
 //!     preview: false,
+//!     adaptive: None,
 //! };
 //! // Jobs run on the current rayon pool; `worker_pool` prepares its threads for tracing.
 //! let result = obscurance::backend::worker_pool(None)?.install(|| run_render(&plan))?;

@@ -1,6 +1,7 @@
 //! The command line: clap types, their conversion to library plans, progress on stderr, and
 //! one file per command. Each command builds a plan and calls one library job.
 
+mod adaptive;
 mod bake;
 mod bake_geometry;
 mod directions;
@@ -229,6 +230,7 @@ fn flag_error(e: Error, flags: &[(&str, &str)]) -> anyhow::Error {
             "scene" => Some("the scene"),
             "sidecar" => Some("the scene's sidecar"),
             "preview" => Some("the PNG preview"),
+            "samples_png" => Some("the samples PNG"),
             "parts" => Some("a shard"),
             _ => None,
         })

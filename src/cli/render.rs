@@ -9,6 +9,7 @@ use glam::Vec3;
 use obscurance::jobs::render::{RenderPlan, check_paths, run_render};
 use obscurance::scene::CameraSpec;
 
+use super::adaptive::{ADAPTIVE_FLAGS, AdaptiveArgs, summary};
 use super::{BackendArgs, SamplingArgs, check_size, flag_error, joined, parse_vec3};
 
 /// Default image size without a sidecar or flags.
@@ -49,6 +50,9 @@ pub struct RenderArgs {
     /// Sampling options.
     #[command(flatten)]
     pub sampling: SamplingArgs,
+    /// Adaptive sampling.
+    #[command(flatten)]
+    pub adaptive: AdaptiveArgs,
     /// Backend options.
     #[command(flatten)]
     pub backend: BackendArgs,
@@ -63,8 +67,9 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         );
     }
     let sampler = args.sampling.sampler()?;
+    let adaptive = args.adaptive.config(sampler)?;
     let pool = args.backend.pool()?;
-    check_paths(&args.scene, &args.out, !args.no_preview)
+    check_paths(&args.scene, &args.out, !args.no_preview, adaptive.is_some())
         .map_err(|e| flag_error(e, &[("out", "--out")]))?;
     let scene = super::load_scene(&args.scene, &args.backend, &Default::default())?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
@@ -93,10 +98,13 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         tracing: args.backend.tracing(),
         out: Some(args.out.clone()),
         preview: !args.no_preview,
+        adaptive,
     };
-    let r = pool
-        .install(|| run_render(&plan))
-        .map_err(|e| flag_error(e, &[("fov", "--fov"), ("out", "--out")]))?;
+    let r = pool.install(|| run_render(&plan)).map_err(|e| {
+        let mut flags = vec![("fov", "--fov"), ("out", "--out")];
+        flags.extend(ADAPTIVE_FLAGS);
+        flag_error(e, &flags)
+    })?;
     if args.quiet {
         return Ok(());
     }
@@ -114,5 +122,8 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         r.trace_secs,
         r.rays / r.trace_secs.max(1e-9) / 1e6,
     );
+    if let Some(s) = &r.adaptive {
+        eprintln!("{}", summary(s, "pixels"));
+    }
     Ok(())
 }

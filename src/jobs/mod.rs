@@ -7,6 +7,7 @@
 //! Jobs run on the current rayon pool: build it with [`crate::backend::worker_pool`], which
 //! prepares every worker for tracing, as the command line does.
 
+pub mod adaptive;
 pub mod bake;
 mod dispatch;
 pub mod memory;

@@ -1,4 +1,4 @@
-//! EXR output (channels `Y` and `A`, 32-bit float) and the PNG previews: a render's (8-bit,
+//! EXR output (channels `Y` and `A`, 32-bit float, and `N`, `E` where sampled adaptively) and the PNG previews: a render's (8-bit,
 //! coverage as alpha) and a lightmap's ([`MapPreview`]).
 
 use std::path::Path;
@@ -16,7 +16,13 @@ use crate::film::Film;
 /// Writes `film` to `path` as an EXR with float channels `Y` (obscurance) and `A` (coverage),
 /// and `provenance` as one string attribute `obscurance` of `key=value` lines. Returns the pending file for
 /// the caller to commit (with its preview) once everything has been written.
+/// A film sampled adaptively ([`Film::adaptive`]) also gets the channels `N` (samples) and
+/// `E` (half-width), as [`write_exr_adaptive`] writes them.
 pub fn write_exr(path: &Path, film: &Film, provenance: &Provenance) -> Result<PendingFile> {
+    if let Some(maps) = &film.adaptive {
+        let samples: Vec<f32> = maps.samples.iter().map(|&n| n as f32).collect();
+        return write_exr_adaptive(path, film, (&samples, &maps.half_width), provenance);
+    }
     let width = film.width as usize;
     let channels = SpecificChannels::build()
         .with_channel("A")
@@ -24,6 +30,42 @@ pub fn write_exr(path: &Path, film: &Film, provenance: &Provenance) -> Result<Pe
         .with_pixel_fn(|p: Vec2<usize>| {
             let i = p.y() * width + p.x();
             (film.a[i], film.y[i])
+        });
+    let size = (width, film.height as usize);
+    let image = Image::from_layer(Layer::new(
+        size,
+        attributes(path, provenance)?,
+        ENCODING,
+        channels,
+    ));
+    PendingFile::write(path, |w| {
+        let mut cursor = std::io::Cursor::new(Vec::new());
+        image
+            .write()
+            .to_buffered(&mut cursor)
+            .map_err(|e| exr_error(path, e.to_string()))?;
+        std::io::Write::write_all(w, cursor.get_ref()).map_err(write_error(path))
+    })
+}
+
+/// Writes `film` as [`write_exr`] does, with two more float channels: `N`, the samples each
+/// pixel took, and `E`, the half-width of its confidence interval (`samples` and `half_width`,
+/// one per pixel each).
+pub fn write_exr_adaptive(
+    path: &Path,
+    film: &Film,
+    (samples, half_width): (&[f32], &[f32]),
+    provenance: &Provenance,
+) -> Result<PendingFile> {
+    let width = film.width as usize;
+    let channels = SpecificChannels::build()
+        .with_channel("A")
+        .with_channel("E")
+        .with_channel("N")
+        .with_channel("Y")
+        .with_pixel_fn(|p: Vec2<usize>| {
+            let i = p.y() * width + p.x();
+            (film.a[i], half_width[i], samples[i], film.y[i])
         });
     let size = (width, film.height as usize);
     let image = Image::from_layer(Layer::new(

@@ -10,10 +10,12 @@ use std::time::Instant;
 pub use camera::Camera;
 pub use tile::{TILE_SIZE, render};
 
+use super::adaptive::{self, AdaptiveSummary, RoundRange};
 use super::dispatch::{Sampled, with_backend_job};
 use super::{SamplerJob, Sampling, Tracing, memory};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::Result;
+use crate::estimator::{AdaptiveConfig, AdaptiveSchedule};
 use crate::film::Film;
 use crate::output::{self, OutputSet, PathCheck, Provenance};
 use crate::sampling::HemisphereSampler;
@@ -36,8 +38,11 @@ pub struct RenderPlan<'a> {
     pub tracing: Tracing,
     /// The EXR to write (channels Y, A); `None` writes nothing.
     pub out: Option<PathBuf>,
-    /// Also write the PNG preview beside the EXR (same name, `.png`).
+    /// Also write the PNG preview beside the EXR (same name, `.png`), and where sampled
+    /// adaptively the samples PNG beside it ([`adaptive::samples_png_path`]).
     pub preview: bool,
+    /// Sample each pixel adaptively: the EXR gains channels `N` and `E`.
+    pub adaptive: Option<AdaptiveConfig>,
 }
 
 /// A finished render.
@@ -49,8 +54,11 @@ pub struct RenderResult {
     pub backend: BackendInfo,
     /// Seconds spent rendering, the backend's build excluded.
     pub trace_secs: f64,
-    /// Obscurance rays traced: covered pixels times samples per pixel.
+    /// Obscurance rays traced: covered pixels times samples per pixel, or every pixel's
+    /// samples where sampled adaptively.
     pub rays: f64,
+    /// Where sampled adaptively: the samples the pixels took.
+    pub adaptive: Option<AdaptiveSummary>,
     /// What the outputs record.
     pub provenance: Provenance,
     /// The files written, EXR first.
@@ -62,16 +70,21 @@ struct RenderBody<'a> {
     sampling: Sampling,
     camera: Camera,
     size: (u32, u32),
+    adaptive: Option<AdaptiveConfig>,
 }
 
 impl SamplerJob for RenderBody<'_> {
-    type Output = (Film, f64);
+    type Output = (Film, f64, Option<RoundRange>);
 
     fn run<B: RayBackend, S: HemisphereSampler + Sync>(
         &mut self,
         backend: &B,
         sampler: &S,
-    ) -> Result<(Film, f64)> {
+    ) -> Result<Self::Output> {
+        let schedule = self
+            .adaptive
+            .map(|c| AdaptiveSchedule::new(&c, sampler.structure()))
+            .transpose()?;
         let start = Instant::now();
         let (w, h) = self.size;
         let film = render(
@@ -79,32 +92,36 @@ impl SamplerJob for RenderBody<'_> {
             self.mesh,
             sampler,
             self.sampling.estimator,
-            None,
+            schedule.as_ref(),
             &self.camera,
             w,
             h,
         );
-        Ok((film, start.elapsed().as_secs_f64()))
+        let rounds = schedule.as_ref().map(RoundRange::of);
+        Ok((film, start.elapsed().as_secs_f64(), rounds))
     }
 }
 
 /// Checks a render's files before anything is loaded or traced: the EXR `out` and, with
-/// `preview`, the PNG beside it can be written, and neither is the scene, its sidecar or the
-/// other (see [`PathCheck`]).
-pub fn check_paths(scene: &Path, out: &Path, preview: bool) -> Result<()> {
-    let check = PathCheck::new().scene("scene", scene).output("out", out);
-    match preview {
-        true => check.output("preview", &out.with_extension("png")),
-        false => check,
+/// `preview`, the PNG beside it (and with `adaptive` the samples PNG) can be written, and none
+/// is the scene, its sidecar or another (see [`PathCheck`]).
+pub fn check_paths(scene: &Path, out: &Path, preview: bool, adaptive: bool) -> Result<()> {
+    let mut check = PathCheck::new().scene("scene", scene).output("out", out);
+    if preview {
+        let png = out.with_extension("png");
+        if adaptive {
+            check = check.output("samples_png", &adaptive::samples_png_path(&png));
+        }
+        check = check.output("preview", &png);
     }
-    .check()
+    check.check()
 }
 
 /// Renders `plan` and writes its outputs (all or none); the outputs are checked first
 /// ([`check_paths`]).
 pub fn run_render(plan: &RenderPlan<'_>) -> Result<RenderResult> {
     if let Some(out) = &plan.out {
-        check_paths(&plan.scene.path, out, plan.preview)?;
+        check_paths(&plan.scene.path, out, plan.preview, plan.adaptive.is_some())?;
     }
     let camera = Camera::new(&plan.camera, plan.width, plan.height)?;
     let kind = plan.tracing.kind;
@@ -116,31 +133,52 @@ pub fn run_render(plan: &RenderPlan<'_>) -> Result<RenderResult> {
         sampling: plan.sampling,
         camera,
         size: (plan.width, plan.height),
+        adaptive: plan.adaptive,
     };
     let sampler = plan.sampling.sampler;
     let job = Sampled { sampler, job: body };
-    let ((film, trace_secs), backend) =
+    let ((film, trace_secs, rounds), backend) =
         with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, job)?;
     let estimator = &plan.sampling.estimator;
     let mut provenance = output::provenance(&plan.scene.path, &sampler, estimator, &backend);
     output::push(&mut provenance, "width", plan.width);
     output::push(&mut provenance, "height", plan.height);
+    if let (Some(config), Some(rounds)) = (&plan.adaptive, rounds) {
+        adaptive::record(&mut provenance, config, rounds);
+    }
     let mut set = OutputSet::new();
     if let Some(out) = &plan.out {
         set.push(output::write_exr(out, &film, &provenance)?);
         if plan.preview {
             let png = out.with_extension("png");
             set.push(output::write_png_preview(&png, &film, &provenance)?);
+            if let (Some(maps), Some(rounds)) = (&film.adaptive, rounds) {
+                let samples: Vec<f32> = maps.samples.iter().map(|&n| n as f32).collect();
+                let path = adaptive::samples_png_path(&png);
+                let size = (film.width, film.height);
+                let maps = (samples.as_slice(), film.a.as_slice());
+                let written = adaptive::write_samples_png(&path, size, maps, rounds, &provenance);
+                set.push(written?);
+            }
         }
     }
     let written = set.commit(&std::sync::atomic::AtomicBool::new(false))?;
     let covered = film.a.iter().filter(|&&a| a > 0.0).count();
-    let rays = covered as f64 * f64::from(sampler.count.total());
+    let (rays, adaptive) = match (&film.adaptive, rounds) {
+        (Some(maps), Some(rounds)) => {
+            let covered = maps.samples.iter().zip(&film.a).filter(|(_, a)| **a > 0.0);
+            let samples = covered.map(|(&n, _)| n);
+            let summary = AdaptiveSummary::of(samples, rounds.max);
+            (summary.mean_samples * summary.items as f64, Some(summary))
+        }
+        _ => (covered as f64 * f64::from(sampler.count.total()), None),
+    };
     Ok(RenderResult {
         film,
         backend,
         trace_secs,
         rays,
+        adaptive,
         provenance,
         written,
     })
