@@ -7,6 +7,7 @@ use clap::Args;
 
 use obscurance::jobs::points::{PointsPlan, check_paths, run_points};
 
+use super::adaptive::{ADAPTIVE_FLAGS, AdaptiveArgs, summary};
 use super::{BackendArgs, SamplingArgs, flag_error};
 
 /// The flags behind the points plan's fields.
@@ -20,7 +21,8 @@ pub struct PointsArgs {
     /// Input CSV with rows x,y,z,nx,ny,nz.
     #[arg(long)]
     pub input: PathBuf,
-    /// Output CSV with columns x,y,z,nx,ny,nz,obscurance.
+    /// Output CSV with columns x,y,z,nx,ny,nz,obscurance (and samples,half_width with
+    /// --adaptive).
     #[arg(long, visible_alias = "output")]
     pub out: PathBuf,
     /// No summary line.
@@ -29,6 +31,9 @@ pub struct PointsArgs {
     /// Sampling options.
     #[command(flatten)]
     pub sampling: SamplingArgs,
+    /// Adaptive sampling.
+    #[command(flatten)]
+    pub adaptive: AdaptiveArgs,
     /// Backend options.
     #[command(flatten)]
     pub backend: BackendArgs,
@@ -37,6 +42,7 @@ pub struct PointsArgs {
 /// Runs `obscurance points`.
 pub fn run(args: &PointsArgs) -> Result<()> {
     let sampler = args.sampling.sampler()?;
+    let adaptive = args.adaptive.config(sampler)?;
     let pool = args.backend.pool()?;
     check_paths(&args.scene, &args.input, &args.out).map_err(|e| flag_error(e, &FLAGS))?;
     let scene = super::load_scene(&args.scene, &args.backend, &Default::default())?;
@@ -47,10 +53,11 @@ pub fn run(args: &PointsArgs) -> Result<()> {
         out: args.out.clone(),
         sampling,
         tracing: args.backend.tracing(),
+        adaptive,
     };
     let r = pool
         .install(|| run_points(&plan))
-        .map_err(|e| flag_error(e, &FLAGS))?;
+        .map_err(|e| flag_error(e, &[&FLAGS[..], &ADAPTIVE_FLAGS[..]].concat()))?;
     if args.quiet {
         return Ok(());
     }
@@ -66,5 +73,8 @@ pub fn run(args: &PointsArgs) -> Result<()> {
         prov.join(" "),
         r.trace_secs
     );
+    if let Some(s) = &r.adaptive {
+        eprintln!("{}", summary(s, "points"));
+    }
     Ok(())
 }

@@ -7,6 +7,7 @@ use glam::Vec3;
 
 use super::{flush, write_atomically, write_error};
 use crate::error::{Error, Result};
+use crate::film::AdaptiveMaps;
 
 /// One row of a points file: the fields as written (echoed to the output) and their values.
 #[derive(Clone, Debug, PartialEq)]
@@ -118,11 +119,33 @@ fn unit_normal(n: Vec3) -> Option<Vec3> {
 /// Writes the header `x,y,z,nx,ny,nz,obscurance` and one row per input row, in order, with the
 /// obscurance in shortest round-trip form.
 pub fn write_points(path: &Path, rows: &[PointRow], values: &[f32]) -> Result<()> {
+    write_points_with(path, rows, values, None)
+}
+
+/// [`write_points`], with the columns `samples` and `half_width` after `obscurance` where the
+/// points were sampled adaptively (`adaptive`, one entry per row).
+pub fn write_points_with(
+    path: &Path,
+    rows: &[PointRow],
+    values: &[f32],
+    adaptive: Option<&AdaptiveMaps>,
+) -> Result<()> {
     write_atomically(path, |w| {
         let e = write_error(path);
-        writeln!(w, "x,y,z,nx,ny,nz,obscurance").map_err(&e)?;
-        for (row, v) in rows.iter().zip(values) {
-            writeln!(w, "{},{v}", row.fields.join(",")).map_err(&e)?;
+        match adaptive {
+            None => writeln!(w, "x,y,z,nx,ny,nz,obscurance"),
+            Some(_) => writeln!(w, "x,y,z,nx,ny,nz,obscurance,samples,half_width"),
+        }
+        .map_err(&e)?;
+        for (i, (row, v)) in rows.iter().zip(values).enumerate() {
+            match adaptive {
+                None => writeln!(w, "{},{v}", row.fields.join(",")),
+                Some(m) => {
+                    let (n, h) = (m.samples[i], m.half_width[i]);
+                    writeln!(w, "{},{v},{n},{h}", row.fields.join(","))
+                }
+            }
+            .map_err(&e)?;
         }
         flush(w, path)
     })

@@ -18,7 +18,9 @@ mod png;
 mod provenance;
 
 pub use self::atomic::{OutputSet, PendingFile, TEMP_PREFIX, remove_temporaries, write_atomically};
-pub use self::csv::{PointRow, parse_points, point_lines, read_points, write_points};
+pub use self::csv::{
+    PointRow, parse_points, point_lines, read_points, write_points, write_points_with,
+};
 pub use self::exr::{
     MapPreview, write_exr, write_exr_adaptive, write_exr_rgba, write_map_preview, write_png_preview,
 };

@@ -4,11 +4,13 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use super::estimate_points;
+use super::{estimate_points, estimate_points_adaptive};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::{Error, Result};
-use crate::estimator::SurfacePoint;
+use crate::estimator::{AdaptiveConfig, AdaptiveSchedule, SurfacePoint};
+use crate::film::AdaptiveMaps;
 use crate::geom::spawn::OwnSurface;
+use crate::jobs::adaptive::{self, AdaptiveSummary, RoundRange};
 use crate::jobs::dispatch::{Sampled, with_backend_job};
 use crate::jobs::{SamplerJob, Sampling, Tracing, memory};
 use crate::output::{self, PathCheck, PointRow, Provenance};
@@ -22,12 +24,15 @@ pub struct PointsPlan<'a> {
     pub scene: &'a Scene,
     /// The input CSV: rows `x,y,z,nx,ny,nz`.
     pub input: PathBuf,
-    /// The output CSV: the input's columns and `obscurance`.
+    /// The output CSV: the input's columns and `obscurance` (and where sampled adaptively
+    /// `samples` and `half_width`).
     pub out: PathBuf,
     /// Sampler and estimator.
     pub sampling: Sampling,
     /// Backend.
     pub tracing: Tracing,
+    /// Sample each point adaptively.
+    pub adaptive: Option<AdaptiveConfig>,
 }
 
 /// A finished points job.
@@ -39,6 +44,8 @@ pub struct PointsResult {
     pub backend: BackendInfo,
     /// Seconds spent estimating, the backend's build excluded.
     pub trace_secs: f64,
+    /// Where sampled adaptively: the samples the points took.
+    pub adaptive: Option<AdaptiveSummary>,
     /// What produced the values.
     pub provenance: Provenance,
 }
@@ -62,20 +69,38 @@ struct PointsBody<'a> {
     mesh: &'a TriangleMesh,
     sampling: Sampling,
     points: Vec<SurfacePoint>,
+    adaptive: Option<AdaptiveConfig>,
 }
 
+/// The values, where sampled adaptively each point's samples and half-width and the
+/// schedule's rounds, and the seconds traced.
+type Estimated = (Vec<f32>, Option<(AdaptiveMaps, RoundRange)>, f64);
+
 impl SamplerJob for PointsBody<'_> {
-    type Output = (Vec<f32>, f64);
+    type Output = Estimated;
 
     fn run<B: RayBackend, S: HemisphereSampler + Sync>(
         &mut self,
         backend: &B,
         sampler: &S,
-    ) -> Result<(Vec<f32>, f64)> {
-        let start = Instant::now();
+    ) -> Result<Estimated> {
         let estimator = self.sampling.estimator;
-        let values = estimate_points(backend, self.mesh, sampler, estimator, &self.points);
-        Ok((values, start.elapsed().as_secs_f64()))
+        let (mesh, points) = (self.mesh, &self.points);
+        let Some(config) = &self.adaptive else {
+            let start = Instant::now();
+            let values = estimate_points(backend, mesh, sampler, estimator, points);
+            return Ok((values, None, start.elapsed().as_secs_f64()));
+        };
+        let schedule = AdaptiveSchedule::new(config, sampler.structure())?;
+        let start = Instant::now();
+        let e = estimate_points_adaptive(backend, mesh, sampler, estimator, &schedule, points);
+        let secs = start.elapsed().as_secs_f64();
+        let maps = AdaptiveMaps {
+            samples: e.iter().map(|e| e.samples).collect(),
+            half_width: e.iter().map(|e| e.half_width).collect(),
+        };
+        let values = e.iter().map(|e| e.value).collect();
+        Ok((values, Some((maps, RoundRange::of(&schedule))), secs))
     }
 }
 
@@ -108,18 +133,24 @@ pub fn run_points(plan: &PointsPlan<'_>) -> Result<PointsResult> {
         mesh: &mesh,
         sampling: plan.sampling,
         points: points_of_rows(&rows),
+        adaptive: plan.adaptive,
     };
     let sampler = plan.sampling.sampler;
     let job = Sampled { sampler, job: body };
-    let ((values, trace_secs), backend) =
+    let ((values, maps, trace_secs), backend) =
         with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, job)?;
-    output::write_points(&plan.out, &rows, &values)?;
+    output::write_points_with(&plan.out, &rows, &values, maps.as_ref().map(|m| &m.0))?;
     let estimator = &plan.sampling.estimator;
-    let provenance = output::provenance(&plan.scene.path, &sampler, estimator, &backend);
+    let mut provenance = output::provenance(&plan.scene.path, &sampler, estimator, &backend);
+    if let (Some(config), Some((_, rounds))) = (&plan.adaptive, &maps) {
+        adaptive::record(&mut provenance, config, *rounds);
+    }
+    let adaptive = maps.map(|(m, r)| AdaptiveSummary::of(m.samples, r.max));
     Ok(PointsResult {
         values,
         backend,
         trace_secs,
+        adaptive,
         provenance,
     })
 }

@@ -11,7 +11,9 @@ use glam::Vec2;
 use rayon::prelude::*;
 
 use crate::backend::RayBackend;
-use crate::estimator::{Estimator, EstimatorConfig, SurfacePoint};
+use crate::estimator::{
+    AdaptiveEstimate, AdaptiveSchedule, Estimator, EstimatorConfig, SurfacePoint,
+};
 use crate::geom::spawn::OwnSurface;
 use crate::sampling::{HemisphereSampler, hash_to_unit2, hash4};
 use crate::scene::TriangleMesh;
@@ -180,6 +182,36 @@ fn estimate_chunks<B: RayBackend, S: HemisphereSampler + Sync>(
             || Estimator::new(backend, sampler, config, spawn).with_contacts(mesh),
             |estimator, (points, out)| estimator.estimate_batch(points, out),
         );
+    out
+}
+
+/// The adaptive estimate ([`Estimator::estimate_batch_adaptive`]) at each point, in input
+/// order, traced in Morton order in chunks of [`CHUNK_POINTS`]; each point's result depends on
+/// its own samples only.
+pub fn estimate_points_adaptive<B: RayBackend, S: HemisphereSampler + Sync>(
+    backend: &B,
+    mesh: &TriangleMesh,
+    sampler: &S,
+    config: EstimatorConfig,
+    schedule: &AdaptiveSchedule,
+    points: &[SurfacePoint],
+) -> Vec<AdaptiveEstimate> {
+    let order = morton_order(points, mesh.bounds());
+    let sorted: Vec<SurfacePoint> = order.iter().map(|&i| points[i as usize]).collect();
+    let mut estimates = vec![AdaptiveEstimate::default(); points.len()];
+    let spawn = mesh.spawn_rule();
+    mesh.contacts();
+    sorted
+        .par_chunks(CHUNK_POINTS)
+        .zip(estimates.par_chunks_mut(CHUNK_POINTS))
+        .for_each_init(
+            || Estimator::new(backend, sampler, config, spawn).with_contacts(mesh),
+            |estimator, (points, out)| estimator.estimate_batch_adaptive(points, schedule, out),
+        );
+    let mut out = vec![AdaptiveEstimate::default(); points.len()];
+    for (&i, e) in order.iter().zip(estimates) {
+        out[i as usize] = e;
+    }
     out
 }
 
