@@ -16,6 +16,7 @@ use obscurance::jobs::bake::{
     BakePlan, BakeTarget, check_bent, check_paths, check_target, prepare_bake,
 };
 
+use super::adaptive::{ADAPTIVE_FLAGS, AdaptiveArgs, summary};
 use super::bake_geometry::{GEOMETRY_FLAGS, GeometryArgs};
 use super::{BackendArgs, SamplingArgs, advance, flag_error, joined, progress_bar};
 
@@ -116,6 +117,9 @@ pub struct BakeArgs {
     /// Sampling options.
     #[command(flatten)]
     pub sampling: SamplingArgs,
+    /// Adaptive sampling.
+    #[command(flatten)]
+    pub adaptive: AdaptiveArgs,
     /// Backend options.
     #[command(flatten)]
     pub backend: BackendArgs,
@@ -134,7 +138,7 @@ pub enum NormalsArg {
 }
 
 /// The flags behind the bake plan's fields (`out` is `--per-vertex` for a per-vertex bake).
-const FLAGS: [(&str, &str); 14] = [
+const FLAGS: [(&str, &str); 18] = [
     ("bent_normals", "--bent-normals"),
     ("bent_space", "--bent-space"),
     ("size", "--lightmap"),
@@ -149,6 +153,10 @@ const FLAGS: [(&str, &str); 14] = [
     GEOMETRY_FLAGS[4],
     GEOMETRY_FLAGS[5],
     GEOMETRY_FLAGS[6],
+    ADAPTIVE_FLAGS[0],
+    ADAPTIVE_FLAGS[1],
+    ADAPTIVE_FLAGS[2],
+    ADAPTIVE_FLAGS[3],
 ];
 
 /// A bake error in the command line's words.
@@ -259,8 +267,14 @@ pub fn run(args: &BakeArgs) -> Result<()> {
     });
     check_bent(&target, bent_normals.as_ref()).map_err(|e| bake_error(e, per_vertex))?;
     let bent = bent_normals.as_ref().map(|b| b.out.as_path());
-    check_paths(&args.mesh, &target, args.shard, bent).map_err(|e| bake_error(e, per_vertex))?;
     let sampler = args.sampling.sampler()?;
+    let adaptive = args.adaptive.config(sampler)?;
+    args.adaptive
+        .refuse_with("--bent-normals", args.bent_normals.is_some())?;
+    args.adaptive
+        .refuse_with("--from", !args.geometry.from.is_empty())?;
+    check_paths(&args.mesh, &target, args.shard, bent, adaptive.is_some())
+        .map_err(|e| bake_error(e, per_vertex))?;
     let pool = args.backend.pool()?;
     let options = obscurance::scene::LoadOptions {
         uv_set: args.uv_set,
@@ -276,6 +290,7 @@ pub fn run(args: &BakeArgs) -> Result<()> {
         tracing: args.backend.tracing(),
         bent_normals,
         geometry,
+        adaptive,
     };
     let prepared = prepare_bake(plan).map_err(|e| bake_error(e, per_vertex))?;
     for w in prepared.warnings() {
@@ -340,6 +355,9 @@ pub fn run(args: &BakeArgs) -> Result<()> {
             r.bake_secs,
             r.rays / r.bake_secs.max(1e-9) / 1e6,
         );
+        if let Some(s) = &r.adaptive {
+            eprintln!("{}", summary(s, unit));
+        }
     }
     Ok(())
 }

@@ -27,7 +27,10 @@ pub use self::exr::{
 pub use self::gltf::{GltfBake, gltf_replaced, write_gltf};
 pub use self::obj::write_obj;
 pub use self::paths::{PathCheck, check_folder};
-pub use self::ply::{PLY_COLOUR_COMMENT, to_srgb_u8, write_ply, write_vertex_csv};
+pub use self::ply::{
+    PLY_COLOUR_COMMENT, to_srgb_u8, write_ply, write_ply_with, write_vertex_csv,
+    write_vertex_csv_with,
+};
 pub use self::png::{PngColor, to_u8, to_u16_be, write_png};
 pub use self::provenance::{Provenance, provenance, push};
 

@@ -14,6 +14,7 @@ use glam::Vec3;
 
 use super::{PendingFile, Provenance, write_error};
 use crate::error::{Error, Result};
+use crate::film::AdaptiveMaps;
 use crate::scene::TriangleMesh;
 
 /// The header comment that says what the colours hold.
@@ -43,8 +44,21 @@ pub fn write_ply(
     values: &[f32],
     provenance: &Provenance,
 ) -> Result<PendingFile> {
+    write_ply_with(path, mesh, normals, (values, None), provenance)
+}
+
+/// [`write_ply`], with the properties `uint samples` and `float half_width` last in each
+/// vertex where the bake was adaptive (`adaptive`, one entry per vertex).
+pub fn write_ply_with(
+    path: &Path,
+    mesh: &TriangleMesh,
+    normals: &[Vec3],
+    (values, adaptive): (&[f32], Option<&AdaptiveMaps>),
+    provenance: &Provenance,
+) -> Result<PendingFile> {
     let nv = mesh.num_vertices();
-    if normals.len() != nv || values.len() != nv {
+    let maps_len = adaptive.map_or(nv, |m| m.samples.len().min(m.half_width.len()));
+    if normals.len() != nv || values.len() != nv || maps_len != nv {
         return Err(Error::InvalidConfig(format!(
             "{}: {} normals and {} values for {nv} vertices",
             path.display(),
@@ -77,6 +91,9 @@ pub fn write_ply(
     if uvs.is_some() {
         header.push_str("property float s\nproperty float t\n");
     }
+    if adaptive.is_some() {
+        header.push_str("property uint samples\nproperty float half_width\n");
+    }
     header.push_str(&format!(
         "element face {}\nproperty list uchar int vertex_indices\nend_header\n",
         mesh.num_triangles()
@@ -102,6 +119,10 @@ pub fn write_ply(
                 record.extend_from_slice(&uv.x.to_le_bytes());
                 record.extend_from_slice(&uv.y.to_le_bytes());
             }
+            if let Some(m) = adaptive {
+                record.extend_from_slice(&m.samples[i].to_le_bytes());
+                record.extend_from_slice(&m.half_width[i].to_le_bytes());
+            }
             w.write_all(&record).map_err(&err)?;
         }
         for tri in mesh.indices() {
@@ -124,12 +145,33 @@ pub fn write_vertex_csv(
     normals: &[Vec3],
     values: &[f32],
 ) -> Result<PendingFile> {
+    write_vertex_csv_with(path, mesh, normals, (values, None))
+}
+
+/// [`write_vertex_csv`], with the columns `samples` and `half_width` after `obscurance` where
+/// the bake was adaptive (`adaptive`, one entry per vertex).
+pub fn write_vertex_csv_with(
+    path: &Path,
+    mesh: &TriangleMesh,
+    normals: &[Vec3],
+    (values, adaptive): (&[f32], Option<&AdaptiveMaps>),
+) -> Result<PendingFile> {
     PendingFile::write(path, |w| {
         let err = write_error(path);
-        writeln!(w, "vertex,x,y,z,nx,ny,nz,obscurance").map_err(&err)?;
+        let extra = if adaptive.is_some() {
+            ",samples,half_width"
+        } else {
+            ""
+        };
+        writeln!(w, "vertex,x,y,z,nx,ny,nz,obscurance{extra}").map_err(&err)?;
         for (i, (n, v)) in normals.iter().zip(values).enumerate() {
             let p = mesh.vertex(i as u32);
-            writeln!(w, "{i},{},{},{},{},{},{},{v}", p.x, p.y, p.z, n.x, n.y, n.z).map_err(&err)?;
+            write!(w, "{i},{},{},{},{},{},{},{v}", p.x, p.y, p.z, n.x, n.y, n.z).map_err(&err)?;
+            match adaptive {
+                Some(m) => writeln!(w, ",{},{}", m.samples[i], m.half_width[i]),
+                None => writeln!(w),
+            }
+            .map_err(&err)?;
         }
         Ok(())
     })

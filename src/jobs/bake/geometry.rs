@@ -18,10 +18,12 @@ use std::time::Instant;
 use glam::Vec3;
 
 use super::shard::ShardSpec;
-use super::{BakeTarget, WorkList, bake_items};
+use super::{BakeTarget, Items, WorkList, bake_items, bake_items_adaptive};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::{Error, Result};
+use crate::estimator::{AdaptiveConfig, AdaptiveSchedule};
 use crate::hash::hash_file;
+use crate::jobs::adaptive::RoundRange;
 use crate::jobs::dispatch::{Sampled, with_backend_job};
 use crate::jobs::{Progress, SamplerJob, Sampling, Tracing};
 use crate::output::{self, Provenance};
@@ -118,7 +120,7 @@ impl BakeGeometry {
             }
         }
         // Bent normals never come with extra geometry (refused by the bake's preparation).
-        let mut check = super::write::path_check(receiver.0, target, shard, None);
+        let mut check = super::write::path_check(receiver.0, target, shard, None, false);
         for (field, path) in self.files() {
             check = check.input(field, path);
         }
@@ -192,12 +194,19 @@ pub fn concat(meshes: &[&TriangleMesh]) -> Result<TriangleMesh> {
     Ok(mesh)
 }
 
-/// The obscurance of a work list on one traced mesh: [`bake_items`] as a [`SamplerJob`].
+/// How a bake samples and traces: the sampler and estimator, adaptive sampling if any, and
+/// the backend.
+pub(super) type Run<'a> = (Sampling, Option<AdaptiveConfig>, &'a Tracing);
+
+/// The obscurance of a work list on one traced mesh: [`bake_items`] (or
+/// [`bake_items_adaptive`]) as a [`SamplerJob`].
 pub(super) struct TraceJob<'a> {
     /// The traced mesh (the contacts' mesh too).
     pub mesh: &'a TriangleMesh,
     /// Sampler and estimator.
     pub sampling: Sampling,
+    /// Adaptive sampling, if any.
+    pub adaptive: Option<AdaptiveConfig>,
     /// The work.
     pub work: &'a WorkList,
     /// Progress, in the work list's items.
@@ -207,37 +216,39 @@ pub(super) struct TraceJob<'a> {
 }
 
 impl SamplerJob for TraceJob<'_> {
-    type Output = Vec<f32>;
+    type Output = Items;
 
     fn run<B: RayBackend, S: HemisphereSampler + Sync>(
         &mut self,
         backend: &B,
         sampler: &S,
-    ) -> Result<Vec<f32>> {
+    ) -> Result<Items> {
         let config = self.sampling.estimator;
-        bake_items(
-            backend,
-            self.mesh,
-            sampler,
-            config,
-            self.work,
-            self.progress,
-            self.cancel,
-        )
+        let (mesh, work, progress, cancel) = (self.mesh, self.work, self.progress, self.cancel);
+        let Some(adaptive) = &self.adaptive else {
+            let v = bake_items(backend, mesh, sampler, config, work, progress, cancel)?;
+            return Ok(Items::Fixed(v));
+        };
+        let schedule = AdaptiveSchedule::new(adaptive, sampler.structure())?;
+        let e = bake_items_adaptive(
+            backend, mesh, sampler, config, &schedule, work, progress, cancel,
+        )?;
+        Ok(Items::Adaptive(e, RoundRange::of(&schedule)))
     }
 }
 
 /// Traces `work` over `mesh` with a backend built for it: the values and the backend.
 pub(super) fn trace(
     mesh: Arc<TriangleMesh>,
-    (sampling, tracing): (Sampling, &Tracing),
+    (sampling, adaptive, tracing): Run<'_>,
     work: &WorkList,
     progress: Progress<'_>,
     cancel: &std::sync::atomic::AtomicBool,
-) -> Result<(Vec<f32>, BackendInfo)> {
+) -> Result<(Items, BackendInfo)> {
     let job = TraceJob {
         mesh: &mesh,
         sampling,
+        adaptive,
         work,
         progress,
         cancel,
@@ -250,20 +261,23 @@ pub(super) fn trace(
 }
 
 /// The values of `part` (the receiver's work) traced with `geometry`: NaN for an item whose
-/// projection missed (transfer bakes). Returns the values, the tracing seconds (builds
+/// projection missed (transfer bakes, which are not sampled adaptively). Returns the values, the tracing seconds (builds
 /// excluded) and the backend, its build seconds summed over every backend built.
 pub(super) fn bake_with(
     geometry: &BakeGeometry,
     receiver: &Arc<TriangleMesh>,
-    run: (Sampling, &Tracing),
+    run: Run<'_>,
     part: &WorkList,
     progress: Progress<'_>,
     cancel: &std::sync::atomic::AtomicBool,
-) -> Result<(Vec<f32>, f64, BackendInfo)> {
+) -> Result<(Items, f64, BackendInfo)> {
     let start = Instant::now();
     let occluders: Vec<&TriangleMesh> = geometry.occluders.iter().map(|s| &*s.mesh).collect();
     let (values, info) = if let Some(t) = &geometry.transfer {
-        super::transfer::bake(t, receiver, &occluders, run, part, progress, cancel)?
+        let run = (run.0, run.2);
+        let (v, info) =
+            super::transfer::bake(t, receiver, &occluders, run, part, progress, cancel)?;
+        (Items::Fixed(v), info)
     } else if geometry.self_occlusion == SelfOcclusion::Object {
         let occluders = concat(&occluders)?;
         super::objects::by_object(receiver, &occluders, run, part, progress, cancel)?

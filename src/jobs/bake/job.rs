@@ -10,13 +10,18 @@ use super::bent::{BENT_VALUES_PER_ITEM, bake_items_bent, check_bent, pack, write
 use super::geometry::bake_with;
 use super::lightmap::{lightmap_work, rasterise};
 use super::plan::{BakePlan, BakeResult, BakeTarget, BakeWarning, check_target};
-use super::shard::{Shard, VALUES_PER_ITEM, shard_path};
-use super::vertex::{NormalsKind, VertexNormals, scatter, vertex_normals_as, vertex_work};
+use super::shard::{ADAPTIVE_VALUES_PER_ITEM, Shard, VALUES_PER_ITEM, pack_adaptive, shard_path};
+use super::vertex::{
+    NormalsKind, VertexNormals, scatter, vertex_maps, vertex_normals_as, vertex_work,
+};
 use super::write::{check_paths, is_glb, write_lightmap, write_vertex};
-use super::{WorkList, bake_items};
+use super::{Items, WorkList, bake_items, bake_items_adaptive};
 use crate::backend::RayBackend;
 use crate::error::{Error, Result};
+use crate::estimator::{AdaptiveConfig, AdaptiveSchedule};
+use crate::film::AdaptiveMaps;
 use crate::hash::hash_file;
+use crate::jobs::adaptive::{self, AdaptiveSummary, RoundRange};
 use crate::jobs::dispatch::{Sampled, with_backend_job};
 use crate::jobs::{Progress, SamplerJob, Sampling, memory};
 use crate::output::{self, OutputSet, Provenance};
@@ -43,12 +48,23 @@ pub struct PreparedBake<'a> {
 pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     check_target(&plan.target, plan.shard)?;
     check_bent(&plan.target, plan.bent_normals.as_ref())?;
+    if let Some(a) = &plan.adaptive {
+        let what = match (&plan.bent_normals, &plan.geometry.transfer) {
+            (Some(_), _) => Some("bent normals are not baked adaptively yet"),
+            (_, Some(_)) => Some("a transfer bake (--from) is not sampled adaptively yet"),
+            _ => None,
+        };
+        if let Some(reason) = what {
+            return Err(Error::invalid_field("target", a.target, reason));
+        }
+    }
     if plan.bent_normals.is_some() && !plan.geometry.is_plain() {
         let reason = "bent normals are baked from the mesh's own geometry only (no --from, --occluders or --self-occlusion object)";
         return Err(Error::invalid_field("bent_normals", "given", reason));
     }
     let bent = plan.bent_normals.as_ref().map(|b| b.out.as_path());
-    check_paths(&plan.scene.path, &plan.target, plan.shard, bent)?;
+    let adaptive = plan.adaptive.is_some();
+    check_paths(&plan.scene.path, &plan.target, plan.shard, bent, adaptive)?;
     let receiver = (plan.scene.path.as_path(), &*plan.scene.mesh);
     plan.geometry.check(receiver, &plan.target, plan.shard)?;
     let mesh_path = &plan.scene.path;
@@ -157,6 +173,13 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     })
 }
 
+/// What a bake writes: the values, the bent normals and the adaptive maps where it has them.
+type Written = (
+    Vec<f32>,
+    Option<Vec<glam::Vec3>>,
+    Option<(AdaptiveMaps, RoundRange)>,
+);
+
 struct BakeBody<'a> {
     mesh: &'a TriangleMesh,
     sampling: Sampling,
@@ -164,10 +187,11 @@ struct BakeBody<'a> {
     progress: Progress<'a>,
     cancel: &'a AtomicBool,
     bent: bool,
+    adaptive: Option<AdaptiveConfig>,
 }
 
-/// A bake's values, its bent normals where asked for, and the seconds it traced.
-type Baked = (Vec<f32>, Option<Vec<glam::Vec3>>, f64);
+/// A bake's items, its bent normals where asked for, and the seconds it traced.
+type Baked = (Items, Option<Vec<glam::Vec3>>, f64);
 
 impl SamplerJob for BakeBody<'_> {
     type Output = Baked;
@@ -183,10 +207,16 @@ impl SamplerJob for BakeBody<'_> {
         let (values, bent) = if self.bent {
             let (v, b) =
                 bake_items_bent(backend, mesh, sampler, estimator, part, progress, cancel)?;
-            (v, Some(b))
+            (Items::Fixed(v), Some(b))
+        } else if let Some(adaptive) = &self.adaptive {
+            let schedule = AdaptiveSchedule::new(adaptive, sampler.structure())?;
+            let e = bake_items_adaptive(
+                backend, mesh, sampler, estimator, &schedule, part, progress, cancel,
+            )?;
+            (Items::Adaptive(e, RoundRange::of(&schedule)), None)
         } else {
             let v = bake_items(backend, mesh, sampler, estimator, part, progress, cancel)?;
-            (v, None)
+            (Items::Fixed(v), None)
         };
         Ok((values, bent, start.elapsed().as_secs_f64()))
     }
@@ -232,6 +262,7 @@ impl PreparedBake<'_> {
             progress,
             cancel,
             bent: plan.bent_normals.is_some(),
+            adaptive: plan.adaptive,
         };
         let sampler = plan.sampling.sampler;
         let ((values, bent, bake_secs), backend) = if plan.geometry.is_plain() {
@@ -239,15 +270,19 @@ impl PreparedBake<'_> {
             with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, job)?
         } else {
             // Bent normals need plain geometry (checked by prepare_bake).
-            let run = (plan.sampling, &plan.tracing);
+            let run = (plan.sampling, plan.adaptive, &plan.tracing);
             let (v, secs, info) =
                 bake_with(&plan.geometry, &mesh, run, &self.part, progress, cancel)?;
             ((v, None, secs), info)
         };
+        let (values, adaptive) = values.into_parts();
         let missed = values.iter().filter(|v| v.is_nan()).count();
         let estimator = &plan.sampling.estimator;
         let mut prov = output::provenance(&plan.scene.path, &sampler, estimator, &backend);
         plan.geometry.record(&mut prov)?;
+        if let (Some(config), Some((_, rounds))) = (&plan.adaptive, &adaptive) {
+            adaptive::record(&mut prov, config, *rounds);
+        }
         let out = match &plan.target {
             BakeTarget::Lightmap {
                 out,
@@ -285,14 +320,23 @@ impl PreparedBake<'_> {
                 ply
             }
         };
-        let written = self.write(out, (values, bent), &prov, cancel)?;
+        let summary = adaptive.as_ref().map(|(m, r)| {
+            let cap = r.max * self.part.points_per_item.max(1) as u32;
+            AdaptiveSummary::of(m.samples.iter().copied(), cap)
+        });
+        let rays = match &summary {
+            Some(s) => s.mean_samples * s.items as f64,
+            None => self.part.len() as f64 * self.rays_per_item(),
+        };
+        let written = self.write(out, (values, bent, adaptive), &prov, cancel)?;
         Ok(BakeResult {
             written,
             items: self.part.len(),
             total: self.total,
             prepare_secs: self.prepare_secs,
             bake_secs,
-            rays: self.part.len() as f64 * self.rays_per_item(),
+            rays,
+            adaptive: summary,
             missed,
             backend,
             provenance: prov,
@@ -302,7 +346,7 @@ impl PreparedBake<'_> {
     fn write(
         &self,
         out: &Path,
-        (values, bent): (Vec<f32>, Option<Vec<glam::Vec3>>),
+        (values, bent, adaptive): Written,
         prov: &Provenance,
         cancel: &AtomicBool,
     ) -> Result<Vec<PathBuf>> {
@@ -311,14 +355,20 @@ impl PreparedBake<'_> {
         if let Some(spec) = self.plan.shard {
             let (k, n) = (spec.k(), spec.n());
             let mut params = vec![("mesh_hash".to_owned(), format!("{:016x}", self.mesh_hash))];
-            // A bake with bent normals stores them beside each value.
-            let values = match &bent {
-                Some(bent) => {
+            // A bake with bent normals stores them beside each value, an adaptive one each
+            // item's samples and half-width.
+            let values = match (&bent, &adaptive) {
+                (Some(bent), _) => {
                     let stride = BENT_VALUES_PER_ITEM.to_string();
                     params.push((VALUES_PER_ITEM.to_owned(), stride));
                     pack(&values, bent)
                 }
-                None => values,
+                (None, Some((maps, _))) => {
+                    let stride = ADAPTIVE_VALUES_PER_ITEM.to_string();
+                    params.push((VALUES_PER_ITEM.to_owned(), stride));
+                    pack_adaptive(&values, maps)
+                }
+                (None, None) => values,
             };
             // The UV set a lightmap GLB's occlusion texture names (the merge reloads the mesh
             // with it); set 0 goes unrecorded, as the merge's default.
@@ -342,11 +392,14 @@ impl PreparedBake<'_> {
         }
         match (&self.plan.target, &self.normals) {
             (BakeTarget::Vertex { ply, csv, .. }, Some(normals)) => {
-                let mut all = scatter(mesh.num_vertices(), indices, &values);
+                let nv = mesh.num_vertices();
+                let mut all = scatter(nv, indices, &values);
                 normals.copy_values(&mut all);
+                let per_vertex = adaptive.map(|(m, _)| vertex_maps(nv, indices, &m, normals));
                 let paths = (ply.as_path(), csv.as_deref());
                 let mesh = (&**mesh, self.plan.scene.gltf.as_deref());
-                write_vertex(paths, mesh, &normals.n, &all, prov, cancel)
+                let values = (all.as_slice(), per_vertex.as_ref());
+                write_vertex(paths, mesh, &normals.n, values, prov, cancel)
             }
             (
                 BakeTarget::Lightmap {
@@ -380,7 +433,7 @@ impl PreparedBake<'_> {
                 write_lightmap(
                     (out, *preview, obj.as_deref(), miss_map),
                     (*size, *padding),
-                    (indices, &values),
+                    (indices, &values, adaptive.as_ref()),
                     Some(mesh),
                     prov,
                     extra,

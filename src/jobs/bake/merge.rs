@@ -8,11 +8,12 @@ use std::sync::atomic::AtomicBool;
 use super::atlas::{unwrap_mesh, unwrapped_obj_path};
 use super::bent::{BENT_VALUES_PER_ITEM, unpack, write_bent};
 use super::lightmap::{MAX_LIGHTMAP_SIZE, MapSize};
-use super::shard::{Shard, VALUES_PER_ITEM, merge};
-use super::vertex::{NormalsKind, scatter, vertex_normals_as};
+use super::shard::{ADAPTIVE_VALUES_PER_ITEM, Shard, VALUES_PER_ITEM, merge, unpack_adaptive};
+use super::vertex::{NormalsKind, scatter, vertex_maps, vertex_normals_as};
 use super::write::{check_extension, is_glb, write_lightmap, write_vertex};
 use crate::error::{Error, Result};
 use crate::hash::hash_file;
+use crate::jobs::adaptive::{self, RoundRange};
 use crate::output::{PathCheck, Provenance};
 
 /// The shards to merge and the outputs to write.
@@ -48,7 +49,11 @@ pub struct MergeResult {
 /// Checks a merge's files: every output (`out`, `csv`, the PNG beside an `.exr`) can be
 /// written and is none of the shards (`parts`), the mesh (`mesh`, or `scene`: the one the
 /// shards record, once read) or another output (see [`PathCheck`]).
-fn check_paths(plan: &MergePlan, recorded: Option<&Path>, obj: Option<&Path>) -> Result<()> {
+fn check_paths(
+    plan: &MergePlan,
+    (recorded, adaptive): (Option<&Path>, bool),
+    obj: Option<&Path>,
+) -> Result<()> {
     let mut check = PathCheck::new();
     for part in &plan.parts {
         check = check.input("parts", part);
@@ -64,7 +69,11 @@ fn check_paths(plan: &MergePlan, recorded: Option<&Path>, obj: Option<&Path>) ->
         check = check.output("csv", csv);
     }
     if plan.preview.is_some() && plan.out.extension().is_some_and(|e| e == "exr") {
-        check = check.output("preview", &plan.out.with_extension("png"));
+        let png = plan.out.with_extension("png");
+        if adaptive {
+            check = check.output("samples_png", &adaptive::samples_png_path(&png));
+        }
+        check = check.output("preview", &png);
     }
     if let Some(bent) = &plan.bent_normals {
         check = check.output("bent_normals", bent);
@@ -106,7 +115,7 @@ fn check_scene_paths(parts: &[(PathBuf, Shard)]) -> Result<()> {
 /// record. The shards must name one mesh file: the same path, or paths that resolve to one
 /// file here, unless `plan.mesh` says which file to read (its hash is checked either way).
 pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
-    check_paths(plan, None, None)?;
+    check_paths(plan, (None, false), None)?;
     let parts = plan
         .parts
         .iter()
@@ -120,10 +129,19 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
         path: plan.parts.first().cloned().unwrap_or_default(),
         message,
     })?;
+    // An adaptive bake's shards hold each item's samples and half-width beside its value.
+    let rounds = match merged.param(adaptive::ROUNDS_KEY) {
+        Some(r) => Some(RoundRange::parse(r).ok_or_else(|| Error::Shard {
+            path: plan.parts.first().cloned().unwrap_or_default(),
+            message: format!("bad `{}`", adaptive::ROUNDS_KEY),
+        })?),
+        None => None,
+    };
     let bent = match (stride, &plan.bent_normals) {
         (1, None) => None,
+        (ADAPTIVE_VALUES_PER_ITEM, None) if rounds.is_some() => None,
         (BENT_VALUES_PER_ITEM, Some(out)) => Some(out),
-        (1, Some(out)) => {
+        (n, Some(out)) if n == 1 || rounds.is_some() => {
             let reason = "the shards hold no bent normals (bake them with --bent-normals)";
             return Err(Error::invalid_field("bent_normals", out.display(), reason));
         }
@@ -138,12 +156,25 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
             });
         }
     };
-    let (values, bent_values) = match bent {
-        Some(_) => {
+    if rounds.is_some() != (stride == ADAPTIVE_VALUES_PER_ITEM) {
+        return Err(Error::Shard {
+            path: plan.parts.first().cloned().unwrap_or_default(),
+            message: match rounds {
+                Some(_) => format!("an adaptive bake's shards with {stride} values per item"),
+                None => format!("{stride} values per item in shards not sampled adaptively"),
+            },
+        });
+    }
+    let (values, bent_values, adaptive) = match (bent, rounds) {
+        (Some(_), _) => {
             let (v, b) = unpack(&merged.values);
-            (v, Some(b))
+            (v, Some(b), None)
         }
-        None => (std::mem::take(&mut merged.values), None),
+        (None, Some(rounds)) => {
+            let (v, maps) = unpack_adaptive(&merged.values);
+            (v, None, Some((maps, rounds)))
+        }
+        (None, None) => (std::mem::take(&mut merged.values), None, None),
     };
     let merged = merged;
     let first = plan.parts.first().map_or(Path::new(""), PathBuf::as_path);
@@ -168,7 +199,7 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
     // the size and the padding) for the mesh written with the map.
     let unwrap = merged.param("unwrap") == Some("true");
     let obj = unwrap.then(|| unwrapped_obj_path(&plan.out)).flatten();
-    check_paths(plan, Some(&scene), obj.as_deref())?;
+    check_paths(plan, (Some(&scene), rounds.is_some()), obj.as_deref())?;
     let mesh_path = plan.mesh.clone().unwrap_or(scene);
     let check_mesh = || -> Result<()> {
         let actual = format!("{:016x}", hash_file(&mesh_path)?);
@@ -207,9 +238,11 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
             let normals = vertex_normals_as(&mesh, kind);
             let mut all = scatter(nv, &merged.indices, &values);
             normals.copy_values(&mut all);
+            let maps = adaptive.map(|(m, _)| vertex_maps(nv, &merged.indices, &m, &normals));
             let paths = (plan.out.as_path(), plan.csv.as_deref());
             let mesh = (&mesh, loaded.gltf.as_deref());
-            write_vertex(paths, mesh, &normals.n, &all, &prov, &never)?
+            let values = (all.as_slice(), maps.as_ref());
+            write_vertex(paths, mesh, &normals.n, values, &prov, &never)?
         }
         "lightmap" => {
             check_extension("out", &plan.out, "exr")?;
@@ -280,7 +313,7 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
             write_lightmap(
                 (&plan.out, plan.preview, obj.as_deref(), None),
                 (size, padding),
-                (&merged.indices, &values),
+                (&merged.indices, &values, adaptive.as_ref()),
                 mesh,
                 &prov,
                 extra,

@@ -36,7 +36,11 @@ use rayon::prelude::*;
 
 use crate::backend::RayBackend;
 use crate::error::{Error, Result};
-use crate::estimator::{Estimator, EstimatorConfig, SurfacePoint};
+use crate::estimator::{
+    AdaptiveEstimate, AdaptiveSchedule, Estimator, EstimatorConfig, SurfacePoint,
+};
+use crate::film::AdaptiveMaps;
+use crate::jobs::adaptive::{RoundRange, combine};
 use crate::sampling::HemisphereSampler;
 use crate::scene::TriangleMesh;
 
@@ -123,6 +127,69 @@ pub fn bake_items<B: RayBackend, S: HemisphereSampler + Sync>(
             item_means(values, k, out);
         },
     )
+}
+
+/// [`bake_items`] with every point sampled adaptively on `schedule`: each item's estimate
+/// from its points' ([`crate::jobs::adaptive`]: the mean value, the summed samples, the
+/// half-width of the mean).
+#[allow(clippy::too_many_arguments)]
+pub fn bake_items_adaptive<B: RayBackend, S: HemisphereSampler + Sync>(
+    backend: &B,
+    mesh: &TriangleMesh,
+    sampler: &S,
+    config: EstimatorConfig,
+    schedule: &AdaptiveSchedule,
+    work: &WorkList,
+    progress: crate::jobs::Progress<'_>,
+    cancel: &AtomicBool,
+) -> Result<Vec<AdaptiveEstimate>> {
+    let k = work.points_per_item.max(1);
+    let spawn = mesh.spawn_rule();
+    let init = || {
+        let e = Estimator::new(backend, sampler, config, spawn).with_contacts(mesh);
+        (e, Vec::new())
+    };
+    // Chunks sized for the first round: the rays every point takes.
+    let spp = schedule.min_samples() as usize;
+    bake_chunks(
+        work,
+        spp,
+        mesh,
+        (progress, cancel),
+        init,
+        |(e, estimates), points, out| {
+            estimates.resize(points.len(), AdaptiveEstimate::default());
+            e.estimate_batch_adaptive(points, schedule, estimates);
+            for (o, item) in out.iter_mut().zip(estimates.chunks_exact(k)) {
+                *o = combine(item);
+            }
+        },
+    )
+}
+
+/// A bake's per-item results: values alone, or adaptive estimates and the schedule's rounds.
+#[derive(Clone, Debug)]
+pub(crate) enum Items {
+    /// One value per item.
+    Fixed(Vec<f32>),
+    /// One adaptive estimate per item, and the rounds' range.
+    Adaptive(Vec<AdaptiveEstimate>, RoundRange),
+}
+
+impl Items {
+    /// The values and, where adaptive, the samples and half-widths with the rounds.
+    pub(crate) fn into_parts(self) -> (Vec<f32>, Option<(AdaptiveMaps, RoundRange)>) {
+        match self {
+            Items::Fixed(values) => (values, None),
+            Items::Adaptive(e, rounds) => {
+                let maps = AdaptiveMaps {
+                    samples: e.iter().map(|e| e.samples).collect(),
+                    half_width: e.iter().map(|e| e.half_width).collect(),
+                };
+                (e.iter().map(|e| e.value).collect(), Some((maps, rounds)))
+            }
+        }
+    }
 }
 
 /// Runs `body` over the chunks of `work` in parallel: each chunk's points (whole items) and

@@ -5,12 +5,12 @@
 
 use std::sync::Arc;
 
-use super::WorkList;
-use super::geometry::{add_build, trace};
+use super::geometry::{Run, add_build, trace};
+use super::{Items, WorkList};
 use crate::backend::BackendInfo;
 use crate::error::{Error, Result};
 use crate::geom::spawn::OwnSurface;
-use crate::jobs::{Progress, Sampling, Tracing};
+use crate::jobs::Progress;
 use crate::scene::TriangleMesh;
 
 /// The receiver's triangles `tris` followed by every occluder triangle, over all the
@@ -34,11 +34,11 @@ fn object_mesh(receiver: &TriangleMesh, tris: &[u32], occluders: &TriangleMesh) 
 pub(super) fn by_object(
     receiver: &TriangleMesh,
     occluders: &TriangleMesh,
-    run: (Sampling, &Tracing),
+    run: Run<'_>,
     part: &WorkList,
     progress: Progress<'_>,
     cancel: &std::sync::atomic::AtomicBool,
-) -> Result<(Vec<f32>, BackendInfo)> {
+) -> Result<(Items, BackendInfo)> {
     let nt = receiver.num_triangles();
     let tri_object: Vec<u32> = match receiver.triangle_objects() {
         Some(o) => o.to_vec(),
@@ -59,6 +59,7 @@ pub(super) fn by_object(
     objects.sort_unstable();
     objects.dedup();
     let mut values = vec![0.0f32; part.len()];
+    let mut estimates = None;
     let mut info: Option<BackendInfo> = None;
     for &object in &objects {
         let tris: Vec<u32> = (0..nt as u32)
@@ -96,17 +97,29 @@ pub(super) fn by_object(
             return Err(Error::InvalidConfig(what));
         }
         let (v, i) = trace(Arc::new(mesh), run, &work, progress, cancel)?;
-        for (&item, v) in items.iter().zip(v) {
-            values[item] = v;
+        match v {
+            Items::Fixed(v) => {
+                for (&item, v) in items.iter().zip(v) {
+                    values[item] = v;
+                }
+            }
+            Items::Adaptive(e, rounds) => {
+                let all =
+                    estimates.get_or_insert_with(|| (vec![Default::default(); part.len()], rounds));
+                for (&item, e) in items.iter().zip(e) {
+                    all.0[item] = e;
+                }
+            }
         }
         info = Some(match info {
             Some(prev) => add_build(prev, &i),
             None => i,
         });
     }
-    let info = match info {
-        Some(i) => i,
-        None => trace(Arc::new(receiver.clone()), run, part, progress, cancel)?.1,
+    let (items, info) = match (info, estimates) {
+        (Some(i), Some((e, rounds))) => (Items::Adaptive(e, rounds), i),
+        (Some(i), None) => (Items::Fixed(values), i),
+        (None, _) => trace(Arc::new(receiver.clone()), run, part, progress, cancel)?,
     };
-    Ok((values, info))
+    Ok((items, info))
 }

@@ -12,6 +12,8 @@ use super::vertex::NormalsKind;
 use super::write::check_extension;
 use crate::backend::BackendInfo;
 use crate::error::{Error, Result};
+use crate::estimator::AdaptiveConfig;
+use crate::jobs::adaptive::AdaptiveSummary;
 use crate::jobs::{Sampling, Tracing};
 use crate::output::{self, Provenance};
 use crate::scene::Scene;
@@ -69,6 +71,9 @@ pub struct BakePlan<'a> {
     /// What is traced besides the mesh: occluders, self-occlusion by object, a transfer's
     /// high meshes ([`super::geometry`]).
     pub geometry: BakeGeometry,
+    /// Sample each item's points adaptively: the outputs gain each item's samples and
+    /// half-width (not with bent normals or a transfer).
+    pub adaptive: Option<AdaptiveConfig>,
 }
 
 /// Something about the mesh a bake works around rather than fails on.
@@ -148,6 +153,8 @@ pub struct BakeResult {
     pub bake_secs: f64,
     /// Obscurance rays traced.
     pub rays: f64,
+    /// Where sampled adaptively: the samples the items took.
+    pub adaptive: Option<AdaptiveSummary>,
     /// Items whose projection missed the high meshes (transfer bakes): value 0, A = 0.
     pub missed: usize,
     /// The backend it was traced with.

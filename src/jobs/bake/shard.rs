@@ -19,7 +19,8 @@
 //!
 //! A bake with more than one value per item (a lightmap with bent normals: the obscurance,
 //! then the bent normal's x, y, z) records `values_per_item=V` among its parameters and
-//! stores C × (u32 index, V × f32 value); without the parameter V is 1.
+//! stores C × (u32 index, V × f32 value); without the parameter V is 1. An adaptive bake
+//! stores 3: the value, the samples and the half-width.
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -29,6 +30,7 @@ use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use crate::error::{Error, Result};
+use crate::film::AdaptiveMaps;
 use crate::hash::Fnv64;
 use crate::output::{PendingFile, write_error};
 
@@ -100,6 +102,34 @@ pub struct Shard {
 
 /// The parameter that records more than one value per item.
 pub const VALUES_PER_ITEM: &str = "values_per_item";
+
+/// Values per item of an adaptive bake's shard: the value, the samples, the half-width.
+pub const ADAPTIVE_VALUES_PER_ITEM: usize = 3;
+
+/// Interleaves values with their samples (exact as f32 below 2^24) and half-widths, as an
+/// adaptive bake's shard stores them.
+pub fn pack_adaptive(values: &[f32], maps: &AdaptiveMaps) -> Vec<f32> {
+    let per_item = values.iter().zip(&maps.samples).zip(&maps.half_width);
+    per_item
+        .flat_map(|((&v, &n), &h)| [v, n as f32, h])
+        .collect()
+}
+
+/// The values and adaptive maps of a shard's packed values ([`pack_adaptive`]).
+pub fn unpack_adaptive(packed: &[f32]) -> (Vec<f32>, AdaptiveMaps) {
+    let items = packed.chunks_exact(ADAPTIVE_VALUES_PER_ITEM);
+    let mut maps = AdaptiveMaps {
+        samples: Vec::with_capacity(items.len()),
+        half_width: Vec::with_capacity(items.len()),
+    };
+    let mut values = Vec::with_capacity(items.len());
+    for c in items {
+        values.push(c[0]);
+        maps.samples.push(c[1] as u32);
+        maps.half_width.push(c[2]);
+    }
+    (values, maps)
+}
 
 impl Shard {
     /// The file's bytes.

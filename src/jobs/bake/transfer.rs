@@ -288,7 +288,9 @@ pub(super) fn bake(
             progress(items);
         }
     };
+    let run = (run.0, None, run.1);
     let (point_values, info) = trace(traced, run, &hits, &by_points, cancel)?;
+    let (point_values, _) = point_values.into_parts();
     let missed_points = projected.len() - hits.len();
     if missed_points > 0 {
         progress(missed_points as u64 / k);

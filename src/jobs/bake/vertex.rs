@@ -33,6 +33,7 @@ use glam::Vec3;
 
 use super::WorkList;
 use crate::estimator::SurfacePoint;
+use crate::film::AdaptiveMaps;
 use crate::geom::spawn::{self, OwnSurface};
 use crate::hash::fnv1a64;
 use crate::scene::TriangleMesh;
@@ -77,7 +78,7 @@ pub struct VertexNormals {
 impl VertexNormals {
     /// Gives every vertex the value of the one it copies ([`VertexNormals::copy_of`]), in a
     /// `values` where only the baked vertices hold theirs (see [`scatter`]).
-    pub fn copy_values(&self, values: &mut [f32]) {
+    pub fn copy_values<T: Copy>(&self, values: &mut [T]) {
         for (i, &from) in self.copy_of.iter().enumerate() {
             // `from <= i`, and `from` copies itself, so one ascending pass is enough.
             if from as usize != i {
@@ -216,12 +217,30 @@ pub fn vertex_work(mesh: &TriangleMesh, normals: &VertexNormals) -> WorkList {
 }
 
 /// The value of every vertex from the baked items' values (0 for vertices not baked).
-pub fn scatter(num_vertices: usize, indices: &[u32], values: &[f32]) -> Vec<f32> {
-    let mut out = vec![0.0; num_vertices];
+pub fn scatter<T: Copy + Default>(num_vertices: usize, indices: &[u32], values: &[T]) -> Vec<T> {
+    let mut out = vec![T::default(); num_vertices];
     for (&i, &v) in indices.iter().zip(values) {
         out[i as usize] = v;
     }
     out
+}
+
+/// Every vertex's samples and half-width from the baked vertices' `maps` (in `indices`' order),
+/// as [`scatter`] and [`VertexNormals::copy_values`] give the values.
+pub fn vertex_maps(
+    num_vertices: usize,
+    indices: &[u32],
+    maps: &AdaptiveMaps,
+    normals: &VertexNormals,
+) -> AdaptiveMaps {
+    let mut samples = scatter(num_vertices, indices, &maps.samples);
+    let mut half_width = scatter(num_vertices, indices, &maps.half_width);
+    normals.copy_values(&mut samples);
+    normals.copy_values(&mut half_width);
+    AdaptiveMaps {
+        samples,
+        half_width,
+    }
 }
 
 #[cfg(test)]

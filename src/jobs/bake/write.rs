@@ -13,6 +13,8 @@ use super::lightmap::{MapSize, lightmap_film};
 use super::shard::{ShardSpec, shard_path};
 use super::vertex::vertex_normals;
 use crate::error::{Error, Result};
+use crate::film::AdaptiveMaps;
+use crate::jobs::adaptive::{self, RoundRange};
 use crate::output::{self, GltfBake, MapPreview, OutputSet, PathCheck, PendingFile, Provenance};
 use crate::scene::TriangleMesh;
 use crate::scene::gltf::GltfSource;
@@ -35,15 +37,17 @@ pub(crate) fn is_glb(path: &Path) -> bool {
 }
 
 /// Checks a bake's files before the mesh is read: every output (the PLY and CSV, the EXR and
-/// PNG preview and the bent normals `bent`, or the shard file) can be written, and none is the
-/// mesh, its sidecar or another output (see [`PathCheck`]).
+/// PNG preview, with `adaptive` the samples PNG beside it, and the bent normals `bent`, or the
+/// shard file) can be written, and none is the mesh, its sidecar or another output (see
+/// [`PathCheck`]).
 pub fn check_paths(
     mesh: &Path,
     target: &BakeTarget,
     shard: Option<ShardSpec>,
     bent: Option<&Path>,
+    adaptive: bool,
 ) -> Result<()> {
-    path_check(mesh, target, shard, bent).check()
+    path_check(mesh, target, shard, bent, adaptive).check()
 }
 
 /// The checks of [`check_paths`], not yet run, for a caller to add its own files to.
@@ -52,6 +56,7 @@ pub(crate) fn path_check(
     target: &BakeTarget,
     shard: Option<ShardSpec>,
     bent: Option<&Path>,
+    adaptive: bool,
 ) -> PathCheck {
     let check = PathCheck::new().scene("mesh", mesh);
     let check = match (bent, shard) {
@@ -80,7 +85,11 @@ pub(crate) fn path_check(
         ) => {
             let mut check = check.output("out", out);
             if preview.is_some() && !is_glb(out) {
-                check = check.output("preview", &out.with_extension("png"));
+                let png = out.with_extension("png");
+                if adaptive {
+                    check = check.output("samples_png", &adaptive::samples_png_path(&png));
+                }
+                check = check.output("preview", &png);
             }
             match unwrapped_obj_path(out) {
                 Some(obj) if *unwrap => check.output("unwrapped", &obj),
@@ -91,12 +100,14 @@ pub(crate) fn path_check(
 }
 
 /// Writes a per-vertex bake: `out` (PLY, or GLB keeping the glTF `source` where the mesh was
-/// one) and, with `csv`, the values as CSV.
+/// one) and, with `csv`, the values as CSV; where sampled adaptively (`adaptive`, per
+/// vertex) the PLY and the CSV also carry each vertex's samples and half-width (a GLB does
+/// not).
 pub(crate) fn write_vertex(
     (out, csv): (&Path, Option<&Path>),
     (mesh, source): (&TriangleMesh, Option<&GltfSource>),
     normals: &[Vec3],
-    values: &[f32],
+    (values, adaptive): (&[f32], Option<&AdaptiveMaps>),
     provenance: &Provenance,
     cancel: &AtomicBool,
 ) -> Result<Vec<PathBuf>> {
@@ -111,11 +122,13 @@ pub(crate) fn write_vertex(
             provenance,
         )?);
     } else {
-        set.push(output::write_ply(out, mesh, normals, values, provenance)?);
+        let ply = output::write_ply_with(out, mesh, normals, (values, adaptive), provenance);
+        set.push(ply?);
     }
     if let Some(csv) = csv {
         let values: Vec<f32> = values.iter().map(|&v| unmissed(v)).collect();
-        set.push(output::write_vertex_csv(csv, mesh, normals, &values)?);
+        let values = (values.as_slice(), adaptive);
+        set.push(output::write_vertex_csv_with(csv, mesh, normals, values)?);
     }
     set.commit(cancel)
 }
@@ -133,13 +146,15 @@ fn unmissed(v: f32) -> f32 {
 /// `out`: an EXR and, with `preview`, the PNG beside it in that format, and with `obj`, `mesh`
 /// as that OBJ; or a GLB of `mesh` with the map bound as its occlusion texture. A GLB or OBJ
 /// needs `mesh`.
-/// `extra` (the bent normals) is committed with them. Texels whose value is NaN (a transfer
+/// `extra` (the bent normals) is committed with them. Where sampled adaptively (`adaptive`,
+/// per texel, and the rounds), the EXR gains channels `N` and `E`, padded as the values, and
+/// the preview a samples PNG beside it (a GLB carries neither). Texels whose value is NaN (a transfer
 /// bake's misses) are 0 with A = 0, padding included; with `miss_map`, a PNG marks them
 /// (red) among the baked texels (grey, their value) and the rest (black).
 pub(crate) fn write_lightmap(
     (out, preview, obj, miss_map): (&Path, Option<MapPreview>, Option<&Path>, Option<&Path>),
     (size, padding): (MapSize, u32),
-    (texels, values): (&[u32], &[f32]),
+    (texels, values, adaptive): (&[u32], &[f32], Option<&(AdaptiveMaps, RoundRange)>),
     mesh: Option<LightmapMesh<'_>>,
     provenance: &Provenance,
     extra: Option<PendingFile>,
@@ -194,10 +209,25 @@ pub(crate) fn write_lightmap(
         )?);
         return set.commit(cancel);
     }
-    set.push(output::write_exr(out, &film, provenance)?);
+    let maps = adaptive.map(|(maps, rounds)| {
+        let samples: Vec<f32> = maps.samples.iter().map(|&n| n as f32).collect();
+        let n = lightmap_film(size, texels, &samples, padding).y;
+        let e = lightmap_film(size, texels, &maps.half_width, padding).y;
+        (n, e, *rounds)
+    });
+    match &maps {
+        Some((n, e, _)) => set.push(output::write_exr_adaptive(out, &film, (n, e), provenance)?),
+        None => set.push(output::write_exr(out, &film, provenance)?),
+    }
     if let Some(format) = preview {
         let png = out.with_extension("png");
         set.push(output::write_map_preview(&png, &film, format, provenance)?);
+        if let Some((n, _, rounds)) = &maps {
+            let path = adaptive::samples_png_path(&png);
+            let dims = (size.width, size.height);
+            let png = adaptive::write_samples_png(&path, dims, (n, &film.a), *rounds, provenance);
+            set.push(png?);
+        }
     }
     if let Some(obj) = obj {
         let Some((mesh, ..)) = mesh else {
