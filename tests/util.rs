@@ -217,8 +217,8 @@ pub fn glb_floats(doc: &serde_json::Value, bin: &[u8], accessor: usize) -> Vec<f
         .collect()
 }
 
-/// The vertex properties of a binary little-endian PLY with float and uchar properties, as
-/// (name, values) pairs, floats widened from their bits (uchar as its value).
+/// The vertex properties of a binary little-endian PLY with float, uint and uchar properties,
+/// as (name, values) pairs, floats from their bits (uint and uchar as their value).
 pub fn ply_vertices(path: &Path) -> Vec<(String, Vec<f32>)> {
     let bytes = std::fs::read(path).expect("read PLY");
     let end = b"end_header\n";
@@ -229,27 +229,35 @@ pub fn ply_vertices(path: &Path) -> Vec<(String, Vec<f32>)> {
         + end.len();
     let header = std::str::from_utf8(&bytes[..at]).expect("ascii");
     let mut nv = 0;
-    let mut props: Vec<(String, usize)> = Vec::new();
+    // (name, bytes, whether an integer)
+    let mut props: Vec<(String, usize, bool)> = Vec::new();
     let mut in_vertex = false;
     for line in header.lines() {
         let words: Vec<&str> = line.split(' ').collect();
         match words[..] {
             ["element", "vertex", n] => (nv, in_vertex) = (n.parse().expect("count"), true),
             ["element", ..] => in_vertex = false,
-            ["property", "float", name] if in_vertex => props.push((name.into(), 4)),
-            ["property", "uchar", name] if in_vertex => props.push((name.into(), 1)),
+            ["property", "float", name] if in_vertex => props.push((name.into(), 4, false)),
+            ["property", "uint", name] if in_vertex => props.push((name.into(), 4, true)),
+            ["property", "uchar", name] if in_vertex => props.push((name.into(), 1, true)),
             _ => {}
         }
     }
     let stride: usize = props.iter().map(|p| p.1).sum();
-    let mut out: Vec<(String, Vec<f32>)> =
-        props.iter().map(|(n, _)| (n.clone(), Vec::new())).collect();
+    let mut out: Vec<(String, Vec<f32>)> = props
+        .iter()
+        .map(|(n, ..)| (n.clone(), Vec::new()))
+        .collect();
     for record in bytes[at..at + nv * stride].chunks_exact(stride) {
         let mut off = 0;
-        for (k, (_, size)) in props.iter().enumerate() {
-            let v = match size {
-                4 => f32::from_le_bytes(record[off..off + 4].try_into().expect("4")),
-                _ => f32::from(record[off]),
+        for (k, (_, size, int)) in props.iter().enumerate() {
+            let bytes: [u8; 4] = match size {
+                4 => record[off..off + 4].try_into().expect("4"),
+                _ => [record[off], 0, 0, 0],
+            };
+            let v = match int {
+                true => u32::from_le_bytes(bytes) as f32,
+                false => f32::from_le_bytes(bytes),
             };
             out[k].1.push(v);
             off += size;
