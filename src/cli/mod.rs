@@ -94,7 +94,8 @@ pub struct SamplingArgs {
     /// Hemisphere sampler: random, halton, systematic or stratified.
     #[arg(long, default_value = "halton")]
     pub sampler: SamplerKind,
-    /// Samples per point: N or N1xN2 (systematic and stratified need a grid).
+    /// Samples per point: N or N1xN2 (systematic and stratified need a grid). With
+    /// --adaptive: the grid of each round for systematic and stratified, unused otherwise.
     #[arg(long, default_value = "4x4")]
     pub samples: SampleCount,
     /// ρ(d): step (ambient occlusion), linear, sqrt or exp[:K].
