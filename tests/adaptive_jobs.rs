@@ -186,6 +186,22 @@ fn adaptive_vertex_bake_is_thread_and_shard_independent() {
     check_consistent(&schedule, n, e);
     let csv = std::fs::read_to_string(dir.path().join("1/v.csv")).expect("read");
     assert!(csv.starts_with("vertex,x,y,z,nx,ny,nz,obscurance,samples,half_width\n"));
+    // The other geometry that shares the chunk driver: occluders, self-occlusion by object.
+    let floor = scene("box_uv.obj");
+    for extra in [
+        ["--occluders", floor.as_str()],
+        ["--self-occlusion", "object"],
+    ] {
+        let mut with = args.to_vec();
+        with.extend(extra);
+        let dir = same_at_any_thread_count(&with, &["v.ply", "v.csv"]);
+        let props = ply_vertices(&dir.path().join("2/v.ply"));
+        check_consistent(
+            &schedule,
+            property(&props, "samples"),
+            property(&props, "half_width"),
+        );
+    }
     shards_merge_to_the_single_run(
         &[
             "--per-vertex",
