@@ -37,7 +37,8 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Render an obscurance image: an EXR (channels Y, A) and a PNG preview.
+    /// Render an obscurance image: an EXR (channels Y, A; N, E with --adaptive) and a PNG
+    /// preview.
     Render(render::RenderArgs),
     /// Obscurance at the positions and normals of a CSV file.
     Points(points::PointsArgs),
