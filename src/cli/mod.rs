@@ -1,6 +1,7 @@
 //! The command line: clap types, their conversion to library plans, progress on stderr, and
 //! one file per command. Each command builds a plan and calls one library job.
 
+mod adaptive;
 mod bake;
 mod bake_geometry;
 mod directions;
@@ -36,7 +37,8 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Render an obscurance image: an EXR (channels Y, A) and a PNG preview.
+    /// Render an obscurance image: an EXR (channels Y, A; N, E with --adaptive) and a PNG
+    /// preview.
     Render(render::RenderArgs),
     /// Obscurance at the positions and normals of a CSV file.
     Points(points::PointsArgs),
@@ -93,7 +95,8 @@ pub struct SamplingArgs {
     /// Hemisphere sampler: random, halton, systematic, stratified or sobol.
     #[arg(long, default_value = "halton")]
     pub sampler: SamplerKind,
-    /// Samples per point: N or N1xN2 (systematic and stratified need a grid).
+    /// Samples per point: N or N1xN2 (systematic and stratified need a grid). With
+    /// --adaptive: the grid of each round for systematic and stratified, unused otherwise.
     #[arg(long, default_value = "4x4")]
     pub samples: SampleCount,
     /// ρ(d): step (ambient occlusion), linear, sqrt or exp[:K].
@@ -229,6 +232,7 @@ fn flag_error(e: Error, flags: &[(&str, &str)]) -> anyhow::Error {
             "scene" => Some("the scene"),
             "sidecar" => Some("the scene's sidecar"),
             "preview" => Some("the PNG preview"),
+            "samples_png" => Some("the samples PNG"),
             "parts" => Some("a shard"),
             _ => None,
         })

@@ -18,12 +18,19 @@ mod png;
 mod provenance;
 
 pub use self::atomic::{OutputSet, PendingFile, TEMP_PREFIX, remove_temporaries, write_atomically};
-pub use self::csv::{PointRow, parse_points, point_lines, read_points, write_points};
-pub use self::exr::{MapPreview, write_exr, write_exr_rgba, write_map_preview, write_png_preview};
+pub use self::csv::{
+    PointRow, parse_points, point_lines, read_points, write_points, write_points_with,
+};
+pub use self::exr::{
+    MapPreview, write_exr, write_exr_adaptive, write_exr_rgba, write_map_preview, write_png_preview,
+};
 pub use self::gltf::{GltfBake, gltf_replaced, write_gltf};
 pub use self::obj::write_obj;
 pub use self::paths::{PathCheck, check_folder};
-pub use self::ply::{PLY_COLOUR_COMMENT, to_srgb_u8, write_ply, write_vertex_csv};
+pub use self::ply::{
+    PLY_COLOUR_COMMENT, to_srgb_u8, write_ply, write_ply_with, write_vertex_csv,
+    write_vertex_csv_with,
+};
 pub use self::png::{PngColor, to_u8, to_u16_be, write_png};
 pub use self::provenance::{Provenance, provenance, push};
 

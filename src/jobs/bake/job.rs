@@ -1,28 +1,32 @@
 //! The bake pipeline: the work list (rasterised texels or used vertices), the part a shard
 //! bakes, the values, the provenance and the output set.
 
-use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use super::atlas::{unwrap_mesh, unwrapped_obj_path};
-use super::bent::{BENT_VALUES_PER_ITEM, bake_items_bent, check_bent, pack, write_bent};
+use super::atlas::unwrap_mesh;
+use super::bent::{bake_items_bent, check_bent};
 use super::geometry::bake_with;
 use super::lightmap::{lightmap_work, rasterise};
 use super::plan::{BakePlan, BakeResult, BakeTarget, BakeWarning, check_target};
-use super::shard::{Shard, VALUES_PER_ITEM, shard_path};
-use super::vertex::{NormalsKind, VertexNormals, scatter, vertex_normals_as, vertex_work};
-use super::write::{check_paths, is_glb, write_lightmap, write_vertex};
-use super::{WorkList, bake_items};
+use super::vertex::{NormalsKind, VertexNormals, vertex_normals_as, vertex_work};
+use super::write::{check_paths, is_glb};
+use super::{Items, WorkList, bake_items, bake_items_adaptive};
 use crate::backend::RayBackend;
 use crate::error::{Error, Result};
+use crate::estimator::{AdaptiveConfig, AdaptiveSchedule};
+use crate::film::AdaptiveMaps;
 use crate::hash::hash_file;
+use crate::jobs::adaptive::{self, AdaptiveSummary, RoundRange};
 use crate::jobs::dispatch::{Sampled, with_backend_job};
 use crate::jobs::{Progress, SamplerJob, Sampling, memory};
-use crate::output::{self, OutputSet, Provenance};
+use crate::output;
 use crate::sampling::HemisphereSampler;
 use crate::scene::TriangleMesh;
 use crate::scene::unwrap::{UnwrapStats, Unwrapped};
+
+#[path = "job_write.rs"]
+mod job_write;
 
 /// A bake with its work prepared: what it will trace, before any ray is cast.
 #[derive(Debug)]
@@ -43,12 +47,23 @@ pub struct PreparedBake<'a> {
 pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     check_target(&plan.target, plan.shard)?;
     check_bent(&plan.target, plan.bent_normals.as_ref())?;
+    if let Some(a) = &plan.adaptive {
+        let what = match (&plan.bent_normals, &plan.geometry.transfer) {
+            (Some(_), _) => Some("bent normals are not baked adaptively yet"),
+            (_, Some(_)) => Some("a transfer bake (--from) is not sampled adaptively yet"),
+            _ => None,
+        };
+        if let Some(reason) = what {
+            return Err(Error::invalid_field("target", a.target, reason));
+        }
+    }
     if plan.bent_normals.is_some() && !plan.geometry.is_plain() {
         let reason = "bent normals are baked from the mesh's own geometry only (no --from, --occluders or --self-occlusion object)";
         return Err(Error::invalid_field("bent_normals", "given", reason));
     }
     let bent = plan.bent_normals.as_ref().map(|b| b.out.as_path());
-    check_paths(&plan.scene.path, &plan.target, plan.shard, bent)?;
+    let adaptive = plan.adaptive.is_some();
+    check_paths(&plan.scene.path, &plan.target, plan.shard, bent, adaptive)?;
     let receiver = (plan.scene.path.as_path(), &*plan.scene.mesh);
     plan.geometry.check(receiver, &plan.target, plan.shard)?;
     let mesh_path = &plan.scene.path;
@@ -157,6 +172,13 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     })
 }
 
+/// What a bake writes: the values, the bent normals and the adaptive maps where it has them.
+type Written = (
+    Vec<f32>,
+    Option<Vec<glam::Vec3>>,
+    Option<(AdaptiveMaps, RoundRange)>,
+);
+
 struct BakeBody<'a> {
     mesh: &'a TriangleMesh,
     sampling: Sampling,
@@ -164,10 +186,11 @@ struct BakeBody<'a> {
     progress: Progress<'a>,
     cancel: &'a AtomicBool,
     bent: bool,
+    adaptive: Option<AdaptiveConfig>,
 }
 
-/// A bake's values, its bent normals where asked for, and the seconds it traced.
-type Baked = (Vec<f32>, Option<Vec<glam::Vec3>>, f64);
+/// A bake's items, its bent normals where asked for, and the seconds it traced.
+type Baked = (Items, Option<Vec<glam::Vec3>>, f64);
 
 impl SamplerJob for BakeBody<'_> {
     type Output = Baked;
@@ -183,10 +206,16 @@ impl SamplerJob for BakeBody<'_> {
         let (values, bent) = if self.bent {
             let (v, b) =
                 bake_items_bent(backend, mesh, sampler, estimator, part, progress, cancel)?;
-            (v, Some(b))
+            (Items::Fixed(v), Some(b))
+        } else if let Some(adaptive) = &self.adaptive {
+            let schedule = AdaptiveSchedule::new(adaptive, sampler.structure())?;
+            let e = bake_items_adaptive(
+                backend, mesh, sampler, estimator, &schedule, part, progress, cancel,
+            )?;
+            (Items::Adaptive(e, RoundRange::of(&schedule)), None)
         } else {
             let v = bake_items(backend, mesh, sampler, estimator, part, progress, cancel)?;
-            (v, None)
+            (Items::Fixed(v), None)
         };
         Ok((values, bent, start.elapsed().as_secs_f64()))
     }
@@ -232,6 +261,7 @@ impl PreparedBake<'_> {
             progress,
             cancel,
             bent: plan.bent_normals.is_some(),
+            adaptive: plan.adaptive,
         };
         let sampler = plan.sampling.sampler;
         let ((values, bent, bake_secs), backend) = if plan.geometry.is_plain() {
@@ -239,15 +269,19 @@ impl PreparedBake<'_> {
             with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, job)?
         } else {
             // Bent normals need plain geometry (checked by prepare_bake).
-            let run = (plan.sampling, &plan.tracing);
+            let run = (plan.sampling, plan.adaptive, &plan.tracing);
             let (v, secs, info) =
                 bake_with(&plan.geometry, &mesh, run, &self.part, progress, cancel)?;
             ((v, None, secs), info)
         };
+        let (values, adaptive) = values.into_parts();
         let missed = values.iter().filter(|v| v.is_nan()).count();
         let estimator = &plan.sampling.estimator;
         let mut prov = output::provenance(&plan.scene.path, &sampler, estimator, &backend);
         plan.geometry.record(&mut prov)?;
+        if let (Some(config), Some((_, rounds))) = (&plan.adaptive, &adaptive) {
+            adaptive::record(&mut prov, config, *rounds);
+        }
         let out = match &plan.target {
             BakeTarget::Lightmap {
                 out,
@@ -285,112 +319,27 @@ impl PreparedBake<'_> {
                 ply
             }
         };
-        let written = self.write(out, (values, bent), &prov, cancel)?;
+        let summary = adaptive.as_ref().map(|(m, r)| {
+            let cap = r.max * self.part.points_per_item.max(1) as u32;
+            AdaptiveSummary::of(m.samples.iter().copied(), cap)
+        });
+        let rays = match &summary {
+            Some(s) => s.mean_samples * s.items as f64,
+            None => self.part.len() as f64 * self.rays_per_item(),
+        };
+        let written = self.write(out, (values, bent, adaptive), &prov, cancel)?;
         Ok(BakeResult {
             written,
             items: self.part.len(),
             total: self.total,
             prepare_secs: self.prepare_secs,
             bake_secs,
-            rays: self.part.len() as f64 * self.rays_per_item(),
+            rays,
+            adaptive: summary,
             missed,
             backend,
             provenance: prov,
         })
-    }
-
-    fn write(
-        &self,
-        out: &Path,
-        (values, bent): (Vec<f32>, Option<Vec<glam::Vec3>>),
-        prov: &Provenance,
-        cancel: &AtomicBool,
-    ) -> Result<Vec<PathBuf>> {
-        let mesh = &self.plan.scene.mesh;
-        let indices = &self.part.indices;
-        if let Some(spec) = self.plan.shard {
-            let (k, n) = (spec.k(), spec.n());
-            let mut params = vec![("mesh_hash".to_owned(), format!("{:016x}", self.mesh_hash))];
-            // A bake with bent normals stores them beside each value.
-            let values = match &bent {
-                Some(bent) => {
-                    let stride = BENT_VALUES_PER_ITEM.to_string();
-                    params.push((VALUES_PER_ITEM.to_owned(), stride));
-                    pack(&values, bent)
-                }
-                None => values,
-            };
-            // The UV set a lightmap GLB's occlusion texture names (the merge reloads the mesh
-            // with it); set 0 goes unrecorded, as the merge's default.
-            let uv_set = self.plan.scene.asset.uv_set.unwrap_or(0);
-            if matches!(self.plan.target, BakeTarget::Lightmap { .. }) && uv_set != 0 {
-                params.push(("uv_set".to_owned(), uv_set.to_string()));
-            }
-            params.extend(prov.iter().cloned());
-            let path = shard_path(out, k, n);
-            let shard = Shard {
-                shard: k,
-                shards: n,
-                items: self.total as u64,
-                params,
-                indices: indices.clone(),
-                values,
-            };
-            let mut set = OutputSet::new();
-            set.push(shard.write(&path)?);
-            return set.commit(cancel);
-        }
-        match (&self.plan.target, &self.normals) {
-            (BakeTarget::Vertex { ply, csv, .. }, Some(normals)) => {
-                let mut all = scatter(mesh.num_vertices(), indices, &values);
-                normals.copy_values(&mut all);
-                let paths = (ply.as_path(), csv.as_deref());
-                let mesh = (&**mesh, self.plan.scene.gltf.as_deref());
-                write_vertex(paths, mesh, &normals.n, &all, prov, cancel)
-            }
-            (
-                BakeTarget::Lightmap {
-                    size,
-                    padding,
-                    preview,
-                    ..
-                },
-                _,
-            ) => {
-                let extra = match (&self.plan.bent_normals, &bent) {
-                    (Some(b), Some(bent)) => Some(write_bent(
-                        &b.out,
-                        (*size, *padding),
-                        (indices, bent),
-                        prov,
-                    )?),
-                    _ => None,
-                };
-                // An unwrapped mesh is written alone, over its one UV set.
-                let mesh = match &self.unwrapped {
-                    Some(u) => (&u.mesh, None, 0),
-                    None => {
-                        let uv_set = self.plan.scene.asset.uv_set.unwrap_or(0);
-                        (&**mesh, self.plan.scene.gltf.as_deref(), uv_set)
-                    }
-                };
-                let transfer = self.plan.geometry.transfer.as_ref();
-                let miss_map = transfer.and_then(|t| t.miss_map.as_deref());
-                let obj = self.unwrapped.as_ref().and(unwrapped_obj_path(out));
-                write_lightmap(
-                    (out, *preview, obj.as_deref(), miss_map),
-                    (*size, *padding),
-                    (indices, &values),
-                    Some(mesh),
-                    prov,
-                    extra,
-                    cancel,
-                )
-            }
-            (BakeTarget::Vertex { .. }, None) => Err(Error::InvalidConfig(
-                "a vertex bake prepared without normals".into(),
-            )),
-        }
     }
 }
 
