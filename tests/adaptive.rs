@@ -101,7 +101,8 @@ fn intervals_cover_under_a_plane() {
 
 /// Where every ray misses (nothing within dmax), every sample is 1 and the spread is 0, so a
 /// point stops at the first round whose unseen-share bound ln(1/(1 − C))/N is within the
-/// target — not at the first round, which would trust 16 samples.
+/// target, which is where the schedule puts its first check: 16 samples would be trusted
+/// otherwise.
 #[test]
 fn open_points_stop_at_the_unseen_share_bound() {
     let mesh = quad(Vec3::new(0.0, 0.0, -1.0), 1.0);
@@ -120,7 +121,8 @@ fn open_points_stop_at_the_unseen_share_bound() {
                 .round_samples()
                 .find(|&n| unseen / f64::from(n) <= f64::from(target))
                 .expect("a round meets the bound");
-            assert!(want > schedule.min_samples(), "{kind}");
+            assert_eq!(want, schedule.min_samples(), "{kind}");
+            assert!(want >= 150, "{kind}: {want}");
             for e in adaptive(&b, &mesh_copy, kind, config, &adaptive_config, &pts) {
                 assert_eq!(e.value, 1.0, "{kind}");
                 assert_eq!(e.samples, want, "{kind}");

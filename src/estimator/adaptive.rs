@@ -158,36 +158,57 @@ impl AdaptiveSchedule {
     pub fn new(config: &AdaptiveConfig, structure: Structure) -> Result<Self> {
         config.check()?;
         let (min, max) = (config.min_samples, config.max_samples);
+        let confidence = f64::from(config.confidence);
+        let unseen = -(1.0 - confidence).ln();
+        // No point can stop before its unseen-share bound is within the target, so the first
+        // check waits for that many samples (for values in [0, 1]), or for max.
+        let bound = (unseen / f64::from(config.target))
+            .ceil()
+            .min(f64::from(max)) as u32;
         // Parts (replicates, grids or samples) and samples per part of each round's end.
         let (part, parts_per_round): (u32, Vec<(u32, u32)>) = match structure {
             Structure::Independent => {
-                (1, doubling(min.max(2), max, true).map(|n| (n, 1)).collect())
+                if max < 2 {
+                    return Err(too_few(max, 2, "a spread needs two samples"));
+                }
+                let first = min.max(bound).max(2);
+                (1, doubling(first, max, true).map(|n| (n, 1)).collect())
             }
             Structure::Sequence { power_of_two } => {
-                let mut per = min.div_ceil(REPLICATES);
-                if power_of_two {
-                    per = per.next_power_of_two();
-                }
+                let round_up = |n: u32| {
+                    let per = n.div_ceil(REPLICATES);
+                    if power_of_two {
+                        per.next_power_of_two()
+                    } else {
+                        per
+                    }
+                };
                 let cap = max / REPLICATES;
-                if per > cap {
-                    return Err(too_few(max, per * REPLICATES, "its replicates"));
+                let least = round_up(min);
+                if least > cap {
+                    return Err(too_few(max, least * REPLICATES, "its replicates"));
                 }
+                let largest = match power_of_two {
+                    true => 1 << cap.ilog2(),
+                    false => cap,
+                };
+                let per = round_up(bound).clamp(least, largest.max(least));
                 let lengths = doubling(per, cap, !power_of_two);
                 (REPLICATES, lengths.map(|n| (REPLICATES, n)).collect())
             }
             Structure::Grid { samples } => {
-                let first = min.div_ceil(samples).max(MIN_GRIDS);
+                let least = min.div_ceil(samples).max(MIN_GRIDS);
                 let cap = max / samples;
-                if first > cap {
-                    return Err(too_few(max, first * samples, "its first grids"));
+                if least > cap {
+                    return Err(too_few(max, least * samples, "its first grids"));
                 }
+                let first = bound.div_ceil(samples).clamp(least, cap);
                 (
                     samples,
                     doubling(first, cap, true).map(|g| (g, samples)).collect(),
                 )
             }
         };
-        let confidence = f64::from(config.confidence);
         let mut rounds = Vec::new();
         let mut done = (0u32, 0u32);
         for (parts, per) in parts_per_round {
@@ -221,11 +242,12 @@ impl AdaptiveSchedule {
             structure,
             rounds,
             target: f64::from(config.target),
-            unseen: -(1.0 - confidence).ln(),
+            unseen,
         })
     }
 
-    /// Samples every point takes before its first check.
+    /// Samples every point takes before its first check: the configuration's minimum, raised
+    /// to the count whose unseen-share bound is within the target where that is more.
     pub fn min_samples(&self) -> u32 {
         self.rounds[0].samples
     }

@@ -1,8 +1,10 @@
 use super::*;
 
+/// A configuration whose target is loose enough that the unseen-share bound (3/target
+/// samples) never decides the first round.
 fn config(min: u32, max: u32) -> AdaptiveConfig {
     AdaptiveConfig {
-        target: 0.01,
+        target: 2.0,
         confidence: 0.95,
         min_samples: min,
         max_samples: max,
@@ -41,6 +43,34 @@ fn rounds_keep_each_structure() {
     assert_eq!(samples(&config(50, 300), grid), [54, 108, 216, 297]);
 }
 
+/// The first check waits for the count whose unseen-share bound ln(20)/N meets the target:
+/// 300 samples at 0.01, rounded to each structure's rounds and held within max.
+#[test]
+fn the_first_round_waits_for_the_unseen_share_bound() {
+    let at = |target, max| AdaptiveConfig {
+        target,
+        ..config(16, max)
+    };
+    let first = |c: &AdaptiveConfig, s| samples(c, s)[0];
+    let halton = Structure::Sequence {
+        power_of_two: false,
+    };
+    let sobol = Structure::Sequence { power_of_two: true };
+    assert_eq!(first(&at(0.01, 1024), Structure::Independent), 300);
+    assert_eq!(first(&at(0.01, 1024), halton), 304);
+    assert_eq!(first(&at(0.01, 1024), sobol), 512);
+    assert_eq!(first(&at(0.01, 1024), Structure::Grid { samples: 16 }), 304);
+    assert_eq!(samples(&at(0.01, 1024), sobol), [512, 1024]);
+    // Where max is below the bound, every point takes max.
+    assert_eq!(samples(&at(0.001, 1024), halton), [1024]);
+    assert_eq!(samples(&at(0.001, 1000), sobol), [512]);
+    assert_eq!(
+        samples(&at(0.001, 100), Structure::Grid { samples: 9 }),
+        [99]
+    );
+    assert_eq!(samples(&at(0.001, 100), Structure::Independent), [100]);
+}
+
 #[test]
 fn rounds_are_contiguous_replicates() {
     let halton = Structure::Sequence {
@@ -72,6 +102,7 @@ fn configurations_out_of_range_are_refused() {
     assert!(err.to_string().contains("at least 64 samples"), "{err}");
     let seq = Structure::Sequence { power_of_two: true };
     assert!(AdaptiveSchedule::new(&config(1, 4), seq).is_err());
+    assert!(AdaptiveSchedule::new(&config(1, 1), Structure::Independent).is_err());
     for bad in [
         AdaptiveConfig {
             target: 0.0,
