@@ -30,11 +30,13 @@ fn study(out: &Path, cache: &Path, extra: &[&str]) -> Output {
         .expect("runs")
 }
 
-const OUTPUTS: [&str; 14] = [
+const OUTPUTS: [&str; 16] = [
     "runs.csv",
     "summary.csv",
     "mse_vs_time.svg",
     "mse_vs_time.png",
+    "rmse_vs_time.svg",
+    "rmse_vs_time.png",
     "crops.png",
     "report.md",
     "mse_map_random.png",
@@ -125,6 +127,22 @@ fn study_rejects_bad_input_without_writing_anything() {
         (&["--runs", "1"][..], 1, "--runs 1"),
         (&["--dmax", "-1"][..], 1, "--dmax"),
         (&["--crop", "30,0,10,10"][..], 1, "--crop"),
+        (&["--series", "2x2,adaptive:x"][..], 2, "adaptive:x"),
+        (
+            &["--series", "2x2,adaptive:0.02", "--max-samples", "8"][..],
+            1,
+            "--max-samples 8",
+        ),
+        (
+            &["--series", "2x2,adaptive:0.02", "--confidence", "1"][..],
+            1,
+            "--confidence 1",
+        ),
+        (
+            &["--series", "2x2,adaptive:0.02", "--adaptive-grid", "5"][..],
+            1,
+            "--adaptive-grid 5",
+        ),
     ] {
         let o = study(&out, &cache, extra);
         let err = String::from_utf8_lossy(&o.stderr).into_owned();
@@ -132,4 +150,70 @@ fn study_rejects_bad_input_without_writing_anything() {
         assert!(err.contains(needle), "{extra:?}: {err}");
         assert!(!out.exists() && !cache.exists(), "{extra:?} left output");
     }
+}
+
+/// Adaptive entries beside fixed counts: their rows carry coverage and mean samples, the
+/// summary the time to equal RMSE, the reference's own error and a samples map per entry.
+#[test]
+fn study_with_adaptive_entries() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (out, cache) = (dir.path().join("out"), dir.path().join("cache"));
+    let o = Command::new(BIN)
+        .arg("study")
+        .arg(box_scene())
+        .arg("--out")
+        .arg(&out)
+        .arg("--cache")
+        .arg(&cache)
+        .args(["--width", "24", "--height", "18", "--runs", "2"])
+        .args([
+            "--samplers",
+            "halton,stratified",
+            "--reference-samples",
+            "16x16",
+        ])
+        .args(["--series", "2x2,4x4,adaptive:0.2,adaptive:0.1", "-q"])
+        .output()
+        .expect("runs");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Two references: the second measures the first one's error.
+    assert_eq!(std::fs::read_dir(&cache).expect("cache").count(), 2);
+    let runs = std::fs::read_to_string(out.join("runs.csv")).expect("runs.csv");
+    let header: Vec<&str> = runs.lines().next().expect("header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let (c_cov, c_mean, c_samples) = (col("coverage"), col("mean_samples"), col("samples"));
+    for line in runs.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let mean: f64 = f[c_mean].parse().expect("mean samples");
+        if f[c_samples].starts_with("adaptive:") {
+            let cov: f64 = f[c_cov].parse().expect("coverage");
+            assert!((0.0..=1.0).contains(&cov) && mean >= 16.0, "{line}");
+        } else {
+            assert!(f[c_cov].is_empty(), "{line}");
+            assert_eq!(mean, f64::from(f[3].parse::<u32>().expect("spp")), "{line}");
+        }
+    }
+    let summary = std::fs::read_to_string(out.join("summary.csv")).expect("summary.csv");
+    let header: Vec<&str> = summary.lines().next().expect("header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let halton_4x4 = summary
+        .lines()
+        .find(|l| l.starts_with("box,halton,4x4,"))
+        .expect("halton 4x4")
+        .split(',')
+        .collect::<Vec<_>>();
+    assert_eq!(halton_4x4[col("time_at_halton_4x4_rmse")], "1");
+    assert!(halton_4x4[col("time_at_halton_16x16_rmse")].is_empty());
+    let e: f64 = halton_4x4[col("reference_rmse")]
+        .parse()
+        .expect("reference error");
+    assert!(e > 0.0 && e < 0.05, "{e}");
+    for s in ["halton", "stratified"] {
+        for t in ["0.2", "0.1"] {
+            let name = format!("samples_map_{s}_adaptive_{t}.png");
+            assert!(out.join(&name).exists(), "{name}");
+        }
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).expect("report");
+    assert!(report.contains("## Adaptive targets"), "{report}");
 }

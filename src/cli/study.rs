@@ -6,9 +6,12 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 
+use obscurance::estimator::AdaptiveConfig;
 use obscurance::estimator::Rho;
 use obscurance::jobs::study::chart::Crop;
-use obscurance::jobs::study::{StudyEvent, StudyPlan, StudySampler, SweepConfig, run_study};
+use obscurance::jobs::study::{
+    AdaptiveStudy, SeriesEntry, StudyEvent, StudyPlan, StudySampler, SweepConfig, run_study,
+};
 use obscurance::sampling::SampleCount;
 
 use super::{BackendArgs, check_size, estimator, flag_error};
@@ -28,9 +31,22 @@ pub struct StudyArgs {
         default_value = "random,systematic,stratified,halton"
     )]
     pub samplers: Vec<StudySampler>,
-    /// Sample counts per pixel, comma-separated.
+    /// Sample counts per pixel (N or N1xN2) and adaptive targets (adaptive:ERR, the
+    /// half-width each pixel's interval aims for), comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "2x2,3x3,4x4,5x5,6x6")]
-    pub series: Vec<SampleCount>,
+    pub series: Vec<SeriesEntry>,
+    /// Confidence level of the adaptive entries' intervals.
+    #[arg(long, default_value_t = AdaptiveConfig::DEFAULT_CONFIDENCE)]
+    pub confidence: f32,
+    /// Samples every pixel of an adaptive entry takes before its first check.
+    #[arg(long, default_value_t = AdaptiveConfig::DEFAULT_MIN_SAMPLES)]
+    pub min_samples: u32,
+    /// Samples no pixel of an adaptive entry takes more of.
+    #[arg(long, default_value_t = AdaptiveConfig::DEFAULT_MAX_SAMPLES)]
+    pub max_samples: u32,
+    /// The grid systematic and stratified sampling take per round in the adaptive entries.
+    #[arg(long, default_value = "2x2")]
+    pub adaptive_grid: SampleCount,
     /// Runs per sampler and count; run r has seed --seed + r.
     #[arg(long, default_value_t = 10)]
     pub runs: u32,
@@ -50,9 +66,9 @@ pub struct StudyArgs {
     /// ~/.cache/obscurance].
     #[arg(long)]
     pub cache: Option<PathBuf>,
-    /// The count (one of --series) the maps and crops show [default: the middle one].
+    /// The entry (one of --series) the maps and crops show [default: the middle one].
     #[arg(long)]
-    pub map_samples: Option<SampleCount>,
+    pub map_samples: Option<SeriesEntry>,
     /// Crop x,y,w,h in pixels for crops.png [default: the central third].
     #[arg(long, value_delimiter = ',')]
     pub crop: Option<Vec<u32>>,
@@ -85,12 +101,16 @@ fn default_cache() -> Option<PathBuf> {
 }
 
 /// The flags behind the study plan's fields.
-const FLAGS: [(&str, &str); 5] = [
+const FLAGS: [(&str, &str); 9] = [
     ("out", "--out"),
     ("runs", "--runs"),
     ("series", "--series"),
     ("crop", "--crop"),
     ("reference_samples", "--reference-samples"),
+    ("confidence", "--confidence"),
+    ("min_samples", "--min-samples"),
+    ("max_samples", "--max-samples"),
+    ("adaptive_grid", "--adaptive-grid"),
 ];
 
 /// Runs `obscurance study`.
@@ -126,7 +146,7 @@ pub fn run(args: &StudyArgs) -> Result<()> {
         bail!("--samplers and --series must each name at least one");
     }
     let pool = args.backend.pool()?;
-    obscurance::jobs::study::check_paths(&args.scene, &args.out, &args.samplers)
+    obscurance::jobs::study::check_paths(&args.scene, &args.out, &args.samplers, &args.series)
         .map_err(|e| flag_error(e, &[("out", "--out")]))?;
     let scene = super::load_scene(&args.scene, &args.backend, &Default::default())?;
     let plan = StudyPlan {
@@ -144,6 +164,12 @@ pub fn run(args: &StudyArgs) -> Result<()> {
             width,
             height,
             map_count,
+            adaptive: AdaptiveStudy {
+                confidence: args.confidence,
+                min_samples: args.min_samples,
+                max_samples: args.max_samples,
+                grid: args.adaptive_grid,
+            },
         },
         reference_samples: args.reference_samples,
         crop,
@@ -211,5 +237,16 @@ fn command_line(args: &StudyArgs) -> String {
         args.reference_samples,
         args.rho,
         args.dmax.map_or(String::new(), |d| format!(" --dmax {d}")),
+    ) + &adaptive_flags(args)
+}
+
+/// The adaptive flags of the command line, where the series has adaptive entries.
+fn adaptive_flags(args: &StudyArgs) -> String {
+    if args.series.iter().all(|e| e.target().is_none()) {
+        return String::new();
+    }
+    format!(
+        " --confidence {} --min-samples {} --max-samples {} --adaptive-grid {}",
+        args.confidence, args.min_samples, args.max_samples, args.adaptive_grid
     )
 }

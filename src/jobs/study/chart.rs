@@ -1,4 +1,4 @@
-//! The study's pictures: the MSE-against-time chart (SVG and PNG, drawn with plotters from the
+//! The study's pictures: the MSE- and RMSE-against-time charts (SVG and PNG, drawn with plotters from the
 //! summary), per-pixel maps in a perceptual colour scale, and the side-by-side crops.
 
 use std::path::Path;
@@ -44,20 +44,48 @@ fn register_fonts() {
     });
 }
 
-/// Draws the log-log MSE-against-seconds chart of `summary`, one series per sampler.
-fn draw_mse_vs_time<DB: DrawingBackend>(
+/// The error a chart plots.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Measure {
+    /// Mean MSE.
+    Mse,
+    /// Mean RMSE.
+    Rmse,
+}
+
+impl Measure {
+    fn of(self, s: &SummaryRow) -> f64 {
+        match self {
+            Measure::Mse => s.mean_mse,
+            Measure::Rmse => s.mean_rmse,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Measure::Mse => "MSE",
+            Measure::Rmse => "RMSE",
+        }
+    }
+}
+
+/// Draws the log-log error-against-seconds chart of `summary`: one curve per sampler and
+/// kind, the same colour per sampler, fixed counts solid with dots, adaptive targets dashed
+/// with triangles.
+fn draw_error_vs_time<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     summary: &[SummaryRow],
+    measure: Measure,
 ) -> std::result::Result<(), String> {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(err)?;
-    let span = |f: fn(&SummaryRow) -> f64| {
+    let span = |f: &dyn Fn(&SummaryRow) -> f64| {
         let lo = summary.iter().map(f).fold(f64::INFINITY, f64::min);
         let hi = summary.iter().map(f).fold(0.0f64, f64::max);
         (lo / 1.3)..(hi * 1.3)
     };
-    let (xs, ys) = (span(|s| s.mean_seconds), span(|s| s.mean_mse));
+    let (xs, ys) = (span(&|s| s.mean_seconds), span(&|s| measure.of(s)));
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 26))
         .margin(16)
@@ -70,7 +98,7 @@ fn draw_mse_vs_time<DB: DrawingBackend>(
         .x_labels(12)
         .y_labels(12)
         .x_desc("seconds per image (log)")
-        .y_desc("MSE against the reference (log)")
+        .y_desc(format!("{} against the reference (log)", measure.name()))
         .axis_desc_style(("sans-serif", 20))
         .label_style(("sans-serif", 16))
         .x_label_formatter(&|v| format!("{v:.3}"))
@@ -85,21 +113,43 @@ fn draw_mse_vs_time<DB: DrawingBackend>(
     }
     for (i, name) in samplers.iter().enumerate() {
         let colour = PALETTE[i % PALETTE.len()];
-        let pts: Vec<(f64, f64)> = summary
-            .iter()
-            .filter(|s| s.sampler == *name)
-            .map(|s| (s.mean_seconds, s.mean_mse))
-            .collect();
-        chart
-            .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
-            .map_err(err)?
-            .label(*name)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
-            });
-        chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))
-            .map_err(err)?;
+        for kind in ["fixed", "adaptive"] {
+            let pts: Vec<(f64, f64)> = summary
+                .iter()
+                .filter(|s| s.sampler == *name && s.kind == kind)
+                .map(|s| (s.mean_seconds, measure.of(s)))
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            let style = colour.stroke_width(2);
+            if kind == "fixed" {
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), style))
+                    .map_err(err)?
+                    .label(*name)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(3))
+                    });
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))
+                    .map_err(err)?;
+            } else {
+                chart
+                    .draw_series(DashedLineSeries::new(pts.clone(), 8, 5, style))
+                    .map_err(err)?
+                    .label(format!("{name} adaptive"))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 10, y)], colour.stroke_width(3))
+                    });
+                chart
+                    .draw_series(
+                        pts.iter()
+                            .map(|&p| TriangleMarker::new(p, 6, colour.filled())),
+                    )
+                    .map_err(err)?;
+            }
+        }
     }
     chart
         .configure_series_labels()
@@ -112,14 +162,20 @@ fn draw_mse_vs_time<DB: DrawingBackend>(
     root.present().map_err(err)
 }
 
-/// Writes the chart as `svg` and `png`.
-pub fn mse_vs_time(svg: &Path, png: &Path, title: &str, summary: &[SummaryRow]) -> Result<()> {
+/// Writes the chart of `measure` against time as `svg` and `png`.
+pub fn error_vs_time(
+    (svg, png): (&Path, &Path),
+    title: &str,
+    summary: &[SummaryRow],
+    measure: Measure,
+) -> Result<()> {
     register_fonts();
     let mut text = String::new();
-    draw_mse_vs_time(
+    draw_error_vs_time(
         SVGBackend::with_string(&mut text, CHART_SIZE).into_drawing_area(),
         title,
         summary,
+        measure,
     )
     .map_err(chart_error(svg))?;
     write_atomically(svg, |w| {
@@ -127,10 +183,11 @@ pub fn mse_vs_time(svg: &Path, png: &Path, title: &str, summary: &[SummaryRow]) 
     })?;
     let (w, h) = CHART_SIZE;
     let mut rgb = vec![0u8; 3 * w as usize * h as usize];
-    draw_mse_vs_time(
+    draw_error_vs_time(
         BitMapBackend::with_buffer(&mut rgb, CHART_SIZE).into_drawing_area(),
         title,
         summary,
+        measure,
     )
     .map_err(chart_error(png))?;
     write_png_rgb(png, w, h, &rgb)

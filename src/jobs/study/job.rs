@@ -7,9 +7,11 @@ use std::time::Instant;
 use super::chart::{self, Crop};
 use super::maps::write_maps;
 use super::markdown::{ReportMeta, report_md};
+use super::metrics;
 use super::reference::{self, Cached, ReferenceKey};
 use super::report::{self, RunContext};
-use super::{RunRow, StudySampler, Sweep, SweepConfig, render_reference, run_sweep};
+use super::series::strip_prefix;
+use super::{RunRow, SeriesEntry, StudySampler, Sweep, SweepConfig, render_reference, run_sweep};
 use crate::backend::RayBackend;
 use crate::error::{Error, Result};
 use crate::estimator::EstimatorConfig;
@@ -101,10 +103,24 @@ impl StudyPlan {
             return Err(Error::invalid_field("series", s.series.len(), reason));
         }
         for sampler in &s.samplers {
-            for &c in &s.series {
-                sampler
-                    .config(c, 0)
-                    .map_err(|e| count_error("series", c, e))?;
+            for &entry in &s.series {
+                match entry {
+                    SeriesEntry::Fixed(c) => {
+                        sampler
+                            .config(c, 0)
+                            .map_err(|e| count_error("series", c, e))?;
+                    }
+                    SeriesEntry::Adaptive(t) => {
+                        s.adaptive.check(*sampler, t).map_err(|e| match e {
+                            Error::InvalidField {
+                                field: "target",
+                                reason,
+                                ..
+                            } => Error::invalid_field("series", entry, reason),
+                            e => e,
+                        })?
+                    }
+                }
             }
         }
         if s.map_count >= s.series.len() {
@@ -128,10 +144,7 @@ impl StudyPlan {
 /// A sample count in `field` that does not suit a sampler: the sampler's message without its
 /// own `samples N:` prefix.
 fn count_error(field: &'static str, count: SampleCount, message: String) -> Error {
-    let reason = message
-        .split_once(": ")
-        .map_or(message.clone(), |(_, r)| r.to_owned());
-    Error::invalid_field(field, count, reason)
+    Error::invalid_field(field, count, strip_prefix(message))
 }
 
 /// The reference cache key: every parameter that changes the reference image.
@@ -140,6 +153,17 @@ pub fn reference_key(
     scene_bytes: &[u8],
     camera: &CameraSpec,
     backend: &str,
+) -> ReferenceKey {
+    seeded_reference_key(plan, scene_bytes, camera, backend, REFERENCE_SEED)
+}
+
+/// The cache key of the reference rendered with `seed`.
+fn seeded_reference_key(
+    plan: &StudyPlan,
+    scene_bytes: &[u8],
+    camera: &CameraSpec,
+    backend: &str,
+    seed: u64,
 ) -> ReferenceKey {
     let key = ReferenceKey::default()
         .with("version", env!("CARGO_PKG_VERSION"))
@@ -155,7 +179,7 @@ pub fn reference_key(
         .with("dmax", plan.estimator.max_distance)
         .with("sampler", REFERENCE_SAMPLER)
         .with("samples", plan.reference_samples)
-        .with("seed", REFERENCE_SEED)
+        .with("seed", seed)
         .with("backend", backend);
     // Only options away from their defaults, so default references keep their keys.
     plan.estimator
@@ -173,54 +197,90 @@ struct StudyBody<'a> {
     events: &'a mut dyn FnMut(StudyEvent<'_>),
 }
 
-impl BackendJob for StudyBody<'_> {
-    type Output = (Sweep, Film, String, usize);
+/// A seed for the second reference, which measures the first one's own error.
+const SECOND_REFERENCE_SEED: u64 = REFERENCE_SEED + 1;
 
-    fn run<B: RayBackend>(self, b: &B) -> Result<Self::Output> {
+/// What the study's backend job hands back.
+struct Rendered {
+    sweep: Sweep,
+    reference: Film,
+    note: String,
+    /// The reference's own RMS error, where a second reference measured it.
+    reference_rmse: Option<f64>,
+    threads: usize,
+}
+
+impl StudyBody<'_> {
+    /// The reference of `seed`, from the cache or rendered and cached, and a note on where it
+    /// came from.
+    fn reference<B: RayBackend>(&mut self, b: &B, seed: u64) -> Result<(Film, String)> {
         let plan = self.plan;
-        let (estimator, config) = (plan.estimator, &plan.sweep);
-        let key = reference_key(plan, self.scene_bytes, &self.spec, b.name());
+        let key = seeded_reference_key(plan, self.scene_bytes, &self.spec, b.name(), seed);
         let cached = key.path_in(&plan.cache);
-        let (reference, note) = match reference::load(&plan.cache, &key) {
-            Cached::Hit(f) => (f, format!("cached in {}", cached.display())),
-            lookup => {
-                if let Cached::Damaged(path) = &lookup {
-                    (self.events)(StudyEvent::DamagedReference { path });
-                }
-                (self.events)(StudyEvent::Reference {
-                    sampler: REFERENCE_SAMPLER,
-                    samples: plan.reference_samples,
-                });
-                let t = Instant::now();
-                let f = render_reference(
-                    b,
-                    self.mesh,
-                    &self.camera,
-                    estimator,
-                    REFERENCE_SAMPLER,
-                    plan.reference_samples,
-                    REFERENCE_SEED,
-                    (config.width, config.height),
-                )?;
-                reference::store(&plan.cache, &key, &f)?;
-                let secs = t.elapsed().as_secs_f64();
-                let note = format!("rendered in {secs:.1} s, cached in {}", cached.display());
-                (f, note)
-            }
-        };
-        // One untimed render, so the first timed image does not pay for page faults and
-        // thread start-up.
-        let first = (config.samplers[0], config.series[0]);
-        render_reference(
+        let lookup = reference::load(&plan.cache, &key);
+        if let Cached::Hit(f) = lookup {
+            return Ok((f, format!("cached in {}", cached.display())));
+        }
+        if let Cached::Damaged(path) = &lookup {
+            (self.events)(StudyEvent::DamagedReference { path });
+        }
+        (self.events)(StudyEvent::Reference {
+            sampler: REFERENCE_SAMPLER,
+            samples: plan.reference_samples,
+        });
+        let t = Instant::now();
+        let f = render_reference(
             b,
             self.mesh,
             &self.camera,
-            estimator,
-            first.0,
-            first.1,
-            0,
-            (config.width, config.height),
+            plan.estimator,
+            REFERENCE_SAMPLER,
+            plan.reference_samples,
+            seed,
+            (plan.sweep.width, plan.sweep.height),
         )?;
+        reference::store(&plan.cache, &key, &f)?;
+        let secs = t.elapsed().as_secs_f64();
+        Ok((
+            f,
+            format!("rendered in {secs:.1} s, cached in {}", cached.display()),
+        ))
+    }
+}
+
+impl BackendJob for StudyBody<'_> {
+    type Output = Rendered;
+
+    fn run<B: RayBackend>(mut self, b: &B) -> Result<Rendered> {
+        let plan = self.plan;
+        let (estimator, config) = (plan.estimator, &plan.sweep);
+        let (reference, note) = self.reference(b, REFERENCE_SEED)?;
+        // With adaptive entries, a second reference of another seed measures the first one's
+        // error: the two differ by √2 times it.
+        let reference_rmse = if config.series.iter().any(|e| e.target().is_some()) {
+            let (second, _) = self.reference(b, SECOND_REFERENCE_SEED)?;
+            metrics::mse(&second, &reference).map(|m| (m / 2.0).sqrt())
+        } else {
+            None
+        };
+        // One untimed render, so the first timed image does not pay for page faults and
+        // thread start-up.
+        if let Some((&first, count)) = config
+            .samplers
+            .first()
+            .zip(config.series.iter().find_map(|e| e.fixed()))
+        {
+            render_reference(
+                b,
+                self.mesh,
+                &self.camera,
+                estimator,
+                first,
+                count,
+                0,
+                (config.width, config.height),
+            )?;
+        }
         let images = u64::from(config.runs) * (config.series.len() * config.samplers.len()) as u64;
         (self.events)(StudyEvent::Sweep { images });
         let events = self.events;
@@ -233,36 +293,61 @@ impl BackendJob for StudyBody<'_> {
             config,
             |r| events(StudyEvent::Image(r)),
         )?;
-        Ok((sweep, reference, note, rayon::current_num_threads()))
+        Ok(Rendered {
+            sweep,
+            reference,
+            note,
+            reference_rmse,
+            threads: rayon::current_num_threads(),
+        })
     }
 }
 
 /// The files a study writes into its folder.
-pub fn output_names(samplers: &[StudySampler]) -> Vec<String> {
+pub fn output_names(samplers: &[StudySampler], series: &[SeriesEntry]) -> Vec<String> {
     let fixed = [
         "runs.csv",
         "summary.csv",
         "mse_vs_time.svg",
         "mse_vs_time.png",
+        "rmse_vs_time.svg",
+        "rmse_vs_time.png",
     ];
     let maps = samplers
         .iter()
         .flat_map(|s| [format!("mse_map_{s}.png"), format!("variance_map_{s}.png")]);
+    let samples = samplers.iter().flat_map(|s| {
+        series
+            .iter()
+            .filter(|e| e.target().is_some())
+            .map(move |e| samples_map_name(*s, *e))
+    });
     let last = ["crops.png", "report.md"];
     fixed
         .into_iter()
         .map(str::to_owned)
         .chain(maps)
+        .chain(samples)
         .chain(last.into_iter().map(str::to_owned))
         .collect()
+}
+
+/// The file of `sampler`'s samples-per-pixel map at the adaptive `entry`.
+pub fn samples_map_name(sampler: StudySampler, entry: SeriesEntry) -> String {
+    format!("samples_map_{sampler}_{}.png", entry.file_tag())
 }
 
 /// Checks a study's files before the scene is read: the folder `out` is one (or can be
 /// created), and none of the files written into it is the scene or its sidecar (see
 /// [`crate::output::check_folder`]).
-pub fn check_paths(scene: &Path, out: &Path, samplers: &[StudySampler]) -> Result<()> {
+pub fn check_paths(
+    scene: &Path,
+    out: &Path,
+    samplers: &[StudySampler],
+    series: &[SeriesEntry],
+) -> Result<()> {
     let inputs = crate::output::PathCheck::new().scene("scene", scene);
-    crate::output::check_folder("out", out, &output_names(samplers), inputs)
+    crate::output::check_folder("out", out, &output_names(samplers, series), inputs)
 }
 
 /// Runs the study of `plan` on `scene` from its default camera and writes its files (checked
@@ -273,8 +358,8 @@ pub fn run_study(
     events: &mut dyn FnMut(StudyEvent<'_>),
 ) -> Result<StudyResult> {
     plan.check()?;
-    check_paths(&scene.path, &plan.out, &plan.sweep.samplers)?;
     let config = &plan.sweep;
+    check_paths(&scene.path, &plan.out, &config.samplers, &config.series)?;
     let (width, height) = (config.width, config.height);
     let spec = scene.default_camera();
     let camera = Camera::new(&spec, width, height)?;
@@ -294,34 +379,54 @@ pub fn run_study(
         scene_bytes: &scene_bytes,
         events,
     };
-    let ((sweep, ref_film, note, threads), info) =
-        with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, body)?;
+    let (r, info) = with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, body)?;
     let wall_secs = started.elapsed().as_secs_f64();
+    let threads = r.threads;
     let ctx = RunContext {
         scene: scene_name.clone(),
         backend: info.name.to_owned(),
         threads,
     };
     let out = |name: &str| plan.out.join(name);
-    report::write_runs(&out("runs.csv"), &ctx, &sweep.rows)?;
+    report::write_runs(&out("runs.csv"), &ctx, &r.sweep.rows)?;
     let (_, rows) = report::read_runs(&out("runs.csv"))?;
     let summary = report::summarise(&rows);
-    report::write_summary(&out("summary.csv"), &scene_name, &summary)?;
+    report::write_summary(&out("summary.csv"), &scene_name, &summary, r.reference_rmse)?;
     let runs = config.runs;
-    let title = format!("{scene_name}: MSE against time, {width}x{height}, {runs} runs");
-    let (svg, png) = (out("mse_vs_time.svg"), out("mse_vs_time.png"));
-    chart::mse_vs_time(&svg, &png, &title, &summary)?;
-    let maps = write_maps(&plan.out, &config.samplers, &sweep, &ref_film, plan.crop)?;
+    let size = format!("{width}x{height}, {runs} runs");
+    chart::error_vs_time(
+        (&out("mse_vs_time.svg"), &out("mse_vs_time.png")),
+        &format!("{scene_name}: MSE against time, {size}"),
+        &summary,
+        chart::Measure::Mse,
+    )?;
+    chart::error_vs_time(
+        (&out("rmse_vs_time.svg"), &out("rmse_vs_time.png")),
+        &format!("{scene_name}: RMSE against time, {size}"),
+        &summary,
+        chart::Measure::Rmse,
+    )?;
+    let maps = write_maps(
+        &plan.out,
+        &config.samplers,
+        &r.sweep,
+        &r.reference,
+        plan.crop,
+    )?;
+    let reference_error = r.reference_rmse.map_or(String::new(), |e| {
+        format!(" Its own RMS error, from a second reference of another seed: {e:.2e}.")
+    });
     let meta = ReportMeta {
         title: scene_name,
         command: plan.command.clone(),
         setup: format!(
-            "{width} × {height} pixels, ρ = {}, backend {}, {threads} threads; reference: {REFERENCE_SAMPLER} {} ({note}). Wall time of the whole command: {wall_secs:.1} s.",
-            plan.estimator.rho, info.name, plan.reference_samples
+            "{width} × {height} pixels, ρ = {}, backend {}, {threads} threads; reference: {REFERENCE_SAMPLER} {} ({}).{reference_error} Wall time of the whole command: {wall_secs:.1} s.",
+            plan.estimator.rho, info.name, plan.reference_samples, r.note
         ),
         map_count: config.series[config.map_count].to_string(),
         scales: maps.scales,
         crop: plan.crop,
+        sample_maps: maps.sample_maps,
     };
     let md = report_md(&meta, &summary, &maps.structure);
     let report = out("report.md");
@@ -329,9 +434,9 @@ pub fn run_study(
         std::io::Write::write_all(w, md.as_bytes()).map_err(|e| Error::io(&report, e))
     })?;
     Ok(StudyResult {
-        images: sweep.rows.len(),
+        images: r.sweep.rows.len(),
         wall_secs,
-        reference_note: note,
+        reference_note: r.note,
         backend: info.name,
         threads,
     })

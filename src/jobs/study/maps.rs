@@ -4,7 +4,8 @@
 use std::path::Path;
 
 use super::chart::{self, Crop};
-use super::markdown::StructureRow;
+use super::job::samples_map_name;
+use super::markdown::{SampleMapRow, StructureRow};
 use super::metrics::{lag1_autocorrelation, spread};
 use super::{StudySampler, Sweep};
 use crate::error::Result;
@@ -17,6 +18,8 @@ pub struct MapAnalysis {
     pub scales: (f64, f64),
     /// Each sampler's error structure at the map count.
     pub structure: Vec<StructureRow>,
+    /// The samples-per-pixel maps of the adaptive entries.
+    pub sample_maps: Vec<SampleMapRow>,
 }
 
 /// Writes `mse_map_S.png`, `variance_map_S.png` for each sampler and `crops.png` into `out`,
@@ -68,5 +71,64 @@ pub fn write_maps(
     Ok(MapAnalysis {
         scales: (mse_max, var_max),
         structure,
+        sample_maps: write_sample_maps(out, sweep, &mask, (width, height))?,
     })
+}
+
+/// Writes each adaptive image's samples per pixel (run 0) as a viridis map of log2 N, on one
+/// scale for every map: from the fewest to the most samples any covered pixel took.
+fn write_sample_maps(
+    out: &Path,
+    sweep: &Sweep,
+    mask: &[bool],
+    size: (u32, u32),
+) -> Result<Vec<SampleMapRow>> {
+    let covered = |m: &[u32]| -> Vec<u32> {
+        m.iter()
+            .zip(mask)
+            .filter(|(_, c)| **c)
+            .map(|(n, _)| (*n).max(1))
+            .collect()
+    };
+    let all: Vec<u32> = sweep
+        .sample_maps
+        .iter()
+        .flat_map(|m| covered(&m.samples))
+        .collect();
+    let (lo, hi) = (
+        all.iter().copied().min().unwrap_or(1),
+        all.iter().copied().max().unwrap_or(1),
+    );
+    let (l0, l1) = (f64::from(lo).log2(), f64::from(hi).log2());
+    let mut rows = Vec::new();
+    for m in &sweep.sample_maps {
+        let file = samples_map_name(m.sampler, m.entry);
+        // heat_map draws √(v / vmax); squaring the log's position keeps it linear in log2 N.
+        let values: Vec<f64> = m
+            .samples
+            .iter()
+            .map(|&n| {
+                let t = if l1 > l0 {
+                    (f64::from(n.max(1)).log2() - l0) / (l1 - l0)
+                } else {
+                    0.0
+                };
+                t * t
+            })
+            .collect();
+        chart::heat_map(&out.join(&file), &values, mask, size, 1.0)?;
+        let c = covered(&m.samples);
+        rows.push(SampleMapRow {
+            sampler: m.sampler.name(),
+            entry: m.entry.to_string(),
+            file,
+            mean: c.iter().map(|&n| f64::from(n)).sum::<f64>() / c.len().max(1) as f64,
+            range: (
+                c.iter().copied().min().unwrap_or(0),
+                c.iter().copied().max().unwrap_or(0),
+            ),
+            scale: (lo, hi),
+        });
+    }
+    Ok(rows)
 }

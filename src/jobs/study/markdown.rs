@@ -2,6 +2,7 @@
 
 use super::chart::Crop;
 use super::report::{SummaryRow, efficiency_table};
+use super::timing::{BASELINE_SAMPLER, EQUAL_RMSE_COUNTS};
 
 /// What the report says about the run besides the tables.
 #[derive(Clone, Debug)]
@@ -18,6 +19,25 @@ pub struct ReportMeta {
     pub scales: (f64, f64),
     /// The crop shown in `crops.png`.
     pub crop: Crop,
+    /// The samples-per-pixel maps of the adaptive entries.
+    pub sample_maps: Vec<SampleMapRow>,
+}
+
+/// One adaptive image's samples-per-pixel map.
+#[derive(Clone, Debug)]
+pub struct SampleMapRow {
+    /// The sampler.
+    pub sampler: String,
+    /// The adaptive entry.
+    pub entry: String,
+    /// The map's file in the study folder.
+    pub file: String,
+    /// Mean samples per covered pixel.
+    pub mean: f64,
+    /// The fewest and most samples a covered pixel took.
+    pub range: (u32, u32),
+    /// The colour scale's ends (the same for every map).
+    pub scale: (u32, u32),
 }
 
 /// One sampler's error structure at the map count.
@@ -43,6 +63,7 @@ pub fn report_md(meta: &ReportMeta, summary: &[SummaryRow], structure: &[Structu
            `summary.csv`, computed from `runs.csv`.\n\n";
     md += &efficiency_table(summary);
     md += "\n![MSE against time](mse_vs_time.svg)\n\n";
+    md += &adaptive_md(meta, summary);
     let (mse_max, var_max) = meta.scales;
     let c = meta.crop;
     md += &format!(
@@ -73,5 +94,75 @@ pub fn report_md(meta: &ReportMeta, summary: &[SummaryRow], structure: &[Structu
         );
     }
     md += "\n![crops](crops.png)\n";
+    md
+}
+
+/// The report's section on RMSE, time to equal RMSE and the adaptive entries' coverage.
+fn adaptive_md(meta: &ReportMeta, summary: &[SummaryRow]) -> String {
+    let mut md = format!(
+        "## RMSE against time\n\n![RMSE against time](rmse_vs_time.svg)\n\nTime to equal RMSE: \
+         the time each method needs to reach the mean RMSE of fixed {BASELINE_SAMPLER} at {}, \
+         read off its own curve of mean RMSE against mean time (interpolated log-log; – where \
+         the curve does not reach it), relative to fixed {BASELINE_SAMPLER}'s time there.\n\n",
+        EQUAL_RMSE_COUNTS.join(" and ")
+    );
+    md += &format!(
+        "| method | {} |\n|---|{}\n",
+        EQUAL_RMSE_COUNTS
+            .iter()
+            .map(|c| format!("at {BASELINE_SAMPLER} {c}"))
+            .collect::<Vec<_>>()
+            .join(" | "),
+        "---|".repeat(EQUAL_RMSE_COUNTS.len())
+    );
+    let f = |v: Option<f64>| v.map_or("–".to_owned(), |v| format!("{v:.2}"));
+    let mut seen: Vec<(&str, &str)> = Vec::new();
+    for s in summary {
+        let method = (s.sampler.as_str(), s.kind);
+        if seen.contains(&method) {
+            continue;
+        }
+        seen.push(method);
+        let cells: Vec<String> = s.relative_time.iter().map(|&t| f(t)).collect();
+        md += &format!("| {} {} | {} |\n", s.sampler, s.kind, cells.join(" | "));
+    }
+    let adaptive: Vec<&SummaryRow> = summary.iter().filter(|s| s.kind == "adaptive").collect();
+    if adaptive.is_empty() {
+        return md;
+    }
+    md += "\n## Adaptive targets\n\nCoverage: the fraction of covered pixels whose error \
+           against the reference is within the target ERR (mean over the runs); within \
+           half-width: the fraction within their own interval's half-width. Both should be \
+           about the confidence level or more.\n\n\
+           | sampler | target | mean samples | RMSE | seconds | coverage | within half-width |\n\
+           |---|---|---|---|---|---|---|\n";
+    let p = |v: Option<f64>| v.map_or("–".to_owned(), |v| format!("{v:.4}"));
+    for s in adaptive {
+        md += &format!(
+            "| {} | {} | {:.1} | {:.2e} | {:.4} | {} | {} |\n",
+            s.sampler,
+            s.samples,
+            s.mean_samples,
+            s.mean_rmse,
+            s.mean_seconds,
+            p(s.coverage),
+            p(s.within_half_width)
+        );
+    }
+    if let Some(first) = meta.sample_maps.first() {
+        let (lo, hi) = first.scale;
+        md += &format!(
+            "\nSamples per pixel of run 0, viridis on a log2 scale from {lo} to {hi} \
+             samples (black: background):\n\n| sampler | target | mean | fewest – most | map |\n\
+             |---|---|---|---|---|\n"
+        );
+        for m in &meta.sample_maps {
+            md += &format!(
+                "| {} | {} | {:.1} | {} – {} | ![]({}) |\n",
+                m.sampler, m.entry, m.mean, m.range.0, m.range.1, m.file
+            );
+        }
+    }
+    md.push('\n');
     md
 }

@@ -19,6 +19,59 @@ pub fn mse(film: &Film, reference: &Film) -> Option<f64> {
     (n > 0).then(|| sum / n as f64)
 }
 
+/// What an image's pixels did against the reference, over the reference's covered pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImageStats {
+    /// Mean squared difference from the reference.
+    pub mse: f64,
+    /// Mean samples per pixel (the fixed count where the image was not adaptive).
+    pub mean_samples: f64,
+    /// Where the image was adaptive with target `ERR`: the fraction of pixels within `ERR`
+    /// of the reference.
+    pub coverage: Option<f64>,
+    /// Where the image was adaptive: the fraction of pixels within their own interval's
+    /// half-width of the reference.
+    pub within_half_width: Option<f64>,
+}
+
+/// The statistics of `film` against `reference`: `fixed_samples` is the count of a fixed
+/// image, `target` the target of an adaptive one (whose film carries its maps). `None` where
+/// the reference covers no pixel.
+pub fn image_stats(
+    film: &Film,
+    reference: &Film,
+    fixed_samples: u32,
+    target: Option<f32>,
+) -> Option<ImageStats> {
+    let covered: Vec<usize> = (0..reference.a.len())
+        .filter(|&i| reference.a[i] > 0.0)
+        .collect();
+    let n = covered.len() as f64;
+    let mse = mse(film, reference)?;
+    let err = |i: usize| (f64::from(film.y[i]) - f64::from(reference.y[i])).abs();
+    let fraction =
+        |within: &dyn Fn(usize) -> bool| covered.iter().filter(|&&i| within(i)).count() as f64 / n;
+    let Some(maps) = film.adaptive.as_ref() else {
+        return Some(ImageStats {
+            mse,
+            mean_samples: f64::from(fixed_samples),
+            coverage: None,
+            within_half_width: None,
+        });
+    };
+    let mean_samples = covered
+        .iter()
+        .map(|&i| f64::from(maps.samples[i]))
+        .sum::<f64>()
+        / n;
+    Some(ImageStats {
+        mse,
+        mean_samples,
+        coverage: target.map(|t| fraction(&|i| err(i) <= f64::from(t))),
+        within_half_width: Some(fraction(&|i| err(i) <= f64::from(maps.half_width[i]))),
+    })
+}
+
 /// Per-pixel running sums over the runs of one sampler at one sample count.
 #[derive(Clone, Debug)]
 pub struct PixelStats {
@@ -176,5 +229,24 @@ mod tests {
         assert_eq!(stats.runs(), 2);
         assert!((stats.mse_map()[0] - 0.04).abs() < 1e-6);
         assert!((stats.variance_map()[0] - 0.08).abs() < 1e-6);
+        let fixed = image_stats(&a, &reference, 16, None).expect("covered");
+        assert_eq!((fixed.mean_samples, fixed.coverage), (16.0, None));
+    }
+
+    #[test]
+    fn coverage_counts_covered_pixels_within_the_target_and_their_interval() {
+        let mut reference = Film::new(4, 1);
+        reference.y = vec![0.5, 0.5, 0.5, 0.5];
+        reference.a = vec![1.0, 1.0, 1.0, 0.0];
+        let mut film = Film::new_adaptive(4, 1);
+        film.y = vec![0.51, 0.58, 0.45, 0.0];
+        if let Some(maps) = &mut film.adaptive {
+            maps.samples = vec![16, 64, 32, 0];
+            maps.half_width = vec![0.02, 0.1, 0.01, 0.0];
+        }
+        let s = image_stats(&film, &reference, 0, Some(0.06)).expect("covered");
+        assert!((s.mean_samples - 112.0 / 3.0).abs() < 1e-12);
+        assert!((s.coverage.expect("adaptive") - 2.0 / 3.0).abs() < 1e-12);
+        assert!((s.within_half_width.expect("adaptive") - 2.0 / 3.0).abs() < 1e-12);
     }
 }

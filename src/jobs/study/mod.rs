@@ -12,24 +12,23 @@ pub mod markdown;
 pub mod metrics;
 pub mod reference;
 pub mod report;
+pub mod series;
+mod sweep;
+pub mod timing;
 
 pub use job::{
     REFERENCE_SAMPLER, REFERENCE_SEED, StudyEvent, StudyPlan, StudyResult, check_paths,
     output_names, reference_key, run_study,
 };
 
+pub use series::{AdaptiveStudy, SeriesEntry};
+pub use sweep::{render_reference, run_sweep};
+
 use std::fmt;
 use std::str::FromStr;
-use std::time::Instant;
 
-use crate::backend::RayBackend;
-use crate::error::{Error, Result as LibResult};
-use crate::estimator::EstimatorConfig;
 use crate::film::Film;
-use crate::jobs::render::{Camera, render};
-use crate::jobs::{SamplerJob, with_sampler_job};
-use crate::sampling::{CpMode, HemisphereSampler, SampleCount, SamplerConfig, SamplerKind};
-use crate::scene::TriangleMesh;
+use crate::sampling::{CpMode, SampleCount, SamplerConfig, SamplerKind};
 
 use metrics::PixelStats;
 
@@ -116,8 +115,10 @@ impl FromStr for StudySampler {
 pub struct SweepConfig {
     /// Samplers, in the order they are charted.
     pub samplers: Vec<StudySampler>,
-    /// Sample counts, in increasing order.
-    pub series: Vec<SampleCount>,
+    /// Fixed sample counts, in increasing order, and adaptive targets, in decreasing order.
+    pub series: Vec<SeriesEntry>,
+    /// How the adaptive entries of `series` sample.
+    pub adaptive: AdaptiveStudy,
     /// Runs per sampler and count; run r uses seed `first_seed + r`.
     pub runs: u32,
     /// Seed of run 0.
@@ -135,8 +136,8 @@ pub struct SweepConfig {
 pub struct RunRow {
     /// The sampler.
     pub sampler: String,
-    /// Samples per pixel as given (e.g. `4x4`).
-    pub samples: SampleCount,
+    /// Samples per pixel as given (e.g. `4x4`), or the adaptive target (`adaptive:0.02`).
+    pub samples: SeriesEntry,
     /// Run index.
     pub run: u32,
     /// Seed of this run.
@@ -145,6 +146,20 @@ pub struct RunRow {
     pub seconds: f64,
     /// MSE against the reference over covered pixels.
     pub mse: f64,
+    /// Mean samples per covered pixel.
+    pub mean_samples: f64,
+    /// Adaptive images: the fraction of covered pixels within the target of the reference.
+    pub coverage: Option<f64>,
+    /// Adaptive images: the fraction of covered pixels within their own interval's
+    /// half-width of the reference.
+    pub within_half_width: Option<f64>,
+}
+
+impl RunRow {
+    /// The root of the MSE.
+    pub fn rmse(&self) -> f64 {
+        self.mse.sqrt()
+    }
 }
 
 /// What a sweep produced besides its rows.
@@ -156,117 +171,20 @@ pub struct Sweep {
     pub map_stats: Vec<PixelStats>,
     /// Per sampler, run 0's image at the map count.
     pub map_images: Vec<Film>,
+    /// Per sampler (as in the config) and adaptive entry of the series (in order), run 0's
+    /// samples per pixel.
+    pub sample_maps: Vec<SampleMap>,
 }
 
-/// Renders every sampler × count × run through `camera` and compares it with `reference`.
-/// Runs are interleaved (run-major, then count, then sampler) so that a machine getting busier
-/// or quieter affects every sampler alike. Only [`render`] is timed. `progress` sees each row
-/// as it is made.
-#[allow(clippy::too_many_arguments)]
-pub fn run_sweep<B: RayBackend>(
-    backend: &B,
-    mesh: &TriangleMesh,
-    camera: &Camera,
-    estimator: EstimatorConfig,
-    reference: &Film,
-    config: &SweepConfig,
-    mut progress: impl FnMut(&RunRow),
-) -> LibResult<Sweep> {
-    let pixels = config.width as usize * config.height as usize;
-    let mut sweep = Sweep {
-        rows: Vec::new(),
-        map_stats: vec![PixelStats::new(pixels); config.samplers.len()],
-        map_images: Vec::new(),
-    };
-    for run in 0..config.runs {
-        let seed = config.first_seed + u64::from(run);
-        for (ci, &count) in config.series.iter().enumerate() {
-            for (si, &sampler) in config.samplers.iter().enumerate() {
-                let sc = sampler.config(count, seed).map_err(Error::InvalidConfig)?;
-                let mut body = RenderBody {
-                    mesh,
-                    camera,
-                    estimator,
-                    size: (config.width, config.height),
-                };
-                let start = Instant::now();
-                let film = with_sampler_job(backend, sc, &mut body)?;
-                let seconds = start.elapsed().as_secs_f64();
-                let mse = metrics::mse(&film, reference).ok_or_else(|| {
-                    Error::InvalidConfig("the camera sees no surface: nothing to compare".into())
-                })?;
-                if ci == config.map_count {
-                    sweep.map_stats[si].add(&film, reference);
-                    if run == 0 {
-                        sweep.map_images.push(film);
-                    }
-                }
-                let row = RunRow {
-                    sampler: sampler.name(),
-                    samples: count,
-                    run,
-                    seed,
-                    seconds,
-                    mse,
-                };
-                progress(&row);
-                sweep.rows.push(row);
-            }
-        }
-    }
-    Ok(sweep)
-}
-
-/// Renders the reference image: `sampler` at `count` with `seed`.
-#[allow(clippy::too_many_arguments)]
-pub fn render_reference<B: RayBackend>(
-    backend: &B,
-    mesh: &TriangleMesh,
-    camera: &Camera,
-    estimator: EstimatorConfig,
-    sampler: StudySampler,
-    count: SampleCount,
-    seed: u64,
-    (width, height): (u32, u32),
-) -> LibResult<Film> {
-    let sc = sampler.config(count, seed).map_err(Error::InvalidConfig)?;
-    let mut body = RenderBody {
-        mesh,
-        camera,
-        estimator,
-        size: (width, height),
-    };
-    with_sampler_job(backend, sc, &mut body)
-}
-
-/// One image through `camera`, generic over the sampler.
-struct RenderBody<'a> {
-    mesh: &'a TriangleMesh,
-    camera: &'a Camera,
-    estimator: EstimatorConfig,
-    size: (u32, u32),
-}
-
-impl SamplerJob for RenderBody<'_> {
-    type Output = Film;
-
-    fn run<B: RayBackend, S: HemisphereSampler + Sync>(
-        &mut self,
-        backend: &B,
-        sampler: &S,
-    ) -> LibResult<Film> {
-        let (w, h) = self.size;
-        Ok(render(
-            backend,
-            self.mesh,
-            sampler,
-            self.estimator,
-            None,
-            self.camera,
-            w,
-            h,
-        ))
-    }
+/// One adaptive image's samples per pixel.
+#[derive(Clone, Debug)]
+pub struct SampleMap {
+    /// The sampler.
+    pub sampler: StudySampler,
+    /// The adaptive entry.
+    pub entry: SeriesEntry,
+    /// Samples per pixel (0 on background).
+    pub samples: Vec<u32>,
 }
 
 #[cfg(test)]

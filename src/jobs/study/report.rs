@@ -4,12 +4,18 @@
 use std::io::Write;
 use std::path::Path;
 
-use super::RunRow;
+use super::{RunRow, SeriesEntry};
 use crate::error::{Error, Result};
 use crate::output::write_atomically;
 
 /// The columns of `runs.csv`.
-pub const RUNS_HEADER: &str = "scene,sampler,samples,spp,run,seed,seconds,mse,backend,threads";
+pub const RUNS_HEADER: &str = "scene,sampler,samples,spp,run,seed,seconds,mse,backend,threads,\
+rmse,mean_samples,coverage,within_half_width";
+
+/// An optional number as a CSV field: empty where absent.
+pub(super) fn opt(v: Option<f64>) -> String {
+    v.map_or(String::new(), |v| v.to_string())
+}
 
 /// What every row of `runs.csv` shares.
 #[derive(Clone, Debug)]
@@ -30,22 +36,33 @@ pub fn write_runs(path: &Path, ctx: &RunContext, rows: &[RunRow]) -> Result<()> 
         for r in rows {
             writeln!(
                 w,
-                "{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 ctx.scene,
                 r.sampler,
                 r.samples,
-                r.samples.total(),
+                spp(r),
                 r.run,
                 r.seed,
                 r.seconds,
                 r.mse,
                 ctx.backend,
-                ctx.threads
+                ctx.threads,
+                r.rmse(),
+                r.mean_samples,
+                opt(r.coverage),
+                opt(r.within_half_width),
             )
             .map_err(io)?;
         }
         Ok(())
     })
+}
+
+/// The `spp` column: the count of a fixed entry, the rounded mean of an adaptive one.
+fn spp(r: &RunRow) -> u32 {
+    r.samples
+        .fixed()
+        .map_or(r.mean_samples.round() as u32, |c| c.total())
 }
 
 /// Reads `runs.csv` back: the scene name and the rows.
@@ -70,6 +87,9 @@ pub fn read_runs(path: &Path) -> Result<(String, Vec<RunRow>)> {
     let (c_scene, c_sampler, c_samples) = (col("scene")?, col("sampler")?, col("samples")?);
     let (c_run, c_seed, c_seconds, c_mse) =
         (col("run")?, col("seed")?, col("seconds")?, col("mse")?);
+    // Columns a table from before adaptive series lacks.
+    let c_mean_samples = col("mean_samples").ok();
+    let (c_coverage, c_within) = (col("coverage").ok(), col("within_half_width").ok());
     let mut scene = String::new();
     let mut rows = Vec::new();
     for (i, line) in lines {
@@ -94,14 +114,28 @@ pub fn read_runs(path: &Path) -> Result<(String, Vec<RunRow>)> {
             s.parse::<u64>()
                 .map_err(|_| bad(i + 1, format!("`{s}` is not a whole number")))
         };
+        let optional = |c: Option<usize>| -> Result<Option<f64>> {
+            match c {
+                Some(c) if !get(c)?.is_empty() => num(c).map(Some),
+                _ => Ok(None),
+            }
+        };
         scene = get(c_scene)?.to_owned();
+        let samples: SeriesEntry = get(c_samples)?.parse().map_err(|e| bad(i + 1, e))?;
+        let mean_samples = match optional(c_mean_samples)? {
+            Some(m) => m,
+            None => f64::from(samples.fixed().map_or(0, |c| c.total())),
+        };
         rows.push(RunRow {
             sampler: get(c_sampler)?.to_owned(),
-            samples: get(c_samples)?.parse().map_err(|e| bad(i + 1, e))?,
+            samples,
             run: u32::try_from(int(c_run)?).map_err(|_| bad(i + 1, "run too large".into()))?,
             seed: int(c_seed)?,
             seconds: num(c_seconds)?,
             mse: num(c_mse)?,
+            mean_samples,
+            coverage: optional(c_coverage)?,
+            within_half_width: optional(c_within)?,
         });
     }
     Ok((scene, rows))
@@ -128,20 +162,34 @@ pub struct SummaryRow {
     pub efficiency_vs_random: Option<f64>,
     /// Median wall time of an image: a check on `mean_seconds` on a busy machine.
     pub median_seconds: f64,
+    /// `fixed` or `adaptive`.
+    pub kind: &'static str,
+    /// Mean RMSE (the mean over runs of each image's root MSE).
+    pub mean_rmse: f64,
+    /// Mean samples per covered pixel.
+    pub mean_samples: f64,
+    /// Adaptive rows: the mean fraction of pixels within the target of the reference.
+    pub coverage: Option<f64>,
+    /// Adaptive rows: the mean fraction of pixels within their own half-width of it.
+    pub within_half_width: Option<f64>,
+    /// The time this row's method (sampler × kind) takes to reach fixed Halton's RMSE at each
+    /// of [`super::timing::EQUAL_RMSE_COUNTS`], relative to fixed Halton's time there.
+    pub relative_time: Vec<Option<f64>>,
 }
 
 /// Means per (sampler, count), in the order they first appear in `rows`.
 pub fn summarise(rows: &[RunRow]) -> Vec<SummaryRow> {
-    let mut keys: Vec<(String, String, u32)> = Vec::new();
+    let mut keys: Vec<(String, SeriesEntry)> = Vec::new();
     for r in rows {
-        let k = (r.sampler.clone(), r.samples.to_string(), r.samples.total());
+        let k = (r.sampler.clone(), r.samples);
         if !keys.contains(&k) {
             keys.push(k);
         }
     }
     let mut out: Vec<SummaryRow> = keys
         .into_iter()
-        .map(|(sampler, samples, spp)| {
+        .map(|(sampler, entry)| {
+            let samples = entry.to_string();
             let group: Vec<&RunRow> = rows
                 .iter()
                 .filter(|r| r.sampler == sampler && r.samples.to_string() == samples)
@@ -152,19 +200,33 @@ pub fn summarise(rows: &[RunRow]) -> Vec<SummaryRow> {
             let mut secs: Vec<f64> = group.iter().map(|r| r.seconds).collect();
             secs.sort_by(f64::total_cmp);
             let median_seconds = 0.5 * (secs[(secs.len() - 1) / 2] + secs[secs.len() / 2]);
+            let mean = |f: fn(&RunRow) -> Option<f64>| {
+                let v: Vec<f64> = group.iter().filter_map(|r| f(r)).collect();
+                (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+            };
+            let mean_samples = mean(|r| Some(r.mean_samples)).unwrap_or(0.0);
             SummaryRow {
                 sampler,
                 samples,
-                spp,
+                spp: entry
+                    .fixed()
+                    .map_or(mean_samples.round() as u32, |c| c.total()),
                 runs: group.len(),
                 mean_seconds,
                 mean_mse,
                 efficiency: 1.0 / (mean_mse * mean_seconds),
                 efficiency_vs_random: None,
                 median_seconds,
+                kind: entry.kind(),
+                mean_rmse: mean(|r| Some(r.rmse())).unwrap_or(0.0),
+                mean_samples,
+                coverage: mean(|r| r.coverage),
+                within_half_width: mean(|r| r.within_half_width),
+                relative_time: Vec::new(),
             }
         })
         .collect();
+    super::timing::fill_relative_times(&mut out);
     let random: Vec<(String, f64)> = out
         .iter()
         .filter(|s| s.sampler == "random")
@@ -179,19 +241,35 @@ pub fn summarise(rows: &[RunRow]) -> Vec<SummaryRow> {
     out
 }
 
-/// Writes `summary.csv`.
-pub fn write_summary(path: &Path, scene: &str, summary: &[SummaryRow]) -> Result<()> {
+/// Writes `summary.csv`; `reference_rmse` is the reference's own estimated RMS error, where
+/// it was measured.
+pub fn write_summary(
+    path: &Path,
+    scene: &str,
+    summary: &[SummaryRow],
+    reference_rmse: Option<f64>,
+) -> Result<()> {
     write_atomically(path, |w| {
         let io = |e| Error::io(path, e);
+        let times: String = super::timing::EQUAL_RMSE_COUNTS
+            .iter()
+            .map(|c| format!(",time_at_halton_{c}_rmse"))
+            .collect();
         writeln!(
             w,
-            "scene,sampler,samples,spp,runs,mean_seconds,mean_mse,efficiency,efficiency_vs_random,median_seconds"
+            "scene,sampler,samples,spp,runs,mean_seconds,mean_mse,efficiency,efficiency_vs_random,median_seconds,\
+kind,mean_rmse,mean_samples,coverage,within_half_width{times},reference_rmse"
         )
         .map_err(io)?;
         for s in summary {
+            let times: String = s
+                .relative_time
+                .iter()
+                .map(|t| format!(",{}", opt(*t)))
+                .collect();
             writeln!(
                 w,
-                "{scene},{},{},{},{},{},{},{},{},{}",
+                "{scene},{},{},{},{},{},{},{},{},{},{},{},{},{},{}{times},{}",
                 s.sampler,
                 s.samples,
                 s.spp,
@@ -199,9 +277,14 @@ pub fn write_summary(path: &Path, scene: &str, summary: &[SummaryRow]) -> Result
                 s.mean_seconds,
                 s.mean_mse,
                 s.efficiency,
-                s.efficiency_vs_random
-                    .map_or(String::new(), |v| v.to_string()),
-                s.median_seconds
+                opt(s.efficiency_vs_random),
+                s.median_seconds,
+                s.kind,
+                s.mean_rmse,
+                s.mean_samples,
+                opt(s.coverage),
+                opt(s.within_half_width),
+                opt(reference_rmse),
             )
             .map_err(io)?;
         }
