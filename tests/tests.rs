@@ -1,6 +1,7 @@
 //! The integration tests, built as one binary.
 
 mod adaptive;
+mod adaptive_thin;
 mod analytic;
 mod assets_util;
 mod backends_agree;
