@@ -96,11 +96,11 @@ fn config_for(kind: SamplerKind, target: f32) -> AdaptiveConfig {
     config
 }
 
-/// The sampler of an adaptive run: 2x2 grids per round for the grid samplers (the study's
+/// The sampler of an adaptive run: 4x4 grids per round for the grid samplers (the study's
 /// default), a table of every sample a replicate can take for Halton.
 fn sampler(kind: SamplerKind, config: &AdaptiveConfig) -> SamplerConfig {
     let count = if kind.needs_grid() {
-        SampleCount::grid(2, 2)
+        SampleCount::grid(4, 4)
     } else {
         SampleCount::grid(config.max_samples, 1)
     };

@@ -44,8 +44,9 @@ pub struct StudyArgs {
     /// Samples no pixel of an adaptive entry takes more of.
     #[arg(long, default_value_t = AdaptiveConfig::DEFAULT_MAX_SAMPLES)]
     pub max_samples: u32,
-    /// The grid systematic and stratified sampling take per round in the adaptive entries.
-    #[arg(long, default_value = "2x2")]
+    /// The grid systematic and stratified sampling take per round in the adaptive entries
+    /// (each pixel takes at least 4 grids).
+    #[arg(long, default_value = "4x4")]
     pub adaptive_grid: SampleCount,
     /// Runs per sampler and count; run r has seed --seed + r.
     #[arg(long, default_value_t = 10)]

@@ -101,7 +101,7 @@ impl Default for AdaptiveStudy {
             confidence: AdaptiveConfig::DEFAULT_CONFIDENCE,
             min_samples: AdaptiveConfig::DEFAULT_MIN_SAMPLES,
             max_samples: AdaptiveConfig::DEFAULT_MAX_SAMPLES,
-            grid: SampleCount::grid(2, 2),
+            grid: SampleCount::grid(4, 4),
         }
     }
 }
