@@ -4,10 +4,9 @@
 use std::path::Path;
 
 use super::chart::{self, Crop};
-use super::job::samples_map_name;
 use super::markdown::{SampleMapRow, StructureRow};
 use super::metrics::{lag1_autocorrelation, spread};
-use super::{StudySampler, Sweep};
+use super::{StudySampler, Sweep, samples_map_name};
 use crate::error::Result;
 use crate::film::Film;
 

@@ -6,6 +6,7 @@
 //! from the rows read back from `runs.csv`.
 
 pub mod chart;
+mod files;
 mod job;
 pub mod maps;
 pub mod markdown;
@@ -16,9 +17,9 @@ pub mod series;
 mod sweep;
 pub mod timing;
 
+pub use files::{check_paths, output_names, samples_map_name};
 pub use job::{
-    REFERENCE_SAMPLER, REFERENCE_SEED, StudyEvent, StudyPlan, StudyResult, check_paths,
-    output_names, reference_key, run_study,
+    REFERENCE_SAMPLER, REFERENCE_SEED, StudyEvent, StudyPlan, StudyResult, reference_key, run_study,
 };
 
 pub use series::{AdaptiveStudy, SeriesEntry};
