@@ -1,8 +1,9 @@
-//! The sampler study: for every sampler × sample count × run, the wall time of one image and
-//! its MSE against a high-sample reference, as in Méndez-Feliu & Sbert's comparison.
+//! The sampler study: for every sampler × series entry (a fixed sample count or an adaptive
+//! target) × run, the wall time of one image and its error against a high-sample reference,
+//! as in Méndez-Feliu & Sbert's comparison.
 //!
 //! [`run_study`] is the whole job; [`run_sweep`] renders; [`report`] writes and reads the
-//! CSVs, which stay the source of truth: the summary, the chart and the report are computed
+//! CSVs, which stay the source of truth: the summary, the charts and the report are computed
 //! from the rows read back from `runs.csv`.
 
 pub mod chart;
