@@ -2,6 +2,7 @@
 
 mod adaptive;
 mod adaptive_jobs;
+mod adaptive_thin;
 mod analytic;
 mod assets_util;
 mod backends_agree;
