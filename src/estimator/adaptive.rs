@@ -23,6 +23,8 @@
 //! that N independent directions all miss with probability 1 − C (the "rule of three" at 95%),
 //! times the range of one sample's value. It assumes the sampler puts its directions at least
 //! as evenly as independent ones, which every sampler here does.
+//! No point can stop before that bound is within the target (3/ERR samples at 95%), so the
+//! first check waits for that count, rounded up to the sampler's rounds.
 //!
 //! Every decision depends on the point's own samples only, so the bytes are the same at any
 //! thread count, tile order and shard split.
