@@ -294,11 +294,11 @@ fn adaptive_refusals_name_the_flag() {
                 "--adaptive",
                 "0.1",
                 "--min-samples",
-                "4",
+                "3",
                 "--max-samples",
-                "4",
+                "3",
             ],
-            "--max-samples 4: the sampler takes at least 8",
+            "--max-samples 3: the sampler takes at least 4",
         ),
         (
             &[

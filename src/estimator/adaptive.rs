@@ -45,9 +45,11 @@ use crate::error::{Error, Result};
 use crate::sampling::{HemisphereSampler, MAX_SAMPLES_PER_POINT, Structure};
 
 /// Independent randomisations a sequence sampler's point takes, whose spread gives the error:
-/// more make the interval's t factor smaller (2.36 for 8 at 95%, 3.18 for 4), fewer keep each
-/// replicate's low-discrepancy prefix longer.
-pub const REPLICATES: u32 = 8;
+/// more make the interval's t factor smaller (3.18 for 4 at 95%, 2.36 for 8), fewer keep each
+/// replicate's low-discrepancy prefix longer. The floor decides most stops (see the module
+/// docs), so the longer prefixes win: on the kitchen at 0.02, Sobol's RMSE is 0.0030 with 4
+/// replicates against 0.0038 with 8 for the same samples (benches/RESULTS.md).
+pub const REPLICATES: u32 = 4;
 
 /// Whole grids a grid sampler's point takes before its first check.
 pub const MIN_GRIDS: u32 = 4;

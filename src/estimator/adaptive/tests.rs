@@ -27,7 +27,7 @@ fn rounds_keep_each_structure() {
         [10, 20, 40, 80, 100]
     );
     assert_eq!(samples(&config(1, 4), independent), [2, 4]);
-    // Sequences: 8 replicates; Sobol's prefixes stay powers of two, Halton's may end short.
+    // Sequences: 4 replicates; Sobol's prefixes stay powers of two, Halton's may end short.
     let sobol = Structure::Sequence { power_of_two: true };
     assert_eq!(samples(&config(20, 1000), sobol), [32, 64, 128, 256, 512]);
     let halton = Structure::Sequence {
@@ -57,7 +57,7 @@ fn the_first_round_waits_for_the_unseen_share_bound() {
     };
     let sobol = Structure::Sequence { power_of_two: true };
     assert_eq!(first(&at(0.01, 1024), Structure::Independent), 300);
-    assert_eq!(first(&at(0.01, 1024), halton), 304);
+    assert_eq!(first(&at(0.01, 1024), halton), 300);
     assert_eq!(first(&at(0.01, 1024), sobol), 512);
     assert_eq!(first(&at(0.01, 1024), Structure::Grid { samples: 16 }), 304);
     assert_eq!(samples(&at(0.01, 1024), sobol), [512, 1024]);
@@ -82,7 +82,7 @@ fn rounds_are_contiguous_replicates() {
         .iter()
         .map(|r| (r.replicates.clone(), r.first, r.take))
         .collect();
-    assert_eq!(spans, [(0..8, 0, 2), (0..8, 2, 2), (0..8, 4, 4)]);
+    assert_eq!(spans, [(0..4, 0, 4), (0..4, 4, 4), (0..4, 8, 8)]);
     let grid = Structure::Grid { samples: 4 };
     let s = AdaptiveSchedule::new(&config(16, 64), grid).expect("schedule");
     let spans: Vec<_> = s
@@ -101,7 +101,7 @@ fn configurations_out_of_range_are_refused() {
     let err = AdaptiveSchedule::new(&config(16, 32), grid).expect_err("too few");
     assert!(err.to_string().contains("at least 64 samples"), "{err}");
     let seq = Structure::Sequence { power_of_two: true };
-    assert!(AdaptiveSchedule::new(&config(1, 4), seq).is_err());
+    assert!(AdaptiveSchedule::new(&config(1, 3), seq).is_err());
     assert!(AdaptiveSchedule::new(&config(1, 1), Structure::Independent).is_err());
     for bad in [
         AdaptiveConfig {

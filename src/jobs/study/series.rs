@@ -193,8 +193,8 @@ mod tests {
         let halton = StudySampler::of(SamplerKind::Halton);
         assert!(study.check(halton, 0.02).is_ok());
         let tight = AdaptiveStudy {
-            max_samples: 4,
-            min_samples: 4,
+            max_samples: 3,
+            min_samples: 3,
             ..study
         };
         let field = |r: Result<()>| match r {
