@@ -25,7 +25,7 @@ pub struct AdaptiveArgs {
     /// Sample adaptively: each estimate takes rounds of samples until the half-width of its
     /// confidence interval is at most ERR (absolute, in obscurance units) or --max-samples is
     /// reached. --samples is then the grid of each round for systematic and stratified and is
-    /// unused by random and halton.
+    /// unused by random, halton and sobol.
     #[arg(long, value_name = "ERR", allow_negative_numbers = true)]
     pub adaptive: Option<f32>,
     /// With --adaptive: the confidence level of the interval, in (0, 1) [default: 0.95].
