@@ -323,14 +323,9 @@ fn centre_of_a_closed_sphere_sees_rho_of_r() {
     });
 }
 
-#[test]
-fn inside_a_sphere_ambient_occlusion_is_one_minus_dmax_over_2r_squared() {
-    // From a point on the inner surface facing the centre, the chord at angle θ is 2R cos θ:
-    // the ray escapes ρ = step exactly when cos θ ≥ dmax / 2R, which has probability
-    // 1 − (dmax/2R)² under cosine sampling.
-    let r = 1.0f32;
+/// An icosphere of radius `r` and the point at the centroid of its facet 0, facing the centre.
+pub(crate) fn sphere_inner_point(r: f32) -> (TriangleMesh, SurfacePoint) {
     let mesh = icosphere(r, 5);
-    // A point at the centroid of facet 0, facing the centre.
     let [a, b, c] = mesh.triangle(0);
     let p = (a + b + c) / 3.0;
     let n = -mesh.face_normal(0) * mesh.face_normal(0).dot(p).signum();
@@ -341,6 +336,16 @@ fn inside_a_sphere_ambient_occlusion_is_one_minus_dmax_over_2r_squared() {
         leave_dir: n,
         own: Default::default(),
     };
+    (mesh, point)
+}
+
+#[test]
+fn inside_a_sphere_ambient_occlusion_is_one_minus_dmax_over_2r_squared() {
+    // From a point on the inner surface facing the centre, the chord at angle θ is 2R cos θ:
+    // the ray escapes ρ = step exactly when cos θ ≥ dmax / 2R, which has probability
+    // 1 − (dmax/2R)² under cosine sampling.
+    let r = 1.0f32;
+    let (mesh, point) = sphere_inner_point(r);
     let mesh_copy = mesh.clone();
     each_backend!(mesh, |b| {
         if b.name() == "brute" {

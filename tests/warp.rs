@@ -10,9 +10,11 @@ use obscurance::backend::{BackendConfig, RayBackend};
 use obscurance::estimator::{Distribution, EstimatorConfig, Rho, SurfacePoint, WarpKind, Weight};
 use obscurance::sampling::{CpMode, SampleCount, SamplerKind};
 
-use crate::analytic::{RHOS, ROUNDING, estimate_over_seeds, plane_case, plane_exact};
+use crate::analytic::{
+    RHOS, ROUNDING, estimate_over_seeds, plane_case, plane_exact, sphere_inner_point,
+};
 use crate::directions::step_exact;
-use crate::util::{BIN, SE_TOLERANCE, each_backend, icosphere, ok, read_exr, run, s, scene};
+use crate::util::{BIN, SE_TOLERANCE, each_backend, ok, read_exr, run, s, scene};
 
 fn concentric(config: EstimatorConfig) -> EstimatorConfig {
     config.with_warp(WarpKind::Concentric)
@@ -45,17 +47,7 @@ fn concentric_point_facing_a_plane_every_rho_sampler_and_backend() {
 fn concentric_inside_a_sphere_every_sampler() {
     // As in analytic.rs: W = 1 − (dmax/2R)² from a point on the inner surface.
     let r = 1.0f32;
-    let mesh = icosphere(r, 5);
-    let [a, b, c] = mesh.triangle(0);
-    let p = (a + b + c) / 3.0;
-    let n = -mesh.face_normal(0) * mesh.face_normal(0).dot(p).signum();
-    let point = SurfacePoint {
-        id: 0,
-        p,
-        n,
-        leave_dir: n,
-        own: Default::default(),
-    };
+    let (mesh, point) = sphere_inner_point(r);
     let copy = mesh.clone();
     each_backend!(mesh, |b| {
         if b.name() == "brute" {

@@ -165,7 +165,7 @@ pub struct BakeResult {
 
 /// Checks a bake's outputs and options that need no mesh (output extensions, a CSV with a
 /// shard, the supersampling), so a caller can refuse a bad plan before loading anything;
-/// [`prepare_bake`] checks them too.
+/// [`prepare_bake`](super::prepare_bake) checks them too.
 pub fn check_target(target: &BakeTarget, shard: Option<ShardSpec>) -> Result<()> {
     match target {
         BakeTarget::Vertex { ply, csv, .. } => {

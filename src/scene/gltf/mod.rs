@@ -8,7 +8,7 @@
 //! TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN, indexed or not. Each (node, primitive)
 //! instance appends its vertices in the primitive's own order, unwelded
 //! ([`PrimitiveInstance`]). POINTS and LINES primitives are counted in
-//! [`AssetInfo`](super::AssetInfo) and left out. Vertex normals are kept where every triangle
+//! [`AssetInfo`] and left out. Vertex normals are kept where every triangle
 //! primitive has `NORMAL`, else the mesh is flat. Texture coordinates are `TEXCOORD_n` for
 //! `n` = [`LoadOptions::uv_set`](super::LoadOptions), where every triangle primitive has that
 //! set, converted to the mesh's OBJ convention: u unchanged, **v = 1 − v_glTF** (glTF's v
