@@ -283,7 +283,14 @@ impl AdaptiveSchedule {
                 ss / (k - 1.0) / k
             }
         };
-        (round.t * var_of_mean.max(0.0).sqrt()).max(self.unseen * range / n)
+        let (spread, unseen) = (round.t * var_of_mean.max(0.0).sqrt(), self.unseen * range / n);
+        match self.structure {
+            // Single samples of a [0, range] value can be skewed (a few hits of a slit of
+            // sky), which shortens the Student-t interval exactly when the mean is off: the
+            // unseen-share term is added, as in an empirical Bernstein bound.
+            Structure::Independent => spread + unseen,
+            _ => spread.max(unseen),
+        }
     }
 }
 
