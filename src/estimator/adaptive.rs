@@ -23,6 +23,9 @@
 //! that N independent directions all miss with probability 1 − C (the "rule of three" at 95%),
 //! times the range of one sample's value. It assumes the sampler puts its directions at least
 //! as evenly as independent ones, which every sampler here does.
+//! For uniform random sampling the bound is added to the Student-t half-width rather than
+//! taken as a floor (the form of an empirical Bernstein bound): single samples can be skewed
+//! (a few hits of a slit of sky), which shortens the t interval exactly when the mean is off.
 //! No point can stop before that bound is within the target (3/ERR samples at 95%), so the
 //! first check waits for that count, rounded up to the sampler's rounds.
 //!
@@ -283,7 +286,10 @@ impl AdaptiveSchedule {
                 ss / (k - 1.0) / k
             }
         };
-        let (spread, unseen) = (round.t * var_of_mean.max(0.0).sqrt(), self.unseen * range / n);
+        let (spread, unseen) = (
+            round.t * var_of_mean.max(0.0).sqrt(),
+            self.unseen * range / n,
+        );
         match self.structure {
             // Single samples of a [0, range] value can be skewed (a few hits of a slit of
             // sky), which shortens the Student-t interval exactly when the mean is off: the
