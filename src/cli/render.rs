@@ -109,11 +109,18 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         return Ok(());
     }
     let (sampler, estimator) = (&sampling.sampler, &sampling.estimator);
+    // With --adaptive the count is each round's grid for the grid samplers and unused by the
+    // others, so the line names the target instead.
+    let samples = match (adaptive, sampler.kind.needs_grid()) {
+        (None, _) => sampler.count.to_string(),
+        (Some(a), true) => format!("adaptive {} in {} grids", a.target, sampler.count),
+        (Some(a), false) => format!("adaptive {}", a.target),
+    };
     eprintln!(
         "wrote {}: {width}x{height}, {} {} (seed {}), rho {}, dmax {}, {}; build {:.3} s, trace {:.3} s, {:.1} Mrays/s",
         joined(&r.written),
         sampler.kind,
-        sampler.count,
+        samples,
         sampler.seed,
         estimator.rho,
         estimator.max_distance,
