@@ -86,6 +86,9 @@ fn draw_error_vs_time<DB: DrawingBackend>(
         (lo / 1.3)..(hi * 1.3)
     };
     let (xs, ys) = (span(&|s| s.mean_seconds), span(&|s| measure.of(s)));
+    // The curves fall from upper left to lower right; room on the right holds the legend
+    // above the slowest points.
+    let xs = xs.start..xs.end * 6.0;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 26))
         .margin(16)
@@ -167,8 +170,8 @@ fn draw_error_vs_time<DB: DrawingBackend>(
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
-        .label_font(("sans-serif", 18))
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", 15))
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
         .draw()
