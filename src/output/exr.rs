@@ -1,6 +1,7 @@
 //! EXR output (channels `Y` and `A`, 32-bit float, and `N`, `E` where sampled adaptively) and the PNG previews: a render's (8-bit,
 //! coverage as alpha) and a lightmap's ([`MapPreview`]).
 
+use std::io::{Cursor, Write};
 use std::path::Path;
 
 use ::exr::meta::attribute::{AttributeValue, LineOrder, Text};
@@ -38,14 +39,7 @@ pub fn write_exr(path: &Path, film: &Film, provenance: &Provenance) -> Result<Pe
         ENCODING,
         channels,
     ));
-    PendingFile::write(path, |w| {
-        let mut cursor = std::io::Cursor::new(Vec::new());
-        image
-            .write()
-            .to_buffered(&mut cursor)
-            .map_err(|e| exr_error(path, e.to_string()))?;
-        std::io::Write::write_all(w, cursor.get_ref()).map_err(write_error(path))
-    })
+    pending(path, |bytes| image.write().to_buffered(bytes))
 }
 
 /// Writes `film` as [`write_exr`] does, with two more float channels: `N`, the samples each
@@ -74,14 +68,7 @@ pub fn write_exr_adaptive(
         ENCODING,
         channels,
     ));
-    PendingFile::write(path, |w| {
-        let mut cursor = std::io::Cursor::new(Vec::new());
-        image
-            .write()
-            .to_buffered(&mut cursor)
-            .map_err(|e| exr_error(path, e.to_string()))?;
-        std::io::Write::write_all(w, cursor.get_ref()).map_err(write_error(path))
-    })
+    pending(path, |bytes| image.write().to_buffered(bytes))
 }
 
 /// Writes a `width × height` EXR of float channels `R`, `G`, `B` and `A` (row-major, one value
@@ -109,14 +96,7 @@ pub fn write_exr_rgba(
         ENCODING,
         channels,
     ));
-    PendingFile::write(path, |out| {
-        let mut cursor = std::io::Cursor::new(Vec::new());
-        image
-            .write()
-            .to_buffered(&mut cursor)
-            .map_err(|e| exr_error(path, e.to_string()))?;
-        std::io::Write::write_all(out, cursor.get_ref()).map_err(write_error(path))
-    })
+    pending(path, |bytes| image.write().to_buffered(bytes))
 }
 
 /// Increasing line order: with exr's default (unspecified) order its parallel compressor
@@ -125,6 +105,19 @@ const ENCODING: Encoding = Encoding {
     line_order: LineOrder::Increasing,
     ..Encoding::FAST_LOSSLESS
 };
+
+/// The pending file at `path` holding what `encode` writes: the whole EXR is encoded in
+/// memory first (the encoder seeks), then written.
+fn pending(
+    path: &Path,
+    encode: impl FnOnce(&mut Cursor<Vec<u8>>) -> ::exr::error::UnitResult,
+) -> Result<PendingFile> {
+    PendingFile::write(path, |w| {
+        let mut bytes = Cursor::new(Vec::new());
+        encode(&mut bytes).map_err(|e| exr_error(path, e.to_string()))?;
+        w.write_all(bytes.get_ref()).map_err(write_error(path))
+    })
+}
 
 fn exr_error(path: &Path, message: String) -> Error {
     Error::Exr {

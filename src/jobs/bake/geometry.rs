@@ -18,12 +18,11 @@ use std::time::Instant;
 use glam::Vec3;
 
 use super::shard::ShardSpec;
-use super::{BakeTarget, Items, WorkList, bake_items, bake_items_adaptive};
+use super::{BakeTarget, Items, WorkList, bake_work};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::{Error, Result};
-use crate::estimator::{AdaptiveConfig, AdaptiveSchedule};
+use crate::estimator::AdaptiveConfig;
 use crate::hash::hash_file;
-use crate::jobs::adaptive::RoundRange;
 use crate::jobs::dispatch::{Sampled, with_backend_job};
 use crate::jobs::{Progress, SamplerJob, Sampling, Tracing};
 use crate::output::{self, Provenance};
@@ -198,8 +197,7 @@ pub fn concat(meshes: &[&TriangleMesh]) -> Result<TriangleMesh> {
 /// the backend.
 pub(super) type Run<'a> = (Sampling, Option<AdaptiveConfig>, &'a Tracing);
 
-/// The obscurance of a work list on one traced mesh: [`bake_items`] (or
-/// [`bake_items_adaptive`]) as a [`SamplerJob`].
+/// The obscurance of a work list on one traced mesh: [`bake_work`] as a [`SamplerJob`].
 pub(super) struct TraceJob<'a> {
     /// The traced mesh (the contacts' mesh too).
     pub mesh: &'a TriangleMesh,
@@ -223,17 +221,19 @@ impl SamplerJob for TraceJob<'_> {
         backend: &B,
         sampler: &S,
     ) -> Result<Items> {
+        let (mesh, work) = (self.mesh, self.work);
         let config = self.sampling.estimator;
-        let (mesh, work, progress, cancel) = (self.mesh, self.work, self.progress, self.cancel);
-        let Some(adaptive) = &self.adaptive else {
-            let v = bake_items(backend, mesh, sampler, config, work, progress, cancel)?;
-            return Ok(Items::Fixed(v));
-        };
-        let schedule = AdaptiveSchedule::new(adaptive, sampler.structure())?;
-        let e = bake_items_adaptive(
-            backend, mesh, sampler, config, &schedule, work, progress, cancel,
-        )?;
-        Ok(Items::Adaptive(e, RoundRange::of(&schedule)))
+        let adaptive = self.adaptive.as_ref();
+        bake_work(
+            backend,
+            mesh,
+            sampler,
+            config,
+            adaptive,
+            work,
+            self.progress,
+            self.cancel,
+        )
     }
 }
 

@@ -11,10 +11,10 @@ use super::lightmap::{lightmap_work, rasterise};
 use super::plan::{BakePlan, BakeResult, BakeTarget, BakeWarning, check_target};
 use super::vertex::{NormalsKind, VertexNormals, vertex_normals_as, vertex_work};
 use super::write::{check_paths, is_glb};
-use super::{Items, WorkList, bake_items, bake_items_adaptive};
+use super::{Items, WorkList, bake_work};
 use crate::backend::RayBackend;
 use crate::error::{Error, Result};
-use crate::estimator::{AdaptiveConfig, AdaptiveSchedule};
+use crate::estimator::AdaptiveConfig;
 use crate::film::AdaptiveMaps;
 use crate::hash::hash_file;
 use crate::jobs::adaptive::{self, AdaptiveSummary, RoundRange};
@@ -207,15 +207,12 @@ impl SamplerJob for BakeBody<'_> {
             let (v, b) =
                 bake_items_bent(backend, mesh, sampler, estimator, part, progress, cancel)?;
             (Items::Fixed(v), Some(b))
-        } else if let Some(adaptive) = &self.adaptive {
-            let schedule = AdaptiveSchedule::new(adaptive, sampler.structure())?;
-            let e = bake_items_adaptive(
-                backend, mesh, sampler, estimator, &schedule, part, progress, cancel,
-            )?;
-            (Items::Adaptive(e, RoundRange::of(&schedule)), None)
         } else {
-            let v = bake_items(backend, mesh, sampler, estimator, part, progress, cancel)?;
-            (Items::Fixed(v), None)
+            let adaptive = self.adaptive.as_ref();
+            let items = bake_work(
+                backend, mesh, sampler, estimator, adaptive, part, progress, cancel,
+            )?;
+            (items, None)
         };
         Ok((values, bent, start.elapsed().as_secs_f64()))
     }

@@ -37,7 +37,7 @@ use rayon::prelude::*;
 use crate::backend::RayBackend;
 use crate::error::{Error, Result};
 use crate::estimator::{
-    AdaptiveEstimate, AdaptiveSchedule, Estimator, EstimatorConfig, SurfacePoint,
+    AdaptiveConfig, AdaptiveEstimate, AdaptiveSchedule, Estimator, EstimatorConfig, SurfacePoint,
 };
 use crate::film::AdaptiveMaps;
 use crate::jobs::adaptive::{RoundRange, combine};
@@ -165,6 +165,30 @@ pub fn bake_items_adaptive<B: RayBackend, S: HemisphereSampler + Sync>(
             }
         },
     )
+}
+
+/// [`bake_items`], or [`bake_items_adaptive`] on the schedule `adaptive` gives for `sampler`:
+/// the one place a bake chooses between a fixed count and adaptive sampling.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn bake_work<B: RayBackend, S: HemisphereSampler + Sync>(
+    backend: &B,
+    mesh: &TriangleMesh,
+    sampler: &S,
+    config: EstimatorConfig,
+    adaptive: Option<&AdaptiveConfig>,
+    work: &WorkList,
+    progress: crate::jobs::Progress<'_>,
+    cancel: &AtomicBool,
+) -> Result<Items> {
+    let Some(adaptive) = adaptive else {
+        let v = bake_items(backend, mesh, sampler, config, work, progress, cancel)?;
+        return Ok(Items::Fixed(v));
+    };
+    let schedule = AdaptiveSchedule::new(adaptive, sampler.structure())?;
+    let e = bake_items_adaptive(
+        backend, mesh, sampler, config, &schedule, work, progress, cancel,
+    )?;
+    Ok(Items::Adaptive(e, RoundRange::of(&schedule)))
 }
 
 /// A bake's per-item results: values alone, or adaptive estimates and the schedule's rounds.
