@@ -243,7 +243,6 @@ fn subtree_prims(bvh: &Bvh2, index: usize, prims: &mut Vec<u32>) {
         prims.extend(&bvh.primitive_indices[first..first + node.prim_count as usize]);
     } else {
         subtree_prims(bvh, node.first_index as usize, prims);
-        subtree_prims(bvh, node.first_index as usize, prims);
         subtree_prims(bvh, node.first_index as usize + 1, prims);
     }
 }
