@@ -16,34 +16,50 @@ mod avx2;
 /// The node and triangle tests, in a portable and an AVX2 version; the traversal is generic
 /// over them.
 pub(super) trait Kernel {
-    /// The slab test of a node's eight boxes: the entry distances, and a bit per hit child.
-    fn slabs(
-        node: &Node,
-        o: &[f32; 3],
-        inv: &[f32; 3],
-        near: &[usize; 3],
-        t_lo: f32,
-        t_hi: f32,
-    ) -> ([f32; W], u32);
+    /// A ray's origin, reciprocal direction and lower bound in the form [`Kernel::slabs`]
+    /// takes them, made once per ray.
+    type Prepared;
+
+    /// The per-ray constants of the slab test: origin `o`, per-axis `inv = 1 / dir`, and the
+    /// lower bound `t_lo`.
+    fn prepare(o: &[f32; 3], inv: &[f32; 3], t_lo: f32) -> Self::Prepared;
+
+    /// The slab test of a node's eight boxes against a ray prepared by [`Kernel::prepare`], up
+    /// to `t_hi`: the entry distances, and a bit per hit child.
+    fn slabs(node: &Node, ray: &Self::Prepared, t_hi: f32) -> ([f32; W], u32);
 
     /// The triangle test of a packet: a bit per hit lane, and every lane's `t`, `b1`, `b2`.
     fn intersect(ray: &Ray, p: &Packet) -> (u32, [f32; P], [f32; P], [f32; P]);
+}
+
+/// A ray's slab-test constants for the portable kernel.
+pub(super) struct PortableRay {
+    o: [f32; 3],
+    inv: [f32; 3],
+    /// Per axis, which side of a box (0 low, 1 high) the ray enters through.
+    near: [usize; 3],
+    t_lo: f32,
 }
 
 /// Straight-line code over arrays, left to the compiler to vectorise.
 pub(super) struct Portable;
 
 impl Kernel for Portable {
+    type Prepared = PortableRay;
+
     #[inline(always)]
-    fn slabs(
-        node: &Node,
-        o: &[f32; 3],
-        inv: &[f32; 3],
-        near: &[usize; 3],
-        t_lo: f32,
-        t_hi: f32,
-    ) -> ([f32; W], u32) {
-        slabs(node, o, inv, near, t_lo, t_hi)
+    fn prepare(o: &[f32; 3], inv: &[f32; 3], t_lo: f32) -> PortableRay {
+        PortableRay {
+            o: *o,
+            inv: *inv,
+            near: inv.map(|i| usize::from(i < 0.0)),
+            t_lo,
+        }
+    }
+
+    #[inline(always)]
+    fn slabs(node: &Node, ray: &PortableRay, t_hi: f32) -> ([f32; W], u32) {
+        slabs(node, &ray.o, &ray.inv, &ray.near, ray.t_lo, t_hi)
     }
 
     #[inline(always)]
@@ -58,18 +74,19 @@ pub(super) struct Avx2;
 
 #[cfg(target_arch = "x86_64")]
 impl Kernel for Avx2 {
+    type Prepared = avx2::Avx2Ray;
+
     #[inline(always)]
-    fn slabs(
-        node: &Node,
-        o: &[f32; 3],
-        inv: &[f32; 3],
-        near: &[usize; 3],
-        t_lo: f32,
-        t_hi: f32,
-    ) -> ([f32; W], u32) {
+    fn prepare(o: &[f32; 3], inv: &[f32; 3], t_lo: f32) -> avx2::Avx2Ray {
         // SAFETY: `Avx2` is only used by the traversals compiled for AVX2, which run only
         // where the CPU has it.
-        unsafe { avx2::slabs(node, o, inv, near, t_lo, t_hi) }
+        unsafe { avx2::prepare(o, inv, t_lo) }
+    }
+
+    #[inline(always)]
+    fn slabs(node: &Node, ray: &avx2::Avx2Ray, t_hi: f32) -> ([f32; W], u32) {
+        // SAFETY: as for `prepare`.
+        unsafe { avx2::slabs(node, ray, t_hi) }
     }
 
     #[inline(always)]
@@ -148,6 +165,7 @@ fn min(a: f32, b: f32) -> f32 {
 /// # Safety
 /// The CPU must have AVX2.
 #[cfg(all(test, target_arch = "x86_64"))]
+#[target_feature(enable = "avx2")]
 pub(super) unsafe fn avx2_intersect(ray: &Ray, p: &Packet) -> (u32, [f32; P], [f32; P], [f32; P]) {
     // SAFETY: the caller guarantees AVX2.
     unsafe { avx2::intersect(ray, p) }

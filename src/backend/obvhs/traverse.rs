@@ -11,6 +11,9 @@ use super::kernel::{Kernel, Portable};
 use crate::cpu::{self, Level};
 use crate::geom::{Ray, RaySlice};
 
+/// Entries of the traversal stack kept on the call stack where the tree is shallow enough.
+const ON_CALL_STACK: usize = 128;
+
 /// A traversal stack entry: child reference and entry distance.
 pub(super) type Entry = (u32, f32);
 
@@ -113,7 +116,6 @@ impl Bvh8 {
     /// Calls `f` with a traversal stack: on the call stack where the tree is shallow enough
     /// (so that single-ray queries allocate nothing), else from [`Bvh8::new_stack`].
     pub(super) fn with_stack<R>(&self, f: impl FnOnce(&mut [Entry]) -> R) -> R {
-        const ON_CALL_STACK: usize = 128;
         let len = self.stack_len();
         if len <= ON_CALL_STACK {
             f(&mut [(0, 0.0); ON_CALL_STACK][..len])
@@ -161,18 +163,27 @@ impl Bvh8 {
         }
     }
 
+    /// The stream loop. No closure may come between it and the `target_feature` function
+    /// that calls it: a closure is compiled without the caller's features, and the AVX2
+    /// kernels would then not inline.
     #[inline(always)]
     fn stream_with<K: Kernel, const ANY: bool>(
         &self,
         rays: RaySlice<'_>,
         mut put: impl FnMut(usize, Option<LaneHit>),
     ) {
-        self.with_stack(|stack| {
-            for i in 0..rays.len() {
-                let ray = rays.ray(i);
-                put(i, self.traverse::<K, ANY>(stack, &mut traversal_ray(&ray)));
-            }
-        });
+        let mut local = [(0, 0.0); ON_CALL_STACK];
+        let mut heap: Vec<Entry>;
+        let stack = if self.stack_len() <= ON_CALL_STACK {
+            &mut local[..self.stack_len()]
+        } else {
+            heap = self.new_stack();
+            &mut heap[..]
+        };
+        for i in 0..rays.len() {
+            let ray = rays.ray(i);
+            put(i, self.traverse::<K, ANY>(stack, &mut traversal_ray(&ray)));
+        }
     }
 
     /// # Safety
@@ -220,16 +231,14 @@ impl Bvh8 {
         ray: &mut TraversalRay<'_>,
     ) -> Option<LaneHit> {
         let mut cur = self.root?;
-        let o = ray.ray.origin.to_array();
-        let inv = ray.inv;
-        let near = inv.map(|i| usize::from(i < 0.0));
+        let prepared = K::prepare(&ray.ray.origin.to_array(), &ray.inv, ray.t_lo);
         let mut best: Option<LaneHit> = None;
         let mut len = 0;
         loop {
             // Descend through inner nodes, following the nearest hit child.
             while cur & LEAF == 0 {
                 let node = &self.nodes[cur as usize];
-                let (t0, mask) = K::slabs(node, &o, &inv, &near, ray.t_lo, ray.t_hi);
+                let (t0, mask) = K::slabs(node, &prepared, ray.t_hi);
                 if mask == 0 {
                     break;
                 }
