@@ -144,7 +144,7 @@ impl<'a> RaySlice<'a> {
     }
 
     /// Ray `i`.
-    #[inline]
+    #[inline(always)]
     pub fn ray(&self, i: usize) -> Ray {
         Ray::new(
             Vec3::new(self.ox[i], self.oy[i], self.oz[i]),
