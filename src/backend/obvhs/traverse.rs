@@ -9,6 +9,8 @@ use super::collapse::{Bvh8, COUNT_SHIFT, INDEX_MASK, LEAF, P, W};
 use super::kernel::Avx2;
 use super::kernel::{Kernel, Portable};
 use crate::cpu::{self, Level};
+use glam::{Vec3, Vec3A};
+
 use crate::geom::{Ray, RaySlice};
 
 /// Entries of the traversal stack kept on the call stack where the tree is shallow enough.
@@ -76,16 +78,14 @@ fn widen(t: f32, slack: f32) -> f32 {
     t + t.abs() * SLACK_REL + slack
 }
 
-/// `1 / d`, with zero and tiny components mapped to `±f32::MAX` rather than infinity (so the
-/// slab test never computes `0 * ∞`) and without clamping `|d| < ε` to `1 / ε`, which would
-/// shrink the slabs of nearly axis-parallel rays.
-fn safe_recip(d: f32) -> f32 {
-    let r = 1.0 / d;
-    if r.is_finite() {
-        r
-    } else {
-        f32::MAX.copysign(d)
-    }
+/// `1 / d` per axis, with zero and tiny components mapped to `±f32::MAX` rather than infinity
+/// (so the slab test never computes `0 * ∞`) and without clamping `|d| < ε` to `1 / ε`,
+/// which would shrink the slabs of nearly axis-parallel rays. In one vector division.
+#[inline(always)]
+fn safe_recip(d: Vec3) -> [f32; 3] {
+    let d = Vec3A::from(d);
+    let r = Vec3A::ONE / d;
+    Vec3A::select(r.is_finite_mask(), r, Vec3A::splat(f32::MAX).copysign(d)).to_array()
 }
 
 /// `ray` prepared for traversal: the box test accepts from a little before `t_min` to a
@@ -95,7 +95,7 @@ pub(super) fn traversal_ray(ray: &Ray) -> TraversalRay<'_> {
     let slack = ray.origin.abs().max_element() * SLACK_REL + f32::MIN_POSITIVE;
     TraversalRay {
         ray,
-        inv: ray.dir.to_array().map(safe_recip),
+        inv: safe_recip(ray.dir),
         t_lo: ray.t_min - ray.t_min.abs() * SLACK_REL - slack,
         t_hi: widen(ray.t_max, slack),
         slack,
@@ -180,8 +180,16 @@ impl Bvh8 {
             heap = self.new_stack();
             &mut heap[..]
         };
-        for i in 0..rays.len() {
-            let ray = rays.ray(i);
+        let n = rays.len();
+        let [ox, oy, oz] = [rays.ox, rays.oy, rays.oz].map(|c| &c[..n]);
+        let [dx, dy, dz] = [rays.dx, rays.dy, rays.dz].map(|c| &c[..n]);
+        let t_max = &rays.t_max[..n];
+        for i in 0..n {
+            let ray = Ray::new(
+                Vec3::new(ox[i], oy[i], oz[i]),
+                Vec3::new(dx[i], dy[i], dz[i]),
+                t_max[i],
+            );
             put(i, self.traverse::<K, ANY>(stack, &mut traversal_ray(&ray)));
         }
     }
