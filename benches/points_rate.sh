@@ -19,33 +19,7 @@ cd "$root"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-python3 - "$work/in.csv" "$points" <<'PY'
-import random, sys
-vs, tris = [], []
-for line in open("scenes/kitchen.obj"):
-    if line.startswith("v "):
-        vs.append(tuple(map(float, line.split()[1:4])))
-    elif line.startswith("f "):
-        idx = [int(t.split("/")[0]) - 1 for t in line.split()[1:]]
-        tris.extend((idx[0], idx[k], idx[k + 1]) for k in range(1, len(idx) - 1))
-def area(t):
-    a, b, c = (vs[i] for i in t)
-    e1 = [b[k] - a[k] for k in range(3)]
-    e2 = [c[k] - a[k] for k in range(3)]
-    n = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]]
-    return n, sum(x * x for x in n) ** 0.5
-normals = [area(t) for t in tris]
-rng = random.Random(11)
-picked = rng.choices(range(len(tris)), weights=[a for _, a in normals], k=int(sys.argv[2]))
-with open(sys.argv[1], "w") as f:
-    for i in picked:
-        a, b, c = (vs[j] for j in tris[i])
-        u, v = rng.random(), rng.random()
-        if u + v > 1:
-            u, v = 1 - u, 1 - v
-        p = [a[k] + u * (b[k] - a[k]) + v * (c[k] - a[k]) for k in range(3)]
-        f.write("%.7g,%.7g,%.7g,%.7g,%.7g,%.7g\n" % (*p, *normals[i][0]))
-PY
+python3 benches/surface_points.py scenes/kitchen.obj "$points" "$work/in.csv"
 
 run() {
   local bin=$1 out=$2 t0 t1
