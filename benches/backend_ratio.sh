@@ -26,7 +26,7 @@
 # --samplers LIST  default: random,halton,sobol,systematic,stratified
 # --quick          a smoke run: 5,000 points, 1 round, a 64x48 render, scenes box and box-grid8
 #                  (unless --scenes or --points say otherwise)
-# The full default run takes about 30 minutes with one binary on 2 shared cores (per binary).
+# The full default run takes about 20 minutes per binary on 2 shared cores.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 die() { echo "backend_ratio.sh: $*" >&2; exit 1; }

@@ -4,7 +4,7 @@
 #   benches/mesh_scale.sh [--bin PATH] [--divs LIST] [--points N] [--rounds R]
 #                         [--sampler S] [--threads T] [--quick]
 # --divs (default 24,48,96,192,384,560: 9,792 to 5,331,200 triangles) are make_box.py's
-# `--divs N`; the meshes are generated once into target/scenes-cache/ (149 MB at 560). Every
+# `--divs N`; the meshes are generated once into target/scenes-cache/ (148 MB at 560). Every
 # size is traced from the same N (default 200,000) area-weighted surface points of
 # scenes/box.obj in a seeded random order (benches/surface_points.py, seed 11): the surface is
 # the same at every --divs, so only the triangles change. Per size, each round runs, for
@@ -17,7 +17,7 @@
 # triangles), BVH MiB, the points job's peak RSS and its growth per triangle over the smallest
 # size's, trace seconds, Mrays/s, the rate over the smallest size's rate, and obvhs/embree.
 # --quick: sizes 24,48, 5,000 points, 1 round (a smoke run). The full default run takes about
-# 12 minutes on 2 shared cores, plus about half a minute to generate the meshes the first time.
+# 16 minutes on 2 shared cores, plus about half a minute to generate the meshes the first time.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 die() { echo "mesh_scale.sh: $*" >&2; exit 1; }
