@@ -229,6 +229,14 @@ impl PreparedBake<'_> {
         self.total
     }
 
+    /// The surface points this run traces, item by item: what a benchmark feeds the `points`
+    /// job to compare the two on the same points.
+    #[cfg(feature = "internals")]
+    #[doc(hidden)]
+    pub fn work(&self) -> &WorkList {
+        &self.part
+    }
+
     /// Rays per item: points per item times samples per point.
     pub fn rays_per_item(&self) -> f64 {
         let spp = u64::from(self.plan.sampling.sampler.count.total());
