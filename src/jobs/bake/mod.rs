@@ -41,6 +41,7 @@ use crate::estimator::{
 };
 use crate::film::AdaptiveMaps;
 use crate::jobs::adaptive::{RoundRange, combine};
+use crate::jobs::points::morton_order_by;
 use crate::sampling::HemisphereSampler;
 use crate::scene::TriangleMesh;
 
@@ -217,10 +218,13 @@ impl Items {
 }
 
 /// Runs `body` over the chunks of `work` in parallel: each chunk's points (whole items) and
-/// its items' outputs, with a per-thread state from `init`. Chunks hold about [`CHUNK_RAYS`]
-/// rays (`spp` per point), at most [`CHUNK_ITEMS`] items. The contact index of `mesh` is built
-/// first; `progress` gets 0 when tracing starts, then each chunk's items; `cancel` skips the
-/// remaining chunks and gives [`Error::Interrupted`].
+/// its items' outputs, with a per-thread state from `init`. The items are traced in the Morton
+/// order of their first points' positions within `mesh`'s bounds, as the `points` job traces
+/// its points, so that a chunk's rays start close together and touch the same part of the
+/// BVH; each item's random numbers are keyed by its points' ids, so the order changes no value.
+/// Chunks hold about [`CHUNK_RAYS`] rays (`spp` per point), at most [`CHUNK_ITEMS`] items. The
+/// contact index of `mesh` is built first; `progress` gets 0 when tracing starts, then each
+/// chunk's items; `cancel` skips the remaining chunks and gives [`Error::Interrupted`].
 pub(crate) fn bake_chunks<T, St>(
     work: &WorkList,
     spp: usize,
@@ -234,22 +238,35 @@ where
 {
     let k = work.points_per_item.max(1);
     debug_assert_eq!(work.points.len(), work.len() * k);
-    let mut out = vec![T::default(); work.len()];
     mesh.contacts();
+    let order = morton_order_by(work.len(), mesh.bounds(), |i| work.points[i * k].p);
     let chunk = (CHUNK_RAYS / (k * spp).max(1)).clamp(1, CHUNK_ITEMS);
+    let mut sorted = vec![T::default(); work.len()];
     progress(0);
-    work.points
-        .par_chunks(chunk * k)
-        .zip(out.par_chunks_mut(chunk))
-        .for_each_init(init, |state, (points, out)| {
-            if cancel.load(Ordering::Relaxed) {
-                return;
-            }
-            body(state, points, out);
-            progress(out.len() as u64);
-        });
+    order
+        .par_chunks(chunk)
+        .zip(sorted.par_chunks_mut(chunk))
+        .for_each_init(
+            || (init(), Vec::with_capacity(chunk * k)),
+            |(state, points), (items, out)| {
+                if cancel.load(Ordering::Relaxed) {
+                    return;
+                }
+                points.clear();
+                for &i in items {
+                    let i = i as usize * k;
+                    points.extend_from_slice(&work.points[i..i + k]);
+                }
+                body(state, points, out);
+                progress(out.len() as u64);
+            },
+        );
     if cancel.load(Ordering::Relaxed) {
         return Err(Error::Interrupted);
+    }
+    let mut out = vec![T::default(); work.len()];
+    for (&i, v) in order.iter().zip(sorted) {
+        out[i as usize] = v;
     }
     Ok(out)
 }
@@ -307,6 +324,52 @@ mod tests {
         assert_eq!(calls[0], 0);
         assert!(calls[1..].iter().all(|&n| n > 0), "{calls:?}");
         assert_eq!(calls.iter().sum::<u64>(), work.len() as u64);
+    }
+
+    /// Traced in Morton order, in chunks, each item still has the value its own points give
+    /// traced alone, whatever the order of the list.
+    #[test]
+    fn items_keep_their_values_in_any_order() {
+        use crate::backend::BackendConfig;
+        use crate::backend::brute::BruteForceBackend;
+        use crate::estimator::Rho;
+        use crate::sampling::HaltonSampler;
+
+        let mesh = std::sync::Arc::new(crate::internals::testing::random_soup(300, 5, 1.0));
+        let points = vertex::vertex_work(&mesh, &vertex::vertex_normals(&mesh)).points;
+        let backend = BruteForceBackend::new(mesh.clone(), &BackendConfig::default()).unwrap();
+        let sampler = HaltonSampler::new(16, 2, Default::default());
+        let config = EstimatorConfig::new(Rho::Sqrt, 0.8).unwrap();
+        let spawn = mesh.spawn_rule();
+        let mut alone = Estimator::new(&backend, &sampler, config, spawn).with_contacts(&mesh);
+        let cancel = AtomicBool::new(false);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
+        for k in [1, 3] {
+            let n = points.len() / k;
+            let work = WorkList {
+                indices: (0..n as u32).collect(),
+                points: points[..n * k].to_vec(),
+                points_per_item: k,
+            };
+            let reversed = WorkList {
+                indices: work.indices.iter().rev().copied().collect(),
+                points: work.points.chunks(k).rev().flatten().copied().collect(),
+                points_per_item: k,
+            };
+            let bake = |w| bake_items(&backend, &mesh, &sampler, config, w, &|_| {}, &cancel);
+            let values = bake(&work).unwrap();
+            let mut back = bake(&reversed).unwrap();
+            back.reverse();
+            assert_eq!(bits(&values), bits(&back), "{k} points per item");
+            for (item, &v) in work.points.chunks(k).zip(&values) {
+                let mut own = vec![0.0; k];
+                alone.estimate_batch(item, &mut own);
+                let mut mean = [0.0];
+                item_means(&own, k, &mut mean);
+                assert_eq!(v.to_bits(), mean[0].to_bits(), "{k} points per item");
+            }
+            assert!(values.iter().any(|&v| v < 0.99), "the soup occludes");
+        }
     }
 
     #[test]
