@@ -320,9 +320,10 @@ pub fn run(args: &BakeArgs) -> Result<()> {
             .unwrap_or_default();
         eprintln!("baking {len} {unit} of {}{part}", args.mesh.display());
     }
-    let bar = progress_bar(len, unit, prepared.rays_per_item(), args.quiet);
+    let (bar, rays) = progress_bar(len, unit, args.quiet);
     // Signals end the process (see `handle_signals`), so the bake is never cancelled here.
-    let result = pool.install(|| prepared.run(&|n| advance(&bar, n), &AtomicBool::new(false)));
+    let progress = |n, traced| advance(&bar, &rays, n, traced);
+    let result = pool.install(|| prepared.run(&progress, &AtomicBool::new(false)));
     let r = match result {
         Ok(r) => r,
         Err(e) => {

@@ -11,6 +11,9 @@ mod points;
 mod render;
 mod study;
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use anyhow::{Result, anyhow, bail};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::Vec3;
@@ -352,35 +355,42 @@ fn check_size(flag: &str, v: u32) -> Result<u32> {
 }
 
 /// A progress bar over `len` items of `unit` on stderr (hidden when `quiet`), showing the
-/// trace rate from `rays_per_item`.
-fn progress_bar(len: u64, unit: &str, rays_per_item: f64, quiet: bool) -> ProgressBar {
+/// trace rate from the rays that [`advance`] counts.
+fn progress_bar(len: u64, unit: &str, quiet: bool) -> (ProgressBar, Arc<AtomicU64>) {
     let target = if quiet {
         ProgressDrawTarget::hidden()
     } else {
         ProgressDrawTarget::stderr()
     };
     let bar = ProgressBar::with_draw_target(Some(len), target);
+    let rays = Arc::new(AtomicU64::new(0));
     let template =
         format!("{{wide_bar}} {{human_pos}}/{{human_len}} {unit}, {{rays}}, ETA {{eta}}");
     if let Ok(style) = ProgressStyle::with_template(&template) {
+        let traced = rays.clone();
         bar.set_style(style.with_key(
             "rays",
             move |s: &ProgressState, w: &mut dyn std::fmt::Write| {
-                let _ = write!(w, "{:.1} Mrays/s", s.per_sec() * rays_per_item / 1e6);
+                let secs = s.elapsed().as_secs_f64().max(1e-9);
+                let rate = traced.load(Ordering::Relaxed) as f64 / secs / 1e6;
+                let _ = write!(w, "{rate:.1} Mrays/s");
             },
         ));
     }
-    bar
+    (bar, rays)
 }
 
-/// Moves `bar` on by a job's progress report of `n` items; the report of 0 that marks the
-/// start of tracing restarts the bar's clock, so the rate and the ETA leave out loading, the
-/// preparation and the backend's build.
-fn advance(bar: &ProgressBar, n: u64) {
-    if n == 0 {
+/// Moves `bar` on by a job's progress report of `n` items and their `traced` rays (added to
+/// `rays`); the report of `(0, 0)` that marks the start of tracing restarts the bar's clock and
+/// the count, so the rate and the ETA leave out loading, the preparation and the backend's
+/// build.
+fn advance(bar: &ProgressBar, rays: &AtomicU64, n: u64, traced: u64) {
+    if (n, traced) == (0, 0) {
+        rays.store(0, Ordering::Relaxed);
         bar.reset_elapsed();
         bar.reset_eta();
     } else {
+        rays.fetch_add(traced, Ordering::Relaxed);
         bar.inc(n);
     }
 }

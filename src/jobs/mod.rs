@@ -39,10 +39,11 @@ pub struct Tracing {
     pub config: BackendConfig,
 }
 
-/// Progress: called once with 0 when tracing starts (the backend built, before the first
-/// ray), so that a rate or an ETA counts tracing alone, then from worker threads with the
-/// number of items just finished.
-pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
+/// Progress: called once with `(0, 0)` when tracing starts (the backend built, before the
+/// first ray), so that a rate or an ETA counts tracing alone, then from worker threads with
+/// the number of items just finished and the obscurance rays traced for them (an adaptive
+/// bake's rays are known only as its items finish).
+pub type Progress<'a> = &'a (dyn Fn(u64, u64) + Sync);
 
 impl Default for Tracing {
     fn default() -> Self {

@@ -141,6 +141,7 @@ pub fn bake_items_bent<B: RayBackend, S: HemisphereSampler + Sync>(
             };
             *o = (m, bent);
         }
+        (points.len() * spp) as u64
     };
     let items = bake_chunks(work, spp, mesh, (progress, cancel), init, body)?;
     Ok(items.into_iter().unzip())

@@ -96,8 +96,8 @@ pub fn shard_range(k: u32, n: u32, len: usize) -> std::ops::Range<usize> {
 }
 
 /// The value of each work item, in order: the mean obscurance of its points. `progress` is
-/// called with 0 before the first ray, then with the number of items finished by each chunk,
-/// from worker threads (see [`crate::jobs::Progress`]); when `cancel`
+/// called with `(0, 0)` before the first ray, then with the items finished by each chunk and
+/// their rays, from worker threads (see [`crate::jobs::Progress`]); when `cancel`
 /// becomes true the remaining chunks are skipped and the bake returns
 /// [`Error::Interrupted`].
 pub fn bake_items<B: RayBackend, S: HemisphereSampler + Sync>(
@@ -126,6 +126,7 @@ pub fn bake_items<B: RayBackend, S: HemisphereSampler + Sync>(
             values.resize(points.len(), 0.0);
             e.estimate_batch(points, values);
             item_means(values, k, out);
+            (points.len() * spp) as u64
         },
     )
 }
@@ -164,6 +165,7 @@ pub fn bake_items_adaptive<B: RayBackend, S: HemisphereSampler + Sync>(
             for (o, item) in out.iter_mut().zip(estimates.chunks_exact(k)) {
                 *o = combine(item);
             }
+            estimates.iter().map(|e| u64::from(e.samples)).sum()
         },
     )
 }
@@ -218,20 +220,20 @@ impl Items {
 }
 
 /// Runs `body` over the chunks of `work` in parallel: each chunk's points (whole items) and
-/// its items' outputs, with a per-thread state from `init`. The items are traced in the Morton
+/// its items' outputs, with a per-thread state from `init`; `body` returns the rays it traced. The items are traced in the Morton
 /// order of their first points' positions within `mesh`'s bounds, as the `points` job traces
 /// its points, so that a chunk's rays start close together and touch the same part of the
 /// BVH; each item's random numbers are keyed by its points' ids, so the order changes no value.
 /// Chunks hold about [`CHUNK_RAYS`] rays (`spp` per point), at most [`CHUNK_ITEMS`] items. The
-/// contact index of `mesh` is built first; `progress` gets 0 when tracing starts, then each
-/// chunk's items; `cancel` skips the remaining chunks and gives [`Error::Interrupted`].
+/// contact index of `mesh` is built first; `progress` gets `(0, 0)` when tracing starts, then
+/// each chunk's items and rays; `cancel` skips the remaining chunks and gives [`Error::Interrupted`].
 pub(crate) fn bake_chunks<T, St>(
     work: &WorkList,
     spp: usize,
     mesh: &TriangleMesh,
     (progress, cancel): (crate::jobs::Progress<'_>, &AtomicBool),
     init: impl Fn() -> St + Sync + Send,
-    body: impl Fn(&mut St, &[SurfacePoint], &mut [T]) + Sync + Send,
+    body: impl Fn(&mut St, &[SurfacePoint], &mut [T]) -> u64 + Sync + Send,
 ) -> Result<Vec<T>>
 where
     T: Clone + Default + Send,
@@ -242,7 +244,7 @@ where
     let order = morton_order_by(work.len(), mesh.bounds(), |i| work.points[i * k].p);
     let chunk = (CHUNK_RAYS / (k * spp).max(1)).clamp(1, CHUNK_ITEMS);
     let mut sorted = vec![T::default(); work.len()];
-    progress(0);
+    progress(0, 0);
     order
         .par_chunks(chunk)
         .zip(sorted.par_chunks_mut(chunk))
@@ -257,8 +259,8 @@ where
                     let i = i as usize * k;
                     points.extend_from_slice(&work.points[i..i + k]);
                 }
-                body(state, points, out);
-                progress(out.len() as u64);
+                let rays = body(state, points, out);
+                progress(out.len() as u64, rays);
             },
         );
     if cancel.load(Ordering::Relaxed) {
@@ -299,8 +301,9 @@ mod tests {
         }
     }
 
-    /// The report of 0 comes first and once, before any item is finished, so the caller's
-    /// clock can start with the tracing; the other reports add up to the items.
+    /// The report of `(0, 0)` comes first and once, before any item is finished, so the
+    /// caller's clock can start with the tracing; the other reports add up to the items and
+    /// their rays, fixed or adaptive.
     #[test]
     fn progress_reports_the_start_of_tracing_first() {
         use std::sync::Mutex;
@@ -316,14 +319,36 @@ mod tests {
         let backend = BruteForceBackend::new(mesh.clone(), &BackendConfig::default()).unwrap();
         let sampler = HaltonSampler::new(4, 1, Default::default());
         let config = EstimatorConfig::new(Rho::Step, 1.0).unwrap();
-        let calls = Mutex::new(Vec::new());
-        let progress = |n| calls.lock().unwrap().push(n);
         let cancel = AtomicBool::new(false);
-        bake_items(&backend, &mesh, &sampler, config, &work, &progress, &cancel).unwrap();
-        let calls = calls.into_inner().unwrap();
-        assert_eq!(calls[0], 0);
-        assert!(calls[1..].iter().all(|&n| n > 0), "{calls:?}");
-        assert_eq!(calls.iter().sum::<u64>(), work.len() as u64);
+        let adaptive = AdaptiveConfig::new(0.05).unwrap();
+        let schedule = AdaptiveSchedule::new(&adaptive, sampler.structure()).unwrap();
+        for adaptive in [false, true] {
+            let calls = Mutex::new(Vec::new());
+            let progress = |n, rays| calls.lock().unwrap().push((n, rays));
+            let (m, c) = (&mesh, &cancel);
+            let rays = match adaptive {
+                false => {
+                    bake_items(&backend, m, &sampler, config, &work, &progress, c).unwrap();
+                    4 * work.len() as u64
+                }
+                true => {
+                    let e = bake_items_adaptive(
+                        &backend, m, &sampler, config, &schedule, &work, &progress, c,
+                    );
+                    e.unwrap().iter().map(|e| u64::from(e.samples)).sum()
+                }
+            };
+            let calls = calls.into_inner().unwrap();
+            assert_eq!(calls[0], (0, 0));
+            assert!(calls[1..].iter().all(|&(n, r)| n > 0 && r > 0), "{calls:?}");
+            let sum = |f: fn(&(u64, u64)) -> u64| calls.iter().map(f).sum::<u64>();
+            assert_eq!(sum(|c| c.0), work.len() as u64);
+            assert_eq!(sum(|c| c.1), rays, "adaptive: {adaptive}");
+            assert!(
+                !adaptive || rays > 16 * work.len() as u64,
+                "some take more rounds"
+            );
+        }
     }
 
     /// Traced in Morton order, in chunks, each item still has the value its own points give
@@ -356,7 +381,7 @@ mod tests {
                 points: work.points.chunks(k).rev().flatten().copied().collect(),
                 points_per_item: k,
             };
-            let bake = |w| bake_items(&backend, &mesh, &sampler, config, w, &|_| {}, &cancel);
+            let bake = |w| bake_items(&backend, &mesh, &sampler, config, w, &|_, _| {}, &cancel);
             let values = bake(&work).unwrap();
             let mut back = bake(&reversed).unwrap();
             back.reverse();

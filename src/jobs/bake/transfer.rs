@@ -278,22 +278,24 @@ pub(super) fn bake(
         points: projected.iter().flatten().copied().collect(),
         points_per_item: 1,
     };
-    // Progress in items: points finished, divided by the points per item.
+    // Progress in items: points finished, divided by the points per item, with their rays.
     let k = part.points_per_item.max(1) as u64;
     let done = AtomicU64::new(0);
-    let by_points = |n: u64| {
+    let by_points = |n: u64, rays: u64| {
         let before = done.fetch_add(n, Ordering::Relaxed);
         let items = (before + n) / k - before / k;
-        if items > 0 {
-            progress(items);
+        if n > 0 {
+            progress(items, rays);
         }
     };
     let run = (run.0, None, run.1);
     let (point_values, info) = trace(traced, run, &hits, &by_points, cancel)?;
     let (point_values, _) = point_values.into_parts();
     let missed_points = projected.len() - hits.len();
-    if missed_points > 0 {
-        progress(missed_points as u64 / k);
+    // Never (0, 0), which would mark the start of tracing.
+    let missed_items = missed_points as u64 / k;
+    if missed_items > 0 {
+        progress(missed_items, 0);
     }
     let mut values = Vec::with_capacity(part.len());
     let mut next = point_values.iter();
