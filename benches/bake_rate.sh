@@ -13,8 +13,11 @@
 # traces, one row per traced vertex (welded copies once, unused vertices not) or texel. Rates
 # come from the jobs' own timers (the bake line's `bake X s`, the points line's `trace X s`,
 # both without loading or the backend's build) and the rays each traced (items x samples).
-# Prints each round, the median Mrays/s of each job and binary, bake / points per binary
-# (the ratio of the medians and the median of each round's ratio) and NEW / OLD per job. The
+# Each binary's bake and points run back to back (the order reversed every other round), so
+# the median of each round's bake / points is the figure to read on a loaded machine. Prints
+# each round, the median Mrays/s of each job and binary, bake / points per binary (the ratio
+# of the medians and the median of each round's ratio) and NEW / OLD per job. The bake line's
+# seconds have three decimals: choose samples that make each run trace for a second or more. The
 # two binaries' outputs must be byte-identical, or the script fails; with VALUES_MAY_DIFFER=1
 # it only says which differ.
 set -euo pipefail
@@ -72,6 +75,7 @@ bake() {
   # shellcheck disable=SC2046
   line=$("$1" bake "$mesh" $(bake_out "$2") "${common[@]}" 2>&1 | grep '^wrote')
   items=$(sed -E 's/.*: ([0-9]+) (vertices|texels) of.*/\1/' <<<"$line")
+  [ "$items" = "$points" ] || { echo "the bake traced $items items, the CSV has $points points" >&2; exit 1; }
   secs=$(sed -E 's/.* bake ([0-9.]+) s.*/\1/' <<<"$line")
   awk -v n="$items" -v k="$spp" -v s="$secs" 'BEGIN { printf "%.3f", n * k / s / 1e6 }'
 }
@@ -85,15 +89,22 @@ trace() {
 echo "$(basename "$mesh") $mode, $points points, $samples halton, $backend, $threads threads, $rounds rounds (Mrays/s)"
 ob=() nb=() op=() np=()
 for r in $(seq "$rounds"); do
-  # Half the rounds start with the bakes, half with the points.
+  # Each binary's bake and points run back to back, so that their ratio sees one load; the
+  # order reverses every other round.
   if [ $((r % 2)) = 1 ]; then
-    a=$(bake "$old" "$work/old") b=$(bake "$new" "$work/new")
-    c=$(trace "$old" "$work/old") d=$(trace "$new" "$work/new")
+    a=$(bake "$old" "$work/old")
+    c=$(trace "$old" "$work/old")
+    d=$(trace "$new" "$work/new")
+    b=$(bake "$new" "$work/new")
   else
-    c=$(trace "$old" "$work/old") d=$(trace "$new" "$work/new")
-    a=$(bake "$old" "$work/old") b=$(bake "$new" "$work/new")
+    b=$(bake "$new" "$work/new")
+    d=$(trace "$new" "$work/new")
+    c=$(trace "$old" "$work/old")
+    a=$(bake "$old" "$work/old")
   fi
-  printf 'round %d: bake old %s new %s, points old %s new %s\n' "$r" "$a" "$b" "$c" "$d"
+  awk -v r="$r" -v a="$a" -v b="$b" -v c="$c" -v d="$d" 'BEGIN {
+    printf "round %d: bake old %s new %s, points old %s new %s, bake/points old %.3f new %.3f\n",
+      r, a, b, c, d, a / c, b / d }'
   ob+=("$a") nb+=("$b") op+=("$c") np+=("$d")
 done
 differ=""
