@@ -220,13 +220,14 @@ impl Items {
 }
 
 /// Runs `body` over the chunks of `work` in parallel: each chunk's points (whole items) and
-/// its items' outputs, with a per-thread state from `init`; `body` returns the rays it traced. The items are traced in the Morton
-/// order of their first points' positions within `mesh`'s bounds, as the `points` job traces
-/// its points, so that a chunk's rays start close together and touch the same part of the
-/// BVH; each item's random numbers are keyed by its points' ids, so the order changes no value.
-/// Chunks hold about [`CHUNK_RAYS`] rays (`spp` per point), at most [`CHUNK_ITEMS`] items. The
-/// contact index of `mesh` is built first; `progress` gets `(0, 0)` when tracing starts, then
-/// each chunk's items and rays; `cancel` skips the remaining chunks and gives [`Error::Interrupted`].
+/// its items' outputs, with a per-thread state from `init`; `body` returns the rays it traced.
+/// The items are traced in the Morton order of their first points' positions within `mesh`'s
+/// bounds, as the `points` job traces its points, so that a chunk's rays start close together
+/// and touch the same part of the BVH; each item's random numbers are keyed by its points'
+/// ids, so the order changes no value. Chunks hold about [`CHUNK_RAYS`] rays (`spp` per
+/// point), at most [`CHUNK_ITEMS`] items. The contact index of `mesh` is built first;
+/// `progress` gets `(0, 0)` when tracing starts, then each chunk's items and rays; `cancel`
+/// skips the remaining chunks and gives [`Error::Interrupted`].
 pub(crate) fn bake_chunks<T, St>(
     work: &WorkList,
     spp: usize,

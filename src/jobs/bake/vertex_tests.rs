@@ -93,16 +93,8 @@ fn bake(mesh: TriangleMesh, kind: NormalsKind) -> (Vec<f32>, usize) {
     let sampler = HaltonSampler::new(16, 3, Default::default());
     let config = EstimatorConfig::new(Rho::Step, 1.5).unwrap();
     let cancel = AtomicBool::new(false);
-    let values = bake_items(
-        &backend,
-        &mesh,
-        &sampler,
-        config,
-        &work,
-        &|_, _| {},
-        &cancel,
-    )
-    .unwrap();
+    let quiet = |_, _| {};
+    let values = bake_items(&backend, &mesh, &sampler, config, &work, &quiet, &cancel).unwrap();
     let mut all = scatter(mesh.num_vertices(), &work.indices, &values);
     normals.copy_values(&mut all);
     (all, work.len())
