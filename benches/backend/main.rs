@@ -6,10 +6,10 @@
 //! ```
 //!
 //! Groups: `trace` (single-thread trace rates of obvhs's traversal, AVX2 and portable, and of
-//! Embree, scalar and in packets), `presets` (obvhs build presets: build time against trace
-//! rate) and `embree-build` (Embree build quality and the robust flag). Everything runs on one
-//! worker of the library's pool (FTZ/DAZ set, as in production). `benches/RESULTS.md` holds the
-//! numbers and the commands that produced them.
+//! Embree, scalar and in packets), `presets` (the SAH builder's reinsertion share and obvhs's
+//! own build presets: build time against trace rate) and `embree-build` (Embree build quality
+//! and the robust flag). Everything runs on one worker of the library's pool (FTZ/DAZ set, as
+//! in production). `benches/RESULTS.md` holds the numbers and the commands that produced them.
 
 mod embree;
 mod obvhs;

@@ -9,7 +9,7 @@ use obscurance::backend::obvhs::ObvhsBackend;
 use obscurance::backend::{BackendConfig, RayBackend};
 use obscurance::geom::RayStream;
 use obscurance::internals::backend::{
-    BvhBuildParams, OBVHS_BUILD_PARAMS, obvhs_portable, obvhs_with_params,
+    BvhBuildParams, OBVHS_REINSERTION_RATIO, obvhs_portable, obvhs_with_params, obvhs_with_sah,
 };
 use obscurance::scene::TriangleMesh;
 
@@ -113,25 +113,36 @@ pub fn trace(size: Size) {
     }
 }
 
-/// The `presets` group: build time and single-ray nearest-hit rate per obvhs preset, on the
-/// bundled scenes and (full size) on the generated 500k-triangle meshes.
+/// How one row of the `presets` group builds.
+#[derive(Clone, Copy)]
+enum Build {
+    /// The SAH builder and a reinsertion share.
+    Sah(f32),
+    /// obvhs's own builder, its parameters and extra reinsertion passes.
+    Obvhs(BvhBuildParams, u32),
+}
+
+/// The `presets` group: build time and single-ray nearest-hit rate of the SAH builder at a
+/// few reinsertion shares and of obvhs's own presets, on the bundled scenes and (full size) on
+/// the generated 500k-triangle meshes.
 pub fn presets(size: Size) {
     let very_slow = BvhBuildParams::very_slow_build();
-    let presets = [
-        ("fastest", BvhBuildParams::fastest_build(), 0),
-        ("fast", BvhBuildParams::fast_build(), 0),
-        ("medium", BvhBuildParams::medium_build(), 0),
-        ("slow", BvhBuildParams::slow_build(), 0),
-        ("very_slow", very_slow, 0),
+    let builds = [
+        ("sah, no reinsertion", Build::Sah(0.0)),
+        ("sah", Build::Sah(OBVHS_REINSERTION_RATIO)),
+        ("sah, reinsertion 1.0", Build::Sah(1.0)),
         (
-            "very_slow, leaves of 4",
-            BvhBuildParams {
-                max_prims_per_leaf: 4,
-                ..very_slow
-            },
-            0,
+            "obvhs fastest",
+            Build::Obvhs(BvhBuildParams::fastest_build(), 0),
         ),
-        ("very_slow + 1 pass", very_slow, 1),
+        ("obvhs fast", Build::Obvhs(BvhBuildParams::fast_build(), 0)),
+        (
+            "obvhs medium",
+            Build::Obvhs(BvhBuildParams::medium_build(), 0),
+        ),
+        ("obvhs slow", Build::Obvhs(BvhBuildParams::slow_build(), 0)),
+        ("obvhs very_slow", Build::Obvhs(very_slow, 0)),
+        ("obvhs very_slow + 1 pass", Build::Obvhs(very_slow, 1)),
     ];
     let mut scenes = bundled_scenes(size);
     if size == Size::Full {
@@ -142,6 +153,7 @@ pub fn presets(size: Size) {
         Size::Quick => (500, 2),
         Size::Full => (5_000, 3),
     };
+    let config = BackendConfig::default();
     for (name, mesh) in scenes {
         let rays = ao_rays(&mesh, points, 0.25 * mesh.bounds().diagonal());
         println!(
@@ -149,19 +161,16 @@ pub fn presets(size: Size) {
             mesh.num_triangles(),
             rays.len()
         );
-        for (preset, params, passes) in presets {
-            let is_default = format!("{params:?}") == format!("{OBVHS_BUILD_PARAMS:?}");
-            let default = if is_default && passes == 0 {
-                " (default)"
-            } else {
-                ""
-            };
-            let b =
-                obvhs_with_params(&mesh, &BackendConfig::default(), params, passes).expect("obvhs");
+        for (what, build) in builds {
+            let b = match build {
+                Build::Sah(ratio) => obvhs_with_sah(&mesh, &config, ratio),
+                Build::Obvhs(params, passes) => obvhs_with_params(&mesh, &config, params, passes),
+            }
+            .expect("obvhs");
             let [near, _] = scalar_rates(&b, &rays, runs);
+            let default = if what == "sah" { " (default)" } else { "" };
             println!(
-                "  {:24} build {:.3} s, nearest {near:6.2} Mrays/s{default}",
-                preset,
+                "  {what:24} build {:.3} s, nearest {near:6.2} Mrays/s{default}",
                 b.info().build_secs
             );
         }

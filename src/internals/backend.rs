@@ -16,12 +16,23 @@ use crate::scene::TriangleMesh;
 #[cfg(feature = "obvhs")]
 pub use obvhs::BvhBuildParams;
 
-/// The obvhs backend's default build parameters.
+/// The share of the nodes the obvhs backend's default build reinserts after its SAH build.
 #[cfg(feature = "obvhs")]
-pub const OBVHS_BUILD_PARAMS: BvhBuildParams = crate::backend::obvhs::BUILD_PARAMS;
+pub const OBVHS_REINSERTION_RATIO: f32 = crate::backend::obvhs::REINSERTION_RATIO;
 
-/// The obvhs backend over `mesh` built with `params` and `extra_passes` reinsertion passes
-/// over every node after obvhs's own build.
+/// The obvhs backend over `mesh` built with its SAH builder and obvhs's reinsertion over a
+/// `reinsertion` share of the nodes.
+#[cfg(feature = "obvhs")]
+pub fn obvhs_with_sah(
+    mesh: &TriangleMesh,
+    config: &BackendConfig,
+    reinsertion: f32,
+) -> crate::Result<ObvhsBackend> {
+    ObvhsBackend::with_sah(mesh, config, reinsertion)
+}
+
+/// The obvhs backend over `mesh` built with obvhs's own builder and `params`, and
+/// `extra_passes` reinsertion passes over every node after it.
 #[cfg(feature = "obvhs")]
 pub fn obvhs_with_params(
     mesh: &TriangleMesh,

@@ -1,8 +1,8 @@
-//! The pure-Rust backend: obvhs 0.4 builds a binary BVH (PLOC with reinsertion, in parallel on
-//! rayon), which `collapse` turns into an 8-wide BVH with structure-of-arrays child boxes and
-//! triangles stored eight at a time as precomputed edges; `traverse` walks it with the
-//! `kernel` tests, in AVX2 where the CPU has it (detected at run time) and in portable code
-//! elsewhere.
+//! The pure-Rust backend: a binned SAH builder (`sah`, in parallel on rayon) builds obvhs
+//! 0.4's binary BVH, obvhs's reinsertion pass moves the worst-placed of its largest nodes, and
+//! `collapse` turns it into an 8-wide BVH with structure-of-arrays child boxes and triangles
+//! stored eight at a time as precomputed edges; `traverse` walks it with the `kernel` tests,
+//! in AVX2 where the CPU has it (detected at run time) and in portable code elsewhere.
 //!
 //! Triangles are intersected with the shared [`super::triangle::intersect_edges`] (or its
 //! AVX2 lane version, which gives the same bits), against the caller's ray, so hits agree
@@ -12,25 +12,26 @@
 //! used rather than its compressed wide BVH, whose traversal drops nodes nearer than an
 //! absolute t = 1e-4 and so fails on small-scale scenes.
 //!
-//! The build preset, the leaf size and the occlusion order are the defaults because of the
-//! measurements in `benches/RESULTS.md` (`cargo bench --bench backend`).
+//! The builder, the reinsertion share, the leaf size and the occlusion order are the defaults
+//! because of the measurements in `benches/RESULTS.md` (`cargo bench --bench backend` and
+//! `cargo bench --bench build`); obvhs's own builders stay available to the benches for
+//! comparison.
 
 mod collapse;
 mod kernel;
+mod sah;
 #[cfg(test)]
 mod tests;
 mod traverse;
 
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use glam::Vec3A;
-use obvhs::BvhBuildParams;
 use obvhs::bvh2::Bvh2;
-use obvhs::bvh2::builder::build_bvh2_from_tris;
 use obvhs::bvh2::node::Bvh2Node;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
-use obvhs::triangle::Triangle;
+use rayon::prelude::*;
 
 use self::collapse::Bvh8;
 use self::traverse::traversal_ray;
@@ -40,14 +41,9 @@ use crate::Error;
 use crate::geom::{Ray, RaySlice};
 use crate::scene::TriangleMesh;
 
-/// The build preset: on the bundled scenes the slower presets' reinsertion repairs the poor
-/// trees PLOC alone builds over coplanar wall grids, and pays for its build time (see "obvhs
-/// build preset" in `benches/RESULTS.md`).
-pub(crate) const BUILD_PARAMS: BvhBuildParams = BvhBuildParams::very_slow_build();
-
-/// Reinsertion passes over every node run after obvhs's own build (none: more gained nothing
-/// measurable).
-const EXTRA_REINSERTION_PASSES: u32 = 0;
+/// The share of the SAH tree's nodes, largest first, that obvhs's reinsertion tries to move
+/// (see "BVH build" in `benches/RESULTS.md`).
+pub(crate) const REINSERTION_RATIO: f32 = 0.1;
 
 /// Relative slack (2^-20, 8 f32 ulps) by which node boxes are grown and `tmax` widened.
 const SLACK_REL: f32 = 1.0 / 1_048_576.0;
@@ -72,7 +68,28 @@ impl ObvhsBackend {
     /// Builds the BVH over `mesh`, on a pool of `config.threads` threads where given, else on
     /// the current rayon pool.
     pub fn new(mesh: Arc<TriangleMesh>, config: &BackendConfig) -> crate::Result<Self> {
-        Self::with_params(&mesh, config, BUILD_PARAMS, EXTRA_REINSERTION_PASSES)
+        Self::with_sah(&mesh, config, REINSERTION_RATIO)
+    }
+
+    /// Builds the BVH over `mesh` with the SAH builder and obvhs's reinsertion over a
+    /// `reinsertion` share of the nodes.
+    pub(crate) fn with_sah(
+        mesh: &TriangleMesh,
+        config: &BackendConfig,
+        reinsertion: f32,
+    ) -> crate::Result<Self> {
+        let start = Instant::now();
+        let bvh2 = on_pool(config, || {
+            let prims = (0..mesh.num_triangles() as u32)
+                .into_par_iter()
+                .map(|t| sah::Prim::triangle(mesh.triangle(t).map(Vec3A::from)))
+                .collect();
+            let ids = (0..mesh.num_triangles() as u32).collect();
+            let mut bvh = sah::build(prims, ids);
+            ReinsertionOptimizer::default().run(&mut bvh, reinsertion, None);
+            bvh
+        })?;
+        Ok(Self::collapsed(bvh2, mesh, config, start))
     }
 
     /// A copy traced with the portable kernels whatever the CPU has.
@@ -83,61 +100,67 @@ impl ObvhsBackend {
         portable
     }
 
-    /// Builds the BVH over `mesh` with obvhs build `params` and `extra_passes` reinsertion
-    /// passes over every node after obvhs's own build.
+    /// Builds the BVH over `mesh` with obvhs's own builder and build `params`, and
+    /// `extra_passes` reinsertion passes over every node after it.
+    #[cfg(any(test, feature = "internals"))]
     pub(crate) fn with_params(
         mesh: &TriangleMesh,
         config: &BackendConfig,
-        params: BvhBuildParams,
+        params: obvhs::BvhBuildParams,
         extra_passes: u32,
     ) -> crate::Result<Self> {
+        use obvhs::bvh2::builder::build_bvh2_from_tris;
+        use obvhs::triangle::Triangle;
         let start = Instant::now();
-        let bvh2 = padded_bvh2(mesh, config, params, extra_passes)?;
+        let tris: Vec<Triangle> = (0..mesh.num_triangles() as u32)
+            .map(|t| {
+                let [v0, v1, v2] = mesh.triangle(t).map(Vec3A::from);
+                Triangle { v0, v1, v2 }
+            })
+            .collect();
+        let bvh2 = on_pool(config, || {
+            if tris.is_empty() {
+                return Bvh2::default();
+            }
+            let mut bvh = build_bvh2_from_tris(&tris, params, &mut Default::default());
+            for _ in 0..extra_passes {
+                ReinsertionOptimizer::default().run(&mut bvh, 1.0, None);
+            }
+            bvh
+        })?;
+        Ok(Self::collapsed(bvh2, mesh, config, start))
+    }
+
+    /// The backend over `bvh2`, a binary BVH over `mesh` whose build began at `start`: its
+    /// node boxes padded, then collapsed.
+    fn collapsed(
+        mut bvh2: Bvh2,
+        mesh: &TriangleMesh,
+        config: &BackendConfig,
+        start: Instant,
+    ) -> Self {
+        bvh2.nodes.iter_mut().for_each(pad_node);
         let mut bvh = Bvh8::from_bvh2(&bvh2, |t| mesh.triangle(t));
         if config.ignore_backfaces {
             bvh.ignore_backfaces(|t| mesh.face_normal(t));
         }
-        Ok(ObvhsBackend {
+        ObvhsBackend {
             bvh,
             build_secs: start.elapsed().as_secs_f64(),
-        })
+        }
     }
 }
 
-/// obvhs's binary BVH over `mesh`, built with `params` and `extra_passes` more reinsertion
-/// passes, its node boxes padded.
-fn padded_bvh2(
-    mesh: &TriangleMesh,
-    config: &BackendConfig,
-    params: BvhBuildParams,
-    extra_passes: u32,
-) -> crate::Result<Bvh2> {
-    let tris: Vec<Triangle> = (0..mesh.num_triangles() as u32)
-        .map(|t| {
-            let [v0, v1, v2] = mesh.triangle(t).map(Vec3A::from);
-            Triangle { v0, v1, v2 }
-        })
-        .collect();
-    let build = || {
-        if tris.is_empty() {
-            return Bvh2::default();
-        }
-        let mut bvh = build_bvh2_from_tris(&tris, params, &mut Duration::default());
-        for _ in 0..extra_passes {
-            ReinsertionOptimizer::default().run(&mut bvh, 1.0, None);
-        }
-        bvh
-    };
-    let mut bvh = match config.threads {
+/// Runs `build` on a pool of `config.threads` threads where given, else on the current pool.
+fn on_pool<T: Send>(config: &BackendConfig, build: impl FnOnce() -> T + Send) -> crate::Result<T> {
+    Ok(match config.threads {
         Some(threads) => rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .map_err(|e| Error::InvalidConfig(format!("obvhs build thread pool: {e}")))?
             .install(build),
         None => build(),
-    };
-    bvh.nodes.iter_mut().for_each(pad_node);
-    Ok(bvh)
+    })
 }
 
 /// Grows a node's box by [`SLACK_REL`] of its largest coordinate magnitude on every side.
