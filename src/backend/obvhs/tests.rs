@@ -78,12 +78,11 @@ fn assert_agrees_with_brute_force(scale: f32) {
     let mesh = Arc::new(random_soup(300, 7, scale));
     let config = BackendConfig::default();
     let brute = BruteForceBackend::new(mesh.clone(), &config).unwrap();
-    let detected = ObvhsBackend::new(mesh, &config).unwrap();
-    let mut portable = detected.clone();
-    portable.bvh.isa = Isa::Portable;
+    let built = ObvhsBackend::new(mesh, &config).unwrap();
     let rays = random_rays(2000, 8, scale);
-    for bvh in [detected, portable] {
-        let isa = bvh.bvh.isa;
+    for isa in Isa::supported() {
+        let mut bvh = built.clone();
+        bvh.bvh.isa = isa;
         let mut hits = 0;
         assert_streams_match_scalar(&bvh, &stream_rays(500, 9, scale), &format!("{isa:?}"));
         for (i, ray) in rays.iter().enumerate() {
@@ -188,11 +187,7 @@ fn an_oversized_leaf_is_split_and_agrees_with_brute_force() {
     let mesh = Arc::new(mesh);
     let brute = BruteForceBackend::new(mesh, &BackendConfig::default()).unwrap();
     let rays = random_rays(1000, 3, 1.0);
-    let mut isas = vec![Isa::Portable];
-    if Isa::detect() != Isa::Portable {
-        isas.push(Isa::detect());
-    }
-    for isa in isas {
+    for isa in Isa::supported() {
         bvh.isa = isa;
         let mut hits = 0;
         for (i, ray) in rays.iter().enumerate() {
@@ -217,7 +212,7 @@ fn an_oversized_leaf_is_split_and_agrees_with_brute_force() {
 #[cfg(target_arch = "x86_64")]
 #[test]
 fn avx2_triangle_test_matches_the_shared_one_bit_for_bit() {
-    if Isa::detect() != Isa::Avx2 {
+    if !Isa::supported().contains(&Isa::Avx2) {
         eprintln!("no AVX2 on this CPU: nothing to compare");
         return;
     }

@@ -42,9 +42,14 @@ pub(super) enum Isa {
     /// Portable code (SSE2 on x86-64).
     #[default]
     Portable,
-    /// The same code compiled for AVX2.
+    /// The AVX2 kernels compiled for AVX2.
     #[cfg(target_arch = "x86_64")]
     Avx2,
+    /// The AVX2 kernels compiled for AVX-512 (F, VL, DQ) as well: the same operations, so the
+    /// same bits, with the 32 vector registers of AVX-512 to hold a ray's constants and a
+    /// node's distances without spilling them.
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
 }
 
 impl Isa {
@@ -52,9 +57,29 @@ impl Isa {
     pub(super) fn detect() -> Self {
         match cpu::level() {
             #[cfg(target_arch = "x86_64")]
-            Level::Avx2 | Level::Avx512 => Isa::Avx2,
+            Level::Avx2 => Isa::Avx2,
+            #[cfg(target_arch = "x86_64")]
+            Level::Avx512 => Isa::Avx512,
             Level::Portable => Isa::Portable,
         }
+    }
+
+    /// Every instruction set the running CPU supports, the portable one first (for tests that
+    /// compare them).
+    #[cfg(test)]
+    pub(super) fn supported() -> Vec<Self> {
+        let mut isas = vec![Isa::Portable];
+        #[cfg(target_arch = "x86_64")]
+        {
+            let level = cpu::level();
+            if level >= Level::Avx2 {
+                isas.push(Isa::Avx2);
+            }
+            if level >= Level::Avx512 {
+                isas.push(Isa::Avx512);
+            }
+        }
+        isas
     }
 
     /// The name `info` reports.
@@ -69,6 +94,8 @@ impl Isa {
             }
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 => "avx2",
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => "avx512",
         }
     }
 }
@@ -130,6 +157,9 @@ impl Bvh8 {
             // SAFETY: `Isa::Avx2` is only chosen where the CPU has AVX2.
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 => unsafe { self.occluded_avx2(stack, ray) },
+            // SAFETY: `Isa::Avx512` is only chosen where the CPU has AVX-512 F, VL and DQ.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { self.occluded_avx512(stack, ray) },
             Isa::Portable => self.traverse::<Portable, true>(stack, ray).is_some(),
         }
     }
@@ -144,6 +174,9 @@ impl Bvh8 {
             // SAFETY: `Isa::Avx2` is only chosen where the CPU has AVX2.
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 => unsafe { self.nearest_avx2(stack, ray) },
+            // SAFETY: `Isa::Avx512` is only chosen where the CPU has AVX-512 F, VL and DQ.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { self.nearest_avx512(stack, ray) },
             Isa::Portable => self.traverse::<Portable, false>(stack, ray),
         }
     }
@@ -159,6 +192,9 @@ impl Bvh8 {
             // SAFETY: `Isa::Avx2` is only chosen where the CPU has AVX2.
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 => unsafe { self.stream_avx2::<ANY>(rays, put) },
+            // SAFETY: `Isa::Avx512` is only chosen where the CPU has AVX-512 F, VL and DQ.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { self.stream_avx512::<ANY>(rays, put) },
             Isa::Portable => self.stream_with::<Portable, ANY>(rays, put),
         }
     }
@@ -219,6 +255,38 @@ impl Bvh8 {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn stream_avx2<const ANY: bool>(
+        &self,
+        rays: RaySlice<'_>,
+        put: impl FnMut(usize, Option<LaneHit>),
+    ) {
+        self.stream_with::<Avx2, ANY>(rays, put);
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and AVX-512 F, VL and DQ.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,avx512f,avx512vl,avx512dq")]
+    unsafe fn occluded_avx512(&self, stack: &mut [Entry], ray: &mut TraversalRay<'_>) -> bool {
+        self.traverse::<Avx2, true>(stack, ray).is_some()
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and AVX-512 F, VL and DQ.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,avx512f,avx512vl,avx512dq")]
+    unsafe fn nearest_avx512(
+        &self,
+        stack: &mut [Entry],
+        ray: &mut TraversalRay<'_>,
+    ) -> Option<LaneHit> {
+        self.traverse::<Avx2, false>(stack, ray)
+    }
+
+    /// # Safety
+    /// The CPU must have AVX2 and AVX-512 F, VL and DQ.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,avx512f,avx512vl,avx512dq")]
+    unsafe fn stream_avx512<const ANY: bool>(
         &self,
         rays: RaySlice<'_>,
         put: impl FnMut(usize, Option<LaneHit>),
