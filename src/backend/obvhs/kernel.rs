@@ -25,25 +25,19 @@ pub(super) trait Kernel {
     fn prepare(o: &[f32; 3], inv: &[f32; 3], t_lo: f32) -> Self::Prepared;
 
     /// The slab test of a node's eight boxes against a ray prepared by [`Kernel::prepare`], up
-    /// to `t_hi`: the entry distances, and a bit per hit child. `OCT` is the ray's octant (see
-    /// [`octant`]), a constant so that the planes it enters and leaves through are too.
-    fn slabs<const OCT: usize>(node: &Node, ray: &Self::Prepared, t_hi: f32) -> ([f32; W], u32);
+    /// to `t_hi`: the entry distances, and a bit per hit child.
+    fn slabs(node: &Node, ray: &Self::Prepared, t_hi: f32) -> ([f32; W], u32);
 
     /// The triangle test of a packet: a bit per hit lane, and every lane's `t`, `b1`, `b2`.
     fn intersect(ray: &Ray, p: &Packet) -> (u32, [f32; P], [f32; P], [f32; P]);
-}
-
-/// The octant of a ray of reciprocal direction `inv`: bit `a` set where `inv[a] < 0`, so that
-/// the ray enters a box through its high side on axis `a` (`inv` is never zero or NaN).
-#[inline(always)]
-pub(super) fn octant(inv: &[f32; 3]) -> usize {
-    usize::from(inv[0] < 0.0) | usize::from(inv[1] < 0.0) << 1 | usize::from(inv[2] < 0.0) << 2
 }
 
 /// A ray's slab-test constants for the portable kernel.
 pub(super) struct PortableRay {
     o: [f32; 3],
     inv: [f32; 3],
+    /// Per axis, which side of a box (0 low, 1 high) the ray enters through.
+    near: [usize; 3],
     t_lo: f32,
 }
 
@@ -58,14 +52,14 @@ impl Kernel for Portable {
         PortableRay {
             o: *o,
             inv: *inv,
+            near: inv.map(|i| usize::from(i < 0.0)),
             t_lo,
         }
     }
 
     #[inline(always)]
-    fn slabs<const OCT: usize>(node: &Node, ray: &PortableRay, t_hi: f32) -> ([f32; W], u32) {
-        let near = [OCT & 1, (OCT >> 1) & 1, (OCT >> 2) & 1];
-        slabs(node, &ray.o, &ray.inv, &near, ray.t_lo, t_hi)
+    fn slabs(node: &Node, ray: &PortableRay, t_hi: f32) -> ([f32; W], u32) {
+        slabs(node, &ray.o, &ray.inv, &ray.near, ray.t_lo, t_hi)
     }
 
     #[inline(always)]
@@ -90,9 +84,9 @@ impl Kernel for Avx2 {
     }
 
     #[inline(always)]
-    fn slabs<const OCT: usize>(node: &Node, ray: &avx2::Avx2Ray, t_hi: f32) -> ([f32; W], u32) {
+    fn slabs(node: &Node, ray: &avx2::Avx2Ray, t_hi: f32) -> ([f32; W], u32) {
         // SAFETY: as for `prepare`.
-        unsafe { avx2::slabs::<OCT>(node, ray, t_hi) }
+        unsafe { avx2::slabs(node, ray, t_hi) }
     }
 
     #[inline(always)]

@@ -7,7 +7,7 @@ use super::SLACK_REL;
 use super::collapse::{Bvh8, COUNT_SHIFT, INDEX_MASK, LEAF, P, W};
 #[cfg(target_arch = "x86_64")]
 use super::kernel::Avx2;
-use super::kernel::{Kernel, Portable, octant};
+use super::kernel::{Kernel, Portable};
 use crate::cpu::{self, Level};
 use glam::{Vec3, Vec3A};
 
@@ -300,30 +300,8 @@ impl Bvh8 {
     /// surface, so the nearest box is often the one around their origin, which rarely
     /// occludes them (the measurements are under "obvhs occlusion order" in
     /// `benches/RESULTS.md`). `stack` comes from [`Bvh8::new_stack`].
-    ///
-    /// Each of the ray's eight octants has its own copy of the loop, in which the box planes
-    /// the ray enters and leaves through are constant offsets.
     #[inline(always)]
     fn traverse<K: Kernel, const ANY: bool>(
-        &self,
-        stack: &mut [Entry],
-        ray: &mut TraversalRay<'_>,
-    ) -> Option<LaneHit> {
-        match octant(&ray.inv) {
-            0 => self.walk::<K, ANY, 0>(stack, ray),
-            1 => self.walk::<K, ANY, 1>(stack, ray),
-            2 => self.walk::<K, ANY, 2>(stack, ray),
-            3 => self.walk::<K, ANY, 3>(stack, ray),
-            4 => self.walk::<K, ANY, 4>(stack, ray),
-            5 => self.walk::<K, ANY, 5>(stack, ray),
-            6 => self.walk::<K, ANY, 6>(stack, ray),
-            _ => self.walk::<K, ANY, 7>(stack, ray),
-        }
-    }
-
-    /// [`Bvh8::traverse`] for a ray of octant `OCT`.
-    #[inline(always)]
-    fn walk<K: Kernel, const ANY: bool, const OCT: usize>(
         &self,
         stack: &mut [Entry],
         ray: &mut TraversalRay<'_>,
@@ -336,7 +314,7 @@ impl Bvh8 {
             // Descend through inner nodes, following the nearest hit child.
             while cur & LEAF == 0 {
                 let node = &self.nodes[cur as usize];
-                let (t0, mask) = K::slabs::<OCT>(node, &prepared, ray.t_hi);
+                let (t0, mask) = K::slabs(node, &prepared, ray.t_hi);
                 if mask == 0 {
                     break;
                 }

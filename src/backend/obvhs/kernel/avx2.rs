@@ -80,10 +80,13 @@ pub(super) unsafe fn intersect(ray: &Ray, p: &Packet) -> (u32, [f32; P], [f32; P
     }
 }
 
-/// A ray's slab-test constants, broadcast to every lane once per ray.
+/// A ray's slab-test constants, broadcast to every lane once per ray, with the byte offsets
+/// in a [`Node`] of the box planes the ray enters and leaves through on each axis.
 pub(in super::super) struct Avx2Ray {
     o: [__m256; 3],
     inv: [__m256; 3],
+    near: [usize; 3],
+    far: [usize; 3],
     t_lo: __m256,
 }
 
@@ -92,23 +95,13 @@ const fn plane(side: usize, axis: usize) -> usize {
     side * size_of::<[[f32; W]; 3]>() + axis * size_of::<[f32; W]>()
 }
 
-/// Offset in a [`Node`] of the plane a ray of octant `oct` enters a box through on `axis`
-/// (bit `axis` of `oct` set where the ray's direction is negative on that axis).
-const fn near(oct: usize, axis: usize) -> usize {
-    plane((oct >> axis) & 1, axis)
-}
-
-/// Offset of the plane such a ray leaves through.
-const fn far(oct: usize, axis: usize) -> usize {
-    plane(1 - ((oct >> axis) & 1), axis)
-}
-
 /// The [`Avx2Ray`] of origin `o`, reciprocal direction `inv` and lower bound `t_lo`.
 ///
 /// # Safety
 /// The CPU must have AVX2, and the caller must be compiled for it (so that this inlines).
 #[inline(always)]
 pub(super) unsafe fn prepare(o: &[f32; 3], inv: &[f32; 3], t_lo: f32) -> Avx2Ray {
+    let [nx, ny, nz] = [0, 1, 2].map(|a| usize::from(inv[a] < 0.0));
     // SAFETY: AVX2 is there. (No closure: it would be compiled without AVX2.)
     unsafe {
         Avx2Ray {
@@ -122,21 +115,19 @@ pub(super) unsafe fn prepare(o: &[f32; 3], inv: &[f32; 3], t_lo: f32) -> Avx2Ray
                 _mm256_set1_ps(inv[1]),
                 _mm256_set1_ps(inv[2]),
             ],
+            near: [plane(nx, 0), plane(ny, 1), plane(nz, 2)],
+            far: [plane(1 - nx, 0), plane(1 - ny, 1), plane(1 - nz, 2)],
             t_lo: _mm256_set1_ps(t_lo),
         }
     }
 }
 
-/// [`super::slabs`] in AVX2, for a ray of octant `OCT` made by [`prepare`].
+/// [`super::slabs`] in AVX2, for a ray made by [`prepare`].
 ///
 /// # Safety
 /// The CPU must have AVX2, and the caller must be compiled for it (so that this inlines).
 #[inline(always)]
-pub(super) unsafe fn slabs<const OCT: usize>(
-    node: &Node,
-    ray: &Avx2Ray,
-    t_hi: f32,
-) -> ([f32; W], u32) {
+pub(super) unsafe fn slabs(node: &Node, ray: &Avx2Ray, t_hi: f32) -> ([f32; W], u32) {
     let base = (node as *const Node).cast::<u8>();
     // SAFETY: every offset is that of one `[f32; 8]` plane of `node.bounds`, 32-byte aligned
     // in a 64-byte aligned node, so each load reads eight f32s of the node; AVX2 is there.
@@ -146,7 +137,7 @@ pub(super) unsafe fn slabs<const OCT: usize>(
             ($side:ident, $a:literal) => {
                 _mm256_mul_ps(
                     _mm256_sub_ps(
-                        _mm256_load_ps(base.add($side(OCT, $a)).cast::<f32>()),
+                        _mm256_load_ps(base.add(ray.$side[$a]).cast::<f32>()),
                         ray.o[$a],
                     ),
                     ray.inv[$a],
