@@ -41,7 +41,6 @@ use crate::estimator::{
 };
 use crate::film::AdaptiveMaps;
 use crate::jobs::adaptive::{RoundRange, combine};
-use crate::jobs::points::morton_order_by;
 use crate::sampling::HemisphereSampler;
 use crate::scene::TriangleMesh;
 
@@ -221,13 +220,13 @@ impl Items {
 
 /// Runs `body` over the chunks of `work` in parallel: each chunk's points (whole items) and
 /// its items' outputs, with a per-thread state from `init`; `body` returns the rays it traced.
-/// The items are traced in the Morton order of their first points' positions within `mesh`'s
-/// bounds, as the `points` job traces its points, so that a chunk's rays start close together
-/// and touch the same part of the BVH; each item's random numbers are keyed by its points'
-/// ids, so the order changes no value. Chunks hold about [`CHUNK_RAYS`] rays (`spp` per
-/// point), at most [`CHUNK_ITEMS`] items. The contact index of `mesh` is built first;
-/// `progress` gets `(0, 0)` when tracing starts, then each chunk's items and rays; `cancel`
-/// skips the remaining chunks and gives [`Error::Interrupted`].
+/// The items are traced in the work list's order (vertex or texel order): tracing them in the
+/// Morton order of their positions, as the `points` job traces its points, was measured no
+/// faster on any mesh and 8% slower on the box's per-vertex bake (benches/RESULTS.md). Chunks
+/// hold about [`CHUNK_RAYS`] rays (`spp` per point), at most [`CHUNK_ITEMS`] items. The
+/// contact index of `mesh` is built first; `progress` gets `(0, 0)` when tracing starts, then
+/// each chunk's items and rays; `cancel` skips the remaining chunks and gives
+/// [`Error::Interrupted`].
 pub(crate) fn bake_chunks<T, St>(
     work: &WorkList,
     spp: usize,
@@ -241,35 +240,22 @@ where
 {
     let k = work.points_per_item.max(1);
     debug_assert_eq!(work.points.len(), work.len() * k);
+    let mut out = vec![T::default(); work.len()];
     mesh.contacts();
-    let order = morton_order_by(work.len(), mesh.bounds(), |i| work.points[i * k].p);
     let chunk = (CHUNK_RAYS / (k * spp).max(1)).clamp(1, CHUNK_ITEMS);
-    let mut sorted = vec![T::default(); work.len()];
     progress(0, 0);
-    order
-        .par_chunks(chunk)
-        .zip(sorted.par_chunks_mut(chunk))
-        .for_each_init(
-            || (init(), Vec::with_capacity(chunk * k)),
-            |(state, points), (items, out)| {
-                if cancel.load(Ordering::Relaxed) {
-                    return;
-                }
-                points.clear();
-                for &i in items {
-                    let i = i as usize * k;
-                    points.extend_from_slice(&work.points[i..i + k]);
-                }
-                let rays = body(state, points, out);
-                progress(out.len() as u64, rays);
-            },
-        );
+    work.points
+        .par_chunks(chunk * k)
+        .zip(out.par_chunks_mut(chunk))
+        .for_each_init(init, |state, (points, out)| {
+            if cancel.load(Ordering::Relaxed) {
+                return;
+            }
+            let rays = body(state, points, out);
+            progress(out.len() as u64, rays);
+        });
     if cancel.load(Ordering::Relaxed) {
         return Err(Error::Interrupted);
-    }
-    let mut out = vec![T::default(); work.len()];
-    for (&i, v) in order.iter().zip(sorted) {
-        out[i as usize] = v;
     }
     Ok(out)
 }
@@ -352,8 +338,8 @@ mod tests {
         }
     }
 
-    /// Traced in Morton order, in chunks, each item still has the value its own points give
-    /// traced alone, whatever the order of the list.
+    /// Traced in chunks, each item still has the value its own points give traced alone,
+    /// whatever the order of the list.
     #[test]
     fn items_keep_their_values_in_any_order() {
         use crate::backend::BackendConfig;

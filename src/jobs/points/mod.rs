@@ -5,7 +5,7 @@ mod job;
 mod morton;
 
 pub use job::{PointsPlan, PointsResult, check_paths, points_of_rows, run_points};
-pub use morton::{morton_order, morton_order_by};
+pub use morton::morton_order;
 
 use glam::Vec2;
 use rayon::prelude::*;

@@ -1,7 +1,6 @@
 //! Morton (Z-order) sorting of points, so that a chunk of points traced together lies close
 //! together in space.
 
-use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::estimator::SurfacePoint;
@@ -13,19 +12,11 @@ use crate::geom::morton::{MORTON_BITS, MortonGrid};
 /// input order. A stable radix sort of 30-bit codes (three passes of 10 bits) over codes packed
 /// with their indices.
 pub fn morton_order(points: &[SurfacePoint], bounds: Bounds) -> Vec<u32> {
-    morton_order_by(points.len(), bounds, |i| points[i].p)
-}
-
-/// [`morton_order`] of `len` positions, the `i`th given by `position(i)`.
-pub fn morton_order_by(
-    len: usize,
-    bounds: Bounds,
-    position: impl Fn(usize) -> Vec3 + Sync,
-) -> Vec<u32> {
     let grid = MortonGrid::new(bounds);
-    let mut keyed: Vec<u64> = (0..len)
-        .into_par_iter()
-        .map(|i| u64::from(grid.code(position(i))) << 32 | i as u64)
+    let mut keyed: Vec<u64> = points
+        .par_iter()
+        .enumerate()
+        .map(|(i, pt)| u64::from(grid.code(pt.p)) << 32 | i as u64)
         .collect();
     let mut spare = vec![0u64; keyed.len()];
     for pass in 0..3 {
@@ -50,6 +41,8 @@ pub fn morton_order_by(
 
 #[cfg(test)]
 mod tests {
+    use glam::Vec3;
+
     use super::*;
     use crate::geom::morton::spread_bits;
 
