@@ -129,6 +129,42 @@ pub(super) fn traversal_ray(ray: &Ray) -> TraversalRay<'_> {
     }
 }
 
+/// The three traversal entry points over the AVX2 kernels (occlusion, nearest hit, stream),
+/// compiled with `target_feature(enable = $features)` for a CPU that has `$needs`.
+#[cfg(target_arch = "x86_64")]
+macro_rules! compiled_for {
+    ($features:literal, $needs:literal, $occluded:ident, $nearest:ident, $stream:ident) => {
+        /// # Safety
+        #[doc = concat!("The CPU must have ", $needs, ".")]
+        #[target_feature(enable = $features)]
+        unsafe fn $occluded(&self, stack: &mut [Entry], ray: &mut TraversalRay<'_>) -> bool {
+            self.traverse::<Avx2, true>(stack, ray).is_some()
+        }
+
+        /// # Safety
+        #[doc = concat!("The CPU must have ", $needs, ".")]
+        #[target_feature(enable = $features)]
+        unsafe fn $nearest(
+            &self,
+            stack: &mut [Entry],
+            ray: &mut TraversalRay<'_>,
+        ) -> Option<LaneHit> {
+            self.traverse::<Avx2, false>(stack, ray)
+        }
+
+        /// # Safety
+        #[doc = concat!("The CPU must have ", $needs, ".")]
+        #[target_feature(enable = $features)]
+        unsafe fn $stream<const ANY: bool>(
+            &self,
+            rays: RaySlice<'_>,
+            put: impl FnMut(usize, Option<LaneHit>),
+        ) {
+            self.stream_with::<Avx2, ANY>(rays, put);
+        }
+    };
+}
+
 impl Bvh8 {
     /// A traversal stack deep enough for this tree: each level leaves at most `W - 1`
     /// entries behind. Streams reuse one for all their rays.
@@ -230,69 +266,16 @@ impl Bvh8 {
         }
     }
 
-    /// # Safety
-    /// The CPU must have AVX2.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn occluded_avx2(&self, stack: &mut [Entry], ray: &mut TraversalRay<'_>) -> bool {
-        self.traverse::<Avx2, true>(stack, ray).is_some()
-    }
-
-    /// # Safety
-    /// The CPU must have AVX2.
+    compiled_for!("avx2", "AVX2", occluded_avx2, nearest_avx2, stream_avx2);
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn nearest_avx2(
-        &self,
-        stack: &mut [Entry],
-        ray: &mut TraversalRay<'_>,
-    ) -> Option<LaneHit> {
-        self.traverse::<Avx2, false>(stack, ray)
-    }
-
-    /// # Safety
-    /// The CPU must have AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn stream_avx2<const ANY: bool>(
-        &self,
-        rays: RaySlice<'_>,
-        put: impl FnMut(usize, Option<LaneHit>),
-    ) {
-        self.stream_with::<Avx2, ANY>(rays, put);
-    }
-
-    /// # Safety
-    /// The CPU must have AVX2 and AVX-512 F, VL and DQ.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,avx512f,avx512vl,avx512dq")]
-    unsafe fn occluded_avx512(&self, stack: &mut [Entry], ray: &mut TraversalRay<'_>) -> bool {
-        self.traverse::<Avx2, true>(stack, ray).is_some()
-    }
-
-    /// # Safety
-    /// The CPU must have AVX2 and AVX-512 F, VL and DQ.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,avx512f,avx512vl,avx512dq")]
-    unsafe fn nearest_avx512(
-        &self,
-        stack: &mut [Entry],
-        ray: &mut TraversalRay<'_>,
-    ) -> Option<LaneHit> {
-        self.traverse::<Avx2, false>(stack, ray)
-    }
-
-    /// # Safety
-    /// The CPU must have AVX2 and AVX-512 F, VL and DQ.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,avx512f,avx512vl,avx512dq")]
-    unsafe fn stream_avx512<const ANY: bool>(
-        &self,
-        rays: RaySlice<'_>,
-        put: impl FnMut(usize, Option<LaneHit>),
-    ) {
-        self.stream_with::<Avx2, ANY>(rays, put);
-    }
+    compiled_for!(
+        "avx2,avx512f,avx512vl,avx512dq",
+        "AVX2 and AVX-512 F, VL and DQ",
+        occluded_avx512,
+        nearest_avx512,
+        stream_avx512
+    );
 
     /// Visits the leaves the ray's box test reaches. For the nearest hit, nearest child first,
     /// shrinking `ray.t_hi` as hits are found. With `ANY`, returns the first hit found, taking
