@@ -75,6 +75,7 @@ fn main() {
         bent_normals: None,
         geometry: BakeGeometry::default(),
         adaptive: None,
+        files: Default::default(),
     };
     let prepared = prepare_bake(plan).expect("the bake prepares");
     let work = prepared.work();

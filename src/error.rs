@@ -151,6 +151,18 @@ pub enum Error {
         /// The output, as given.
         path: PathBuf,
     },
+    /// An output the user did not name (a PNG preview, an unwrapped OBJ, a shard file) would
+    /// replace an existing file that obscurance did not write.
+    #[error(
+        "{}: the {output} would replace this file, which obscurance did not write; remove it or ask to replace it",
+        path.display()
+    )]
+    NotWrittenByUs {
+        /// The output's field.
+        output: &'static str,
+        /// The file.
+        path: PathBuf,
+    },
     /// A configuration value is invalid.
     #[error("{0}")]
     InvalidConfig(String),
@@ -162,8 +174,11 @@ pub enum Error {
     /// before allocating its large buffers.
     #[error(
         "{job} needs about {} ({detail}), more than {}",
-        crate::jobs::memory::format_bytes(*needs),
-        crate::jobs::memory::describe_limit("the memory limit", *limit, *default)
+        crate::units::format_bytes(*needs),
+        match default {
+            Some(_) => crate::units::describe_limit("memory limit", *limit, *default),
+            None => crate::units::describe_limit("the memory limit", *limit, None),
+        }
     )]
     Memory {
         /// The job (`render`, `lightmap bake`, ...).
@@ -174,8 +189,8 @@ pub enum Error {
         detail: String,
         /// The limit, in bytes.
         limit: u64,
-        /// Whether the limit is the default one (none was set).
-        default: bool,
+        /// Where the limit is the default one (none was set): what it is a fraction of.
+        default: Option<crate::units::LimitSource>,
     },
     /// The requested backend is not compiled in.
     #[error("backend {0} is not compiled in (enable cargo feature `{0}`)")]

@@ -38,6 +38,7 @@
 //!     out: None,
 //!     preview: false,
 //!     adaptive: None,
+//!     files: Default::default(),
 //! };
 //! // Jobs run on the current rayon pool; `worker_pool` prepares its threads for tracing.
 //! let result = obscurance::backend::worker_pool(None)?.install(|| run_render(&plan))?;
@@ -51,6 +52,7 @@ pub mod backend;
 mod cpu;
 pub mod error;
 pub mod estimator;
+pub mod files;
 pub mod film;
 pub mod geom;
 pub mod hash;
@@ -58,8 +60,10 @@ pub mod hash;
 #[doc(hidden)]
 pub mod internals;
 pub mod jobs;
+pub mod limits;
 pub mod output;
 pub mod sampling;
 pub mod scene;
+pub mod units;
 
 pub use error::{Error, Result};

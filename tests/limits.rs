@@ -89,7 +89,7 @@ fn jobs_over_the_memory_limit_are_refused_with_their_estimate() {
         ),
         (
             vec!["info", &kitchen, "--max-memory", "50M"],
-            "(a 18.7 MiB mesh file), more than --max-memory 50.0 MiB",
+            "(a 18.7 MiB OBJ file), more than --max-memory 50.0 MiB",
         ),
     ] {
         let mut args = args;

@@ -2,9 +2,9 @@
 //! with 128 + the signal on SIGINT, SIGTERM and SIGHUP, even while it reads its mesh, and
 //! leaves no temporary behind.
 
-use std::io::{Read, Write};
+use std::io::Read;
 use std::os::unix::fs::FileTypeExt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -152,12 +152,15 @@ fn a_character_device_output_is_written_into_not_replaced() {
     );
 }
 
-/// Starts `args` with a FIFO as its mesh, feeds it the first line of an OBJ once the command
-/// opens it (the command is then reading its mesh), sends `sig` and returns the exit code.
+/// Starts `args` with a large OBJ as its mesh (a FIFO is refused: inputs are regular files),
+/// sends `sig` once the command has the mesh open (it is then loading it) and returns the exit
+/// code.
 fn signalled_while_loading(args: &[&str], sig: &str) -> (Option<i32>, String) {
     let dir = tempfile::tempdir().expect("tempdir");
     let mesh = dir.path().join("mesh.obj");
-    mkfifo(&mesh);
+    let mut text = "v 0.125 0.25 0.5\n".repeat(1 << 21);
+    text.push_str("f 1 2 3\n");
+    std::fs::write(&mesh, text).expect("write mesh");
     let out = dir.path().join("out");
     let args: Vec<String> = args
         .iter()
@@ -169,15 +172,22 @@ fn signalled_while_loading(args: &[&str], sig: &str) -> (Option<i32>, String) {
         .stderr(Stdio::piped())
         .spawn()
         .expect("spawn");
-    // Opening the FIFO for writing waits for the reader: the command is loading from here on.
-    let mut w = std::fs::OpenOptions::new()
-        .write(true)
-        .open(&mesh)
-        .expect("open fifo");
-    w.write_all(b"v 0 0 0\n").expect("feed");
+    // The command is loading once one of its descriptors is the mesh.
+    let fds = PathBuf::from(format!("/proc/{}/fd", child.id()));
+    let start = Instant::now();
+    while start.elapsed() < Duration::from_secs(10) {
+        let open = std::fs::read_dir(&fds)
+            .into_iter()
+            .flatten()
+            .flatten()
+            .any(|e| std::fs::read_link(e.path()).is_ok_and(|l| l == mesh));
+        if open {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
     signal(&child, sig);
     let r = finish(child);
-    drop(w);
     assert!(!has_temporary(dir.path()));
     r
 }

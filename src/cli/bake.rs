@@ -8,6 +8,7 @@ use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 
 use obscurance::Error;
+use obscurance::files::FilePolicy;
 use obscurance::jobs::bake::bent::{BentNormals, BentSpace};
 use obscurance::jobs::bake::lightmap::MapSize;
 use obscurance::jobs::bake::shard::ShardSpec;
@@ -111,6 +112,11 @@ pub struct BakeArgs {
     /// Bake only part K of N (0-based) into OUT.shard-K-of-N; `obscurance merge` joins them.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<ShardSpec>,
+    /// Let the outputs derived from the named ones (the PNG previews, the unwrapped OBJ, the
+    /// shard file) replace files obscurance did not write (by default they replace only its
+    /// own).
+    #[arg(long)]
+    pub force: bool,
     /// No start line, no progress bar and no summary line.
     #[arg(long, short)]
     pub quiet: bool,
@@ -236,7 +242,7 @@ fn check_flag_kinds(args: &BakeArgs) -> Result<()> {
 }
 
 /// Runs `obscurance bake`.
-pub fn run(args: &BakeArgs) -> Result<()> {
+pub fn run(args: &BakeArgs, files: &FilePolicy) -> Result<()> {
     check_flag_kinds(args)?;
     let target = match (&args.per_vertex, args.lightmap, &args.out) {
         (Some(ply), _, _) => BakeTarget::Vertex {
@@ -273,15 +279,25 @@ pub fn run(args: &BakeArgs) -> Result<()> {
         .refuse_with("--bent-normals", args.bent_normals.is_some())?;
     args.adaptive
         .refuse_with("--from", !args.geometry.from.is_empty())?;
-    check_paths(&args.mesh, &target, args.shard, bent, adaptive.is_some())
-        .map_err(|e| bake_error(e, per_vertex))?;
+    check_paths(
+        &args.mesh,
+        &target,
+        (args.shard, bent),
+        adaptive.is_some(),
+        files,
+    )
+    .map_err(|e| bake_error(e, per_vertex))?;
     let pool = args.backend.pool()?;
-    let options = obscurance::scene::LoadOptions {
-        uv_set: args.uv_set,
+    // A GLB keeps a glTF asset whole: its images are read only then.
+    let out = match &target {
+        BakeTarget::Vertex { ply: out, .. } | BakeTarget::Lightmap { out, .. } => out,
     };
-    let scene = super::load_scene(&args.mesh, &args.backend, &options)?;
+    let keeps = args.shard.is_none() && out.extension().is_some_and(|e| e == "glb");
+    let options = super::load_options(&args.backend, files, args.uv_set, keeps);
+    let scene = super::load_scene(&args.mesh, &options)?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
-    let geometry = args.geometry.geometry(&scene.mesh)?;
+    let extra = super::load_options(&args.backend, files, 0, false);
+    let geometry = args.geometry.geometry(&scene.mesh, &extra)?;
     let plan = BakePlan {
         scene: &scene,
         target,
@@ -291,6 +307,7 @@ pub fn run(args: &BakeArgs) -> Result<()> {
         bent_normals,
         geometry,
         adaptive,
+        files: files.clone(),
     };
     let prepared = prepare_bake(plan).map_err(|e| bake_error(e, per_vertex))?;
     for w in prepared.warnings() {

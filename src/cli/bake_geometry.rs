@@ -2,7 +2,6 @@
 //! (`--from`, `--cage`), occluders and self-occlusion by object.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
@@ -95,10 +94,20 @@ impl GeometryArgs {
         Ok(())
     }
 
-    /// The geometry plan: every extra mesh loaded, the transfer's distances defaulted from
-    /// `low`'s size.
-    pub fn geometry(&self, low: &TriangleMesh) -> Result<BakeGeometry> {
-        let load = |p: &PathBuf| load_source(p);
+    /// The geometry plan: every extra mesh loaded with `options` (each within the memory the
+    /// ones before it leave), the transfer's distances defaulted from `low`'s size.
+    pub fn geometry(&self, low: &TriangleMesh, options: &LoadOptions) -> Result<BakeGeometry> {
+        let held = std::cell::Cell::new(0u64);
+        let load = |p: &PathBuf| {
+            let limit = obscurance::limits::memory_limit(options.max_memory);
+            let options = LoadOptions {
+                max_memory: limit.map(|l| l.saturating_sub(held.get()).max(1)),
+                ..options.clone()
+            };
+            let source = load_source(p, &options)?;
+            held.set(held.get() + source.mesh.memory_bytes() as u64);
+            Ok(source)
+        };
         let occluders = self.occluders.iter().map(load).collect::<Result<_>>()?;
         let transfer = if self.from.is_empty() {
             None
@@ -125,16 +134,13 @@ impl GeometryArgs {
 }
 
 /// Loads a mesh a bake reads besides its own, printing the loader's warnings.
-fn load_source(path: &Path) -> Result<GeometrySource> {
-    let loaded = load_mesh(path, &LoadOptions::default())?;
+fn load_source(path: &Path, options: &LoadOptions) -> Result<GeometrySource> {
+    let loaded = load_mesh(path, options).map_err(|e| super::flag_error(e, &[]))?;
     for w in &loaded.info.warnings {
         eprintln!("warning: {}: {w}", path.display());
     }
     if loaded.mesh.num_triangles() == 0 {
         bail!("{}: no triangles to trace", path.display());
     }
-    Ok(GeometrySource {
-        path: path.to_owned(),
-        mesh: Arc::new(loaded.mesh),
-    })
+    Ok(GeometrySource::from_loaded(path, loaded))
 }

@@ -6,6 +6,7 @@ use anyhow::Result;
 use clap::Args;
 
 use obscurance::backend::{BackendInfo, RayBackend};
+use obscurance::files::FilePolicy;
 use obscurance::jobs::{BackendJob, with_backend_job};
 
 use super::BackendArgs;
@@ -56,13 +57,14 @@ impl BackendJob for Build {
 }
 
 /// Loads the scene, builds the backend and prints what `info` reports.
-pub fn run(args: &InfoArgs) -> Result<()> {
+pub fn run(args: &InfoArgs, files: &FilePolicy) -> Result<()> {
     let pool = args.backend.pool()?;
-    let scene = super::load_scene(&args.scene, &args.backend, &Default::default())?;
+    let options = super::load_options(&args.backend, files, 0, false);
+    let scene = super::load_scene(&args.scene, &options)?;
     let mesh = scene.mesh.clone();
     let tracing = args.backend.tracing();
     obscurance::jobs::memory::build_estimate(&mesh, tracing.kind)
-        .check(&tracing.config)
+        .check(tracing.config.max_memory)
         .map_err(|e| super::flag_error(e, &[]))?;
     let ((), backend) =
         pool.install(|| with_backend_job(tracing.kind, mesh.clone(), &tracing.config, Build))?;

@@ -6,6 +6,7 @@ use anyhow::{Result, anyhow};
 use clap::Args;
 
 use obscurance::Error;
+use obscurance::files::FilePolicy;
 use obscurance::jobs::bake::{MergePlan, run_merge};
 
 use super::{flag_error, joined};
@@ -38,6 +39,16 @@ pub struct MergeArgs {
     /// The lightmap's preview as a 16-bit grey PNG (as `bake --png16`).
     #[arg(long, conflicts_with = "no_preview")]
     pub png16: bool,
+    /// Most memory the merge may need, e.g. 512M, 8G or plain bytes; a merge estimated to
+    /// need more (from the shards' sizes, the map's size, the mesh) is refused before it
+    /// allocates [default: 80% of the least of the machine's memory, the cgroup's memory
+    /// limit and the address space ulimit -v leaves].
+    #[arg(long, value_name = "SIZE", value_parser = super::parse_size)]
+    pub max_memory: Option<u64>,
+    /// Let the PNG previews and the unwrapped OBJ replace files obscurance did not write (by
+    /// default they replace only its own).
+    #[arg(long)]
+    pub force: bool,
     /// No summary line.
     #[arg(long, short)]
     pub quiet: bool,
@@ -71,7 +82,7 @@ fn merge_error(e: Error) -> anyhow::Error {
 }
 
 /// Runs `obscurance merge`.
-pub fn run(args: &MergeArgs) -> Result<()> {
+pub fn run(args: &MergeArgs, files: &FilePolicy) -> Result<()> {
     let plan = MergePlan {
         parts: args.parts.clone(),
         out: args.out.clone(),
@@ -79,6 +90,8 @@ pub fn run(args: &MergeArgs) -> Result<()> {
         mesh: args.mesh.clone(),
         preview: super::map_preview(args.no_preview, args.png_alpha, args.png16),
         bent_normals: args.bent_normals.clone(),
+        max_memory: args.max_memory,
+        files: files.clone(),
     };
     let r = run_merge(&plan).map_err(merge_error)?;
     if !args.quiet {

@@ -11,6 +11,7 @@ mod points;
 mod render;
 mod study;
 
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -22,6 +23,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
 use obscurance::Error;
 use obscurance::backend::{BackendConfig, BackendKind};
 use obscurance::estimator::{EstimatorConfig, QueryMode, Rho};
+use obscurance::files::FilePolicy;
 use obscurance::film::MAX_IMAGE_EDGE;
 use obscurance::jobs::{Sampling, Tracing};
 use obscurance::output::MapPreview;
@@ -35,6 +37,39 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+    /// Where files may be read and written.
+    #[command(flatten)]
+    pub files: FileArgs,
+}
+
+/// Where every command may read and write (given before or after the subcommand).
+#[derive(Debug, Args)]
+pub struct FileArgs {
+    /// Confine every path read or written (inputs, the files an asset refers to, sidecars,
+    /// outputs and their temporaries) to DIR: anything that resolves outside it, and any
+    /// output that is a symlink, is refused before work starts. For services baking other
+    /// people's files.
+    #[arg(long, value_name = "DIR", env = "OBSCURANCE_CONFINE", global = true)]
+    pub confine: Option<PathBuf>,
+    /// Let the files an asset refers to (glTF buffer and image URIs, the sidecar) resolve
+    /// anywhere inside DIR instead of only inside the asset's own folder.
+    #[arg(long, value_name = "DIR", global = true)]
+    pub asset_root: Option<PathBuf>,
+}
+
+impl FileArgs {
+    /// The policy the flags set; `force` lets implicit outputs replace any file.
+    fn policy(&self, force: bool) -> Result<FilePolicy> {
+        let flags = [("confine", "--confine"), ("asset_root", "--asset-root")];
+        let mut policy = FilePolicy::new().with_force(force);
+        if let Some(dir) = &self.confine {
+            policy = policy.confine(dir).map_err(|e| flag_error(e, &flags))?;
+        }
+        if let Some(dir) = &self.asset_root {
+            policy = policy.asset_root(dir).map_err(|e| flag_error(e, &flags))?;
+        }
+        Ok(policy)
+    }
 }
 
 /// The subcommands.
@@ -58,13 +93,14 @@ pub enum Command {
 /// Runs the parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     handle_signals();
+    let files = &cli.files;
     match cli.command {
-        Command::Render(args) => render::run(&args),
-        Command::Points(args) => points::run(&args),
-        Command::Info(args) => info::run(&args),
-        Command::Study(args) => study::run(&args),
-        Command::Bake(args) => bake::run(&args),
-        Command::Merge(args) => merge::run(&args),
+        Command::Render(args) => render::run(&args, &files.policy(args.force)?),
+        Command::Points(args) => points::run(&args, &files.policy(false)?),
+        Command::Info(args) => info::run(&args, &files.policy(false)?),
+        Command::Study(args) => study::run(&args, &files.policy(false)?),
+        Command::Bake(args) => bake::run(&args, &files.policy(args.force)?),
+        Command::Merge(args) => merge::run(&args, &files.policy(args.force)?),
     }
 }
 
@@ -143,7 +179,8 @@ pub struct BackendArgs {
     #[arg(long)]
     pub ignore_backfaces: bool,
     /// Most memory the job may need, e.g. 512M, 8G, 1.5GiB or plain bytes; a job estimated
-    /// to need more is refused before it allocates [default: 80% of the machine's memory].
+    /// to need more is refused before it allocates [default: 80% of the least of the
+    /// machine's memory, the cgroup's memory limit and the address space ulimit -v leaves].
     #[arg(long, value_name = "SIZE", value_parser = parse_size)]
     pub max_memory: Option<u64>,
 }
@@ -221,7 +258,7 @@ fn flag_error(e: Error, flags: &[(&str, &str)]) -> anyhow::Error {
         default,
     } = &e
     {
-        use obscurance::jobs::memory::{describe_limit, format_bytes};
+        use obscurance::units::{describe_limit, format_bytes};
         let limit = describe_limit("--max-memory", *limit, *default);
         let needs = format_bytes(*needs);
         return anyhow!("{job} needs about {needs} ({detail}), more than {limit}");
@@ -233,10 +270,16 @@ fn flag_error(e: Error, flags: &[(&str, &str)]) -> anyhow::Error {
             .map(|(_, flag)| *flag);
         flag.or(match field {
             "scene" => Some("the scene"),
+            "mesh" => Some("the mesh"),
             "sidecar" => Some("the scene's sidecar"),
             "preview" => Some("the PNG preview"),
             "samples_png" => Some("the samples PNG"),
+            "unwrapped" => Some("the unwrapped OBJ"),
+            "shard" => Some("the shard file"),
             "parts" => Some("a shard"),
+            "reference" => Some("a file the mesh refers to"),
+            "confine" => Some("--confine"),
+            "asset_root" => Some("--asset-root"),
             _ => None,
         })
     };
@@ -258,6 +301,13 @@ fn flag_error(e: Error, flags: &[(&str, &str)]) -> anyhow::Error {
             let output = name(output).unwrap_or(output);
             let other = name(other).unwrap_or(other);
             return anyhow!("{output} and {other} are the same file: {}", path.display());
+        }
+        Error::NotWrittenByUs { output, path } => {
+            let output = name(output).unwrap_or(output);
+            return anyhow!(
+                "{}: {output} would replace this file, which obscurance did not write; remove or rename it, or pass --force",
+                path.display()
+            );
         }
         _ => {}
     }
@@ -296,18 +346,27 @@ impl BackendArgs {
     }
 }
 
-/// Loads the scene `path` unless loading it would need more than `--max-memory`, and prints
-/// the loader's warnings (one line each, on stderr).
-fn load_scene(
-    path: &std::path::Path,
+/// How a command loads its meshes: within `--max-memory` and `policy`, the texture set
+/// `uv_set`, and the images only where `images` (an output keeps the asset).
+fn load_options(
     backend: &BackendArgs,
-    options: &obscurance::scene::LoadOptions,
-) -> Result<Scene> {
-    if let Some(estimate) = obscurance::jobs::memory::load_estimate(path) {
-        let config = backend.tracing().config;
-        estimate.check(&config).map_err(|e| flag_error(e, &[]))?;
+    policy: &FilePolicy,
+    uv_set: usize,
+    images: bool,
+) -> obscurance::scene::LoadOptions {
+    obscurance::scene::LoadOptions {
+        uv_set,
+        images,
+        max_memory: backend.max_memory,
+        files: policy.clone(),
     }
-    let scene = Scene::load_with(path, options)?;
+}
+
+/// Loads the scene `path` (refused where it would need more than `--max-memory`, or where
+/// `options.files` does not allow a file it reads), and prints the loader's warnings (one line
+/// each, on stderr).
+fn load_scene(path: &std::path::Path, options: &obscurance::scene::LoadOptions) -> Result<Scene> {
+    let scene = Scene::load_with(path, options).map_err(|e| flag_error(e, &[]))?;
     for w in &scene.asset.warnings {
         eprintln!("warning: {}: {w}", path.display());
     }

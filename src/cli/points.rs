@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
+use obscurance::files::FilePolicy;
 use obscurance::jobs::points::{PointsPlan, check_paths, run_points};
 
 use super::adaptive::{ADAPTIVE_FLAGS, AdaptiveArgs, summary};
@@ -40,12 +41,13 @@ pub struct PointsArgs {
 }
 
 /// Runs `obscurance points`.
-pub fn run(args: &PointsArgs) -> Result<()> {
+pub fn run(args: &PointsArgs, files: &FilePolicy) -> Result<()> {
     let sampler = args.sampling.sampler()?;
     let adaptive = args.adaptive.config(sampler)?;
     let pool = args.backend.pool()?;
-    check_paths(&args.scene, &args.input, &args.out).map_err(|e| flag_error(e, &FLAGS))?;
-    let scene = super::load_scene(&args.scene, &args.backend, &Default::default())?;
+    check_paths(&args.scene, &args.input, &args.out, files).map_err(|e| flag_error(e, &FLAGS))?;
+    let options = super::load_options(&args.backend, files, 0, false);
+    let scene = super::load_scene(&args.scene, &options)?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
     let plan = PointsPlan {
         scene: &scene,
@@ -54,6 +56,7 @@ pub fn run(args: &PointsArgs) -> Result<()> {
         sampling,
         tracing: args.backend.tracing(),
         adaptive,
+        files: files.clone(),
     };
     let r = pool
         .install(|| run_points(&plan))

@@ -6,6 +6,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 use glam::Vec3;
 
+use obscurance::files::FilePolicy;
 use obscurance::jobs::render::{RenderPlan, check_paths, run_render};
 use obscurance::scene::CameraSpec;
 
@@ -44,6 +45,10 @@ pub struct RenderArgs {
     /// Vertical field of view in degrees.
     #[arg(long)]
     pub fov: Option<f32>,
+    /// Let the PNG previews replace files obscurance did not write (by default they replace
+    /// only its own).
+    #[arg(long)]
+    pub force: bool,
     /// No summary line.
     #[arg(long, short)]
     pub quiet: bool,
@@ -59,7 +64,7 @@ pub struct RenderArgs {
 }
 
 /// Runs `obscurance render`.
-pub fn run(args: &RenderArgs) -> Result<()> {
+pub fn run(args: &RenderArgs, files: &FilePolicy) -> Result<()> {
     if args.out.extension().and_then(|e| e.to_str()) != Some("exr") {
         bail!(
             "--out {}: the output must be a .exr file",
@@ -69,9 +74,11 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let sampler = args.sampling.sampler()?;
     let adaptive = args.adaptive.config(sampler)?;
     let pool = args.backend.pool()?;
-    check_paths(&args.scene, &args.out, !args.no_preview, adaptive.is_some())
+    let previews = (!args.no_preview, adaptive.is_some());
+    check_paths(&args.scene, &args.out, previews, files)
         .map_err(|e| flag_error(e, &[("out", "--out")]))?;
-    let scene = super::load_scene(&args.scene, &args.backend, &Default::default())?;
+    let options = super::load_options(&args.backend, files, 0, false);
+    let scene = super::load_scene(&args.scene, &options)?;
     let sampling = args.sampling.sampling(sampler, &scene)?;
     let image = scene.defaults.image;
     let width = check_size(
@@ -99,6 +106,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         out: Some(args.out.clone()),
         preview: !args.no_preview,
         adaptive,
+        files: files.clone(),
     };
     let r = pool.install(|| run_render(&plan)).map_err(|e| {
         let mut flags = vec![("fov", "--fov"), ("out", "--out")];

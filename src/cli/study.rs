@@ -14,6 +14,7 @@ use obscurance::jobs::study::{
 use obscurance::sampling::SampleCount;
 
 use super::{BackendArgs, check_size, estimator, flag_error};
+use obscurance::files::FilePolicy;
 
 /// `study` options.
 #[derive(Debug, Args)]
@@ -106,8 +107,9 @@ fn default_cache() -> Option<PathBuf> {
 }
 
 /// The flags behind the study plan's fields.
-const FLAGS: [(&str, &str); 9] = [
+const FLAGS: [(&str, &str); 10] = [
     ("out", "--out"),
+    ("cache", "--cache"),
     ("runs", "--runs"),
     ("series", "--series"),
     ("crop", "--crop"),
@@ -119,7 +121,7 @@ const FLAGS: [(&str, &str); 9] = [
 ];
 
 /// Runs `obscurance study`.
-pub fn run(args: &StudyArgs) -> Result<()> {
+pub fn run(args: &StudyArgs, files: &FilePolicy) -> Result<()> {
     let (width, height) = (
         check_size("width", args.width)?,
         check_size("height", args.height)?,
@@ -153,9 +155,11 @@ pub fn run(args: &StudyArgs) -> Result<()> {
     }
     let samplers = StudySampler::cross(&args.samplers, &warps);
     let pool = args.backend.pool()?;
-    obscurance::jobs::study::check_paths(&args.scene, &args.out, &samplers, &args.series)
+    let names = (samplers.as_slice(), args.series.as_slice());
+    obscurance::jobs::study::check_paths(&args.scene, &args.out, names, files)
         .map_err(|e| flag_error(e, &[("out", "--out")]))?;
-    let scene = super::load_scene(&args.scene, &args.backend, &Default::default())?;
+    let options = super::load_options(&args.backend, files, 0, false);
+    let scene = super::load_scene(&args.scene, &options)?;
     let plan = StudyPlan {
         out: args.out.clone(),
         cache: args
@@ -185,6 +189,7 @@ pub fn run(args: &StudyArgs) -> Result<()> {
             .apply(estimator(args.rho, args.dmax, &scene)?)?,
         tracing: args.backend.tracing(),
         command: command_line(args),
+        files: files.clone(),
     };
     plan.check().map_err(|e| flag_error(e, &FLAGS))?;
     let bar = indicatif::ProgressBar::hidden();

@@ -1,7 +1,9 @@
 //! A baked glTF that keeps the input asset: its document as read, every field kept, with
 //!
 //! - every buffer moved into the one GLB binary chunk (buffer views re-pointed into it) and
-//!   every URI image (external file or data URI) embedded through a new buffer view;
+//!   every URI image (external file or data URI) embedded through a new buffer view; what
+//!   nothing uses ([`refs::Used`]: a view nothing names, a buffer only such views lie in, an
+//!   image no texture shows) is left out, and the indices of what remains renumbered;
 //! - per vertex: `COLOR_0` and `_OBSCURANCE` on each drawn primitive, from the mesh vertices
 //!   its instance covers. A mesh drawn by several nodes gets a copy for each node after the
 //!   first, since the nodes' values differ; an existing `COLOR_0` is replaced;
@@ -17,6 +19,7 @@ use super::glb::Bin;
 use super::gltf::{GltfBake, lightmap_texture, mismatch, value_accessors};
 use crate::error::Result;
 use crate::scene::gltf::GltfSource;
+use crate::scene::gltf::refs::{self, ranks, renumber};
 
 /// `source`'s document with `bake` added, and the binary chunk; `nv` is the loaded mesh's
 /// vertex count.
@@ -34,9 +37,21 @@ pub(crate) fn kept(
         ));
     }
     let len = |doc: &Value, key: &str| doc[key].as_array().map_or(0, Vec::len);
+    if len(&doc, "buffers") != source.buffers.len() || len(&doc, "images") != source.images.len() {
+        let what = format!(
+            "the glTF has {} buffers and {} images, {} and {} were loaded",
+            len(&doc, "buffers"),
+            len(&doc, "images"),
+            source.buffers.len(),
+            source.images.len()
+        );
+        return Err(mismatch(path, what));
+    }
+    let used = refs::Used::of(&doc);
+    let images = prune(&mut doc, &used, &source.images);
     let mut bin = Bin::after(len(&doc, "bufferViews"), len(&doc, "accessors"));
-    embed_buffers(path, source, &mut doc, &mut bin)?;
-    embed_images(source, &mut doc, &mut bin);
+    embed_buffers(path, source, &used.buffers, &mut doc, &mut bin)?;
+    embed_images(&images, &mut doc, &mut bin);
     for i in &source.instances {
         let end = i.first_vertex as usize + i.vertex_count as usize;
         let drawn = doc["nodes"].get(i.node).is_some()
@@ -89,25 +104,78 @@ fn position_accessor(doc: &Value, m: usize, p: usize) -> usize {
         .map_or(usize::MAX, |a| a as usize)
 }
 
-/// Copies every buffer into `bin` and points the buffer views at their new offsets.
-fn embed_buffers(path: &Path, source: &GltfSource, doc: &mut Value, bin: &mut Bin) -> Result<()> {
-    if len_of(doc, "buffers") != source.buffers.len() {
-        let what = format!(
-            "the glTF has {} buffers, {} were loaded",
-            len_of(doc, "buffers"),
-            source.buffers.len()
-        );
-        return Err(mismatch(path, what));
+/// Leaves out of `doc` the views and images nothing uses (`used`), renumbering the
+/// references to the rest; returns the kept images' loaded bytes, in their new order.
+fn prune<'a>(
+    doc: &mut Value,
+    used: &refs::Used,
+    loaded: &'a [Option<(Vec<u8>, String)>],
+) -> Vec<&'a Option<(Vec<u8>, String)>> {
+    if used.views.iter().any(|u| !u) {
+        let map = ranks(&used.views);
+        if let Some(views) = doc.get_mut("bufferViews").and_then(Value::as_array_mut) {
+            let mut keep = used.views.iter();
+            views.retain(|_| keep.next().copied().unwrap_or(true));
+        }
+        if let Some(object) = doc.as_object_mut() {
+            for (key, value) in object.iter_mut() {
+                if key != "bufferViews" {
+                    renumber(value, "bufferView", &map);
+                }
+            }
+        }
     }
-    let offsets: Vec<u64> = source
-        .buffers
+    if used.images.iter().any(|u| !u) {
+        let map = ranks(&used.images);
+        if let Some(images) = doc.get_mut("images").and_then(Value::as_array_mut) {
+            let mut keep = used.images.iter();
+            images.retain(|_| keep.next().copied().unwrap_or(true));
+            if images.is_empty()
+                && let Some(object) = doc.as_object_mut()
+            {
+                object.remove("images");
+            }
+        }
+        if let Some(textures) = doc.get_mut("textures") {
+            renumber(textures, "source", &map);
+        }
+    }
+    loaded
         .iter()
-        .map(|b| bin.append(b) as u64)
-        .collect();
+        .zip(&used.images)
+        .filter(|(_, u)| **u)
+        .map(|(l, _)| l)
+        .collect()
+}
+
+/// Copies every buffer a kept view lies in (`used`) into `bin` and points the views at their
+/// new offsets.
+fn embed_buffers(
+    path: &Path,
+    source: &GltfSource,
+    used: &[bool],
+    doc: &mut Value,
+    bin: &mut Bin,
+) -> Result<()> {
+    let mut offsets: Vec<Option<u64>> = Vec::with_capacity(source.buffers.len());
+    for (i, (data, used)) in source.buffers.iter().zip(used).enumerate() {
+        if !used {
+            offsets.push(None);
+            continue;
+        }
+        let length = source.json["buffers"][i]["byteLength"].as_u64();
+        if length != Some(data.len() as u64) {
+            let what = format!(
+                "buffers[{i}] was not read (load the asset with its images to keep it whole)"
+            );
+            return Err(mismatch(path, what));
+        }
+        offsets.push(Some(bin.append(data) as u64));
+    }
     if let Some(views) = doc.get_mut("bufferViews").and_then(Value::as_array_mut) {
         for view in views {
             let buffer = view["buffer"].as_u64().unwrap_or(0) as usize;
-            let Some(&base) = offsets.get(buffer) else {
+            let Some(&Some(base)) = offsets.get(buffer) else {
                 let what = format!("a buffer view names buffer {buffer}, which is missing");
                 return Err(mismatch(path, what));
             };
@@ -124,12 +192,13 @@ fn len_of(doc: &Value, key: &str) -> usize {
     doc[key].as_array().map_or(0, Vec::len)
 }
 
-/// Moves every URI image's bytes into `bin` as a buffer view.
-fn embed_images(source: &GltfSource, doc: &mut Value, bin: &mut Bin) {
+/// Moves every URI image's bytes (`loaded`, one per image of `doc`) into `bin` as a buffer
+/// view.
+fn embed_images(loaded: &[&Option<(Vec<u8>, String)>], doc: &mut Value, bin: &mut Bin) {
     let Some(images) = doc.get_mut("images").and_then(Value::as_array_mut) else {
         return;
     };
-    for (image, loaded) in images.iter_mut().zip(&source.images) {
+    for (image, loaded) in images.iter_mut().zip(loaded) {
         let (Some((bytes, mime)), Some(map)) = (loaded, image.as_object_mut()) else {
             continue;
         };

@@ -11,6 +11,8 @@ use std::os::unix::fs::{FileTypeExt, MetadataExt};
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
+use crate::files::FilePolicy;
+use crate::scene::Scene;
 
 /// What an output path is, by the rule the README documents.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -141,20 +143,29 @@ fn identity(path: &Path) -> Option<Identity> {
 }
 
 /// The files of a job: inputs it reads and outputs it writes, each under the name of the
-/// plan field (or flag) that gave it. [`PathCheck::check`] refuses, before the job computes
-/// anything, an output that cannot be written where it is (a folder, a missing or unwritable
-/// folder, a block device, a symlink to nothing), one that is one of the inputs, and two
-/// outputs that are one file.
+/// plan field (or flag) that gave it, and the [`FilePolicy`] they are held to.
+/// [`PathCheck::check`] refuses, before the job computes anything, an input or output the
+/// policy's confinement does not allow, an output that cannot be written where it is (a
+/// folder, a missing or unwritable folder, a block device, a symlink to nothing), one that is
+/// one of the inputs, two outputs that are one file, and an implicit output that would
+/// replace a file obscurance did not write.
 #[derive(Clone, Debug, Default)]
 pub struct PathCheck {
     inputs: Vec<(&'static str, PathBuf)>,
-    outputs: Vec<(&'static str, PathBuf)>,
+    outputs: Vec<(&'static str, PathBuf, bool)>,
+    policy: FilePolicy,
 }
 
 impl PathCheck {
-    /// No files yet.
+    /// No files yet, under the default policy.
     pub fn new() -> Self {
         PathCheck::default()
+    }
+
+    /// The files are held to `policy`.
+    pub fn policy(mut self, policy: &FilePolicy) -> Self {
+        self.policy = policy.clone();
+        self
     }
 
     /// Adds an input read from `path` (one that does not exist is left to its reader).
@@ -169,22 +180,48 @@ impl PathCheck {
             .input("sidecar", &crate::scene::sidecar_path(mesh))
     }
 
-    /// Adds an output written to `path`.
+    /// Adds a loaded scene: its mesh (`field`), its sidecar and every file its loader read
+    /// besides them (`references`: a glTF's buffers and images).
+    pub fn loaded(self, field: &'static str, scene: &Scene) -> Self {
+        scene
+            .references
+            .iter()
+            .fold(self.scene(field, &scene.path), |c, r| {
+                c.input("reference", r)
+            })
+    }
+
+    /// Adds an output written to `path`, which the user named.
     pub fn output(mut self, field: &'static str, path: &Path) -> Self {
-        self.outputs.push((field, path.to_owned()));
+        self.outputs.push((field, path.to_owned(), false));
         self
     }
 
-    /// Checks every output: where it goes ([`Error::InvalidField`] with the reason), and that
-    /// it is none of the inputs and no earlier output ([`Error::SameFile`]).
+    /// Adds an output written to `path` that the user did not name (a PNG preview beside an
+    /// EXR, an unwrapped OBJ, a shard file): it replaces an existing file only where
+    /// obscurance wrote it ([`written_by_obscurance`]) or the policy says
+    /// [`force`](FilePolicy::force).
+    pub fn implicit(mut self, field: &'static str, path: &Path) -> Self {
+        self.outputs.push((field, path.to_owned(), true));
+        self
+    }
+
+    /// Checks every input against the policy, and every output: the policy, where it goes
+    /// ([`Error::InvalidField`] with the reason), that it is none of the inputs and no earlier
+    /// output ([`Error::SameFile`]), and that an implicit one replaces nothing it may not
+    /// ([`Error::NotWrittenByUs`]).
     pub fn check(&self) -> Result<()> {
+        for (field, path) in &self.inputs {
+            self.policy.check_read(field, path)?;
+        }
         let inputs: Vec<_> = self
             .inputs
             .iter()
             .filter_map(|(f, p)| Some((*f, std::fs::metadata(p).ok().and(identity(p))?)))
             .collect();
         let mut seen: Vec<(&'static str, Identity)> = Vec::new();
-        for (field, path) in &self.outputs {
+        for (field, path, implicit) in &self.outputs {
+            self.policy.check_write(field, path)?;
             check_location(field, path)?;
             let Some(id) = identity(path) else {
                 continue;
@@ -196,9 +233,46 @@ impl PathCheck {
                     path: path.clone(),
                 });
             }
+            if *implicit
+                && !self.policy.force
+                && std::fs::metadata(path).is_ok_and(|m| m.is_file())
+                && !written_by_obscurance(path)
+            {
+                return Err(Error::NotWrittenByUs {
+                    output: field,
+                    path: path.clone(),
+                });
+            }
             seen.push((field, id));
         }
         Ok(())
+    }
+}
+
+/// Whether the regular file `path` was written by obscurance, as its provenance says in the
+/// first 64 KiB: a PNG's `obscurance:version` text chunk, an OBJ's `# obscurance version=`
+/// or a PLY's `comment obscurance version=` line, an EXR's `obscurance` attribute, a GLB's
+/// `asset.extras.obscurance`, a shard's first line. What cannot be read is not.
+pub fn written_by_obscurance(path: &Path) -> bool {
+    use std::io::Read;
+    let Ok((file, _)) = crate::files::open_input(path) else {
+        return false;
+    };
+    let mut head = Vec::new();
+    if file.take(64 << 10).read_to_end(&mut head).is_err() {
+        return false;
+    }
+    let has = |s: &[u8]| head.windows(s.len()).any(|w| w == s);
+    if head.starts_with(b"\x89PNG\r\n\x1a\n") {
+        has(b"obscurance:version")
+    } else if head.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
+        has(b"obscurance\0string\0")
+    } else if head.starts_with(b"glTF") {
+        has(b"\"obscurance\":{")
+    } else if head.starts_with(b"OBSCURANCE-SHARD ") {
+        true
+    } else {
+        head.starts_with(b"# obscurance version=") || has(b"\ncomment obscurance version=")
     }
 }
 
@@ -228,6 +302,7 @@ pub fn check_folder(
     names: &[String],
     inputs: PathCheck,
 ) -> Result<()> {
+    inputs.policy.check_write(field, dir)?;
     let invalid = |reason: String| Error::invalid_field(field, dir.display(), reason);
     match std::fs::metadata(dir) {
         Ok(m) if m.is_dir() => {}

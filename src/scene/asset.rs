@@ -1,12 +1,17 @@
 //! One mesh loader for every supported format, chosen by the file's content (the extension
 //! only breaks ties), and what the loader learnt about the asset.
 
-use std::path::Path;
+use std::io::Read;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use super::TriangleMesh;
 use super::gltf::GltfSource;
 use crate::error::{Error, Result};
+use crate::files::{FilePolicy, open_input};
+use crate::hash::fnv1a64;
+use crate::limits::{BASE_BYTES, MemoryEstimate};
+use crate::units::format_bytes;
 
 /// The formats [`load_mesh`] reads, as the one-line refusal of anything else lists them.
 pub const SUPPORTED_FORMATS: &str =
@@ -97,10 +102,19 @@ impl AssetInfo {
 }
 
 /// How to load.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct LoadOptions {
     /// The texture-coordinate set to load (glTF `TEXCOORD_n`; OBJ and PLY have only 0).
     pub uv_set: usize,
+    /// Read the images a glTF names, for an output that keeps the asset (a GLB); without it
+    /// no image is read.
+    pub images: bool,
+    /// The most bytes the load may need, checked against its estimates (from the file's size
+    /// and its own structure: a glTF's instancing, accessors, buffers and images, PLY and STL
+    /// counts) before it allocates; `None`: the default limit ([`crate::limits`]).
+    pub max_memory: Option<u64>,
+    /// Where the file and its references may be ([`crate::files`]).
+    pub files: FilePolicy,
 }
 
 /// A loaded mesh file.
@@ -112,23 +126,142 @@ pub struct LoadedMesh {
     pub info: AssetInfo,
     /// The glTF document and buffers, when the file was glTF (outputs that keep the asset).
     pub gltf: Option<Arc<GltfSource>>,
+    /// The files read besides the mesh file itself (a glTF's external buffers and images), in
+    /// the order read.
+    pub references: Vec<PathBuf>,
+    /// The hash of every byte the geometry was read from ([`content_hash`]): the file's, and
+    /// each external buffer's.
+    pub content_hash: u64,
 }
 
-/// Loads the mesh file `path`, whatever its supported format: detected by content
-/// ([`detect_format`]), then read by that format's reader. Every error names the file (and
-/// line, JSON path or byte offset where known).
+/// The hash of a mesh's geometry: the FNV-1a hash of its file's bytes, followed, for each
+/// external file its geometry was read from (a glTF's `.bin` buffers), by that file's length
+/// (8 bytes, little-endian) and bytes. A file with no external data hashes as its bytes alone.
+pub fn content_hash<'a>(file: &[u8], external: impl IntoIterator<Item = &'a [u8]>) -> u64 {
+    let mut hash = crate::hash::Fnv64::default();
+    hash.update(file);
+    for bytes in external {
+        hash.update(&(bytes.len() as u64).to_le_bytes());
+        hash.update(bytes);
+    }
+    hash.finish()
+}
+
+/// Bytes of a mesh file read before its format is decided: its format is told from them,
+/// and the rest is read only once the format's estimate fits the memory limit.
+const HEAD_BYTES: usize = 64 << 10;
+
+/// Bytes at a text mesh load's peak per byte of the file: the text, the parsed elements and
+/// face corners, the per-object vertex numbering, and the mesh built from them. The peak
+/// resident size of a load alone (`printf '0,0,0,0,0,0\n' > zero.csv; /usr/bin/time -f %M
+/// obscurance points MESH --input zero.csv --out o.csv`, which fails on the CSV after loading)
+/// is 4.4 times the file on the kitchen OBJ (19.6 MB, flat normals) and 2.7 times on a
+/// 320,000-triangle grid with `vt` and `vn` (25.3 MB).
+pub(crate) const TEXT_LOAD_BYTES_PER_BYTE: u64 = 5;
+
+/// Reads the rest of `file` (of `len` bytes when opened) after its `head`: at most `len`
+/// bytes in all, so a file that grows while it is read is refused rather than read on.
+fn read_rest(path: &Path, mut file: std::fs::File, mut head: Vec<u8>, len: u64) -> Result<Vec<u8>> {
+    let want = usize::try_from(len).unwrap_or(usize::MAX);
+    head.reserve_exact(want.saturating_sub(head.len()));
+    (&mut file)
+        .take((len + 1).saturating_sub(head.len() as u64))
+        .read_to_end(&mut head)
+        .map_err(|e| Error::io(path, e))?;
+    if head.len() as u64 != len {
+        return Err(Error::Parse {
+            path: path.to_owned(),
+            line: 0,
+            message: format!(
+                "changed size while it was read ({len} bytes when opened, {} read)",
+                head.len()
+            ),
+        });
+    }
+    Ok(head)
+}
+
+/// What loading the file `path` of `len` bytes in `format` needs before its own structure is
+/// known: the file, and for text formats what parsing it builds ([`TEXT_LOAD_BYTES_PER_BYTE`]);
+/// binary PLY, STL and GLB check their counts once their headers are read.
+fn file_estimate(format: MeshFormat, len: u64) -> MemoryEstimate {
+    let per_byte = match format {
+        MeshFormat::Obj | MeshFormat::StlAscii | MeshFormat::PlyAscii => TEXT_LOAD_BYTES_PER_BYTE,
+        MeshFormat::Gltf
+        | MeshFormat::Glb
+        | MeshFormat::PlyBinaryLittleEndian
+        | MeshFormat::PlyBinaryBigEndian
+        | MeshFormat::StlBinary => 1,
+    };
+    MemoryEstimate {
+        job: "loading the mesh",
+        bytes: BASE_BYTES + per_byte * len,
+        detail: format!("a {} {} file", format_bytes(len), format.name()),
+    }
+}
+
+/// The estimate of loading the mesh file `path` from its size and format alone (what
+/// [`load_mesh`] checks before reading past the file's first bytes); `None` where the file
+/// cannot be opened or its format is not one the loader reads (the load then says why).
+pub fn load_estimate(path: &Path) -> Option<MemoryEstimate> {
+    let (mut file, len) = open_input(path).ok()?;
+    let mut head = Vec::new();
+    (&mut file)
+        .take(HEAD_BYTES as u64)
+        .read_to_end(&mut head)
+        .ok()?;
+    let format = detect_format(path, &head, len).ok()?;
+    Some(file_estimate(format, len))
+}
+
+/// The estimate of a load's arrays: `what` they come from, in words, and their bytes.
+pub(crate) fn structure_estimate(bytes: u64, what: String) -> MemoryEstimate {
+    MemoryEstimate {
+        job: "loading the mesh",
+        bytes: BASE_BYTES.saturating_add(bytes),
+        detail: what,
+    }
+}
+
+/// Loads the mesh file `path`, whatever its supported format: a regular file only
+/// ([`open_input`]), its format told from its first bytes ([`detect_format`]), its size and
+/// then its own structure checked against `options.max_memory` before the rest is read or
+/// allocated, then read by that format's reader. Every error names the file (and line, JSON
+/// path or byte offset where known).
 pub fn load_mesh(path: &Path, options: &LoadOptions) -> Result<LoadedMesh> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let format = detect_format(path, &bytes)?;
+    options.files.check_read("mesh", path)?;
+    let (mut file, len) = open_input(path)?;
+    let mut head = Vec::new();
+    (&mut file)
+        .take(HEAD_BYTES as u64)
+        .read_to_end(&mut head)
+        .map_err(|e| Error::io(path, e))?;
+    let format = detect_format(path, &head, len)?;
+    file_estimate(format, len).check(options.max_memory)?;
+    let bytes = read_rest(path, file, head, len)?;
     let loaded = match format {
         MeshFormat::Obj => super::obj::load_obj_bytes(path, &bytes, options)?,
         MeshFormat::Gltf | MeshFormat::Glb => super::gltf::load_gltf(path, bytes, options)?,
         MeshFormat::PlyAscii
         | MeshFormat::PlyBinaryLittleEndian
         | MeshFormat::PlyBinaryBigEndian => super::ply::load_ply(path, &bytes, options)?,
-        MeshFormat::StlAscii | MeshFormat::StlBinary => super::stl::load_stl(path, &bytes)?,
+        MeshFormat::StlAscii | MeshFormat::StlBinary => {
+            super::stl::load_stl(path, &bytes, options)?
+        }
     };
     finish(path, loaded)
+}
+
+/// What a reader returns besides the mesh: the hash of the file's bytes and no references,
+/// for the formats that read nothing else.
+pub(super) fn self_contained(mesh: TriangleMesh, info: AssetInfo, bytes: &[u8]) -> LoadedMesh {
+    LoadedMesh {
+        mesh,
+        info,
+        gltf: None,
+        references: Vec::new(),
+        content_hash: fnv1a64(bytes),
+    }
 }
 
 /// The checks every format shares: at least one usable triangle, coordinates within the
@@ -150,17 +283,26 @@ fn finish(path: &Path, loaded: LoadedMesh) -> Result<LoadedMesh> {
     Ok(loaded)
 }
 
-/// The format of the mesh file `path` with contents `bytes`, from the content: GLB's magic,
-/// a JSON object, PLY's `ply` line and its `format` line, a binary STL's size (80-byte header,
-/// count, 50 bytes a triangle: a binary STL may begin with `solid` too), an ASCII STL's
-/// `solid … facet`, OBJ's keywords. A file in a format the loader does not read (FBX, 3DS,
-/// OFF, COLLADA, …) is refused naming that format; an empty or unrecognised one likewise.
-pub fn detect_format(path: &Path, bytes: &[u8]) -> Result<MeshFormat> {
+/// The format of the mesh file `path` of `len` bytes whose first bytes are `bytes` (the whole
+/// file, or at least its first 64 KiB), from the content: GLB's magic, a JSON object, PLY's
+/// `ply` line and its `format` line, a binary STL's size (80-byte header, count, 50 bytes a
+/// triangle: a binary STL may begin with `solid` too), an ASCII STL's `solid … facet`, OBJ's
+/// keywords. A file in a format the loader does not read (FBX, 3DS, OFF, COLLADA, …) is
+/// refused naming that format; an empty or unrecognised one likewise.
+pub fn detect_format(path: &Path, bytes: &[u8], len: u64) -> Result<MeshFormat> {
     let refuse = |what: String| Error::UnsupportedFormat {
         path: path.to_owned(),
         message: format!("{what} (supported: {SUPPORTED_FORMATS})"),
     };
-    if bytes.is_empty() {
+    // Only whole lines of a head cut short: its last one may be cut inside its first word.
+    let bytes = match (bytes.len() as u64) < len {
+        true => match bytes.iter().rposition(|&b| b == b'\n') {
+            Some(end) => &bytes[..=end],
+            None => bytes,
+        },
+        false => bytes,
+    };
+    if len == 0 {
         return Err(refuse("empty file (0 bytes), not a mesh".into()));
     }
     if bytes.starts_with(b"glTF") {
@@ -178,19 +320,19 @@ pub fn detect_format(path: &Path, bytes: &[u8]) -> Result<MeshFormat> {
             message: m,
         });
     }
-    if binary_stl_size_matches(bytes) {
+    if binary_stl_size_matches(bytes, len) {
         return Ok(MeshFormat::StlBinary);
     }
     if starts_with_word(trimmed, b"solid") {
         return Ok(MeshFormat::StlAscii);
     }
-    if let Some(name) = foreign_format(bytes, trimmed) {
+    if let Some(name) = foreign_format(bytes, trimmed, len) {
         return Err(refuse(format!("{name} is not a supported mesh format")));
     }
     if looks_like_obj(bytes) {
         return Ok(MeshFormat::Obj);
     }
-    if bytes.len() >= 84 && has_extension(path, "stl") {
+    if len >= 84 && has_extension(path, "stl") {
         // A binary STL whose size does not match its count: the reader says how.
         return Ok(MeshFormat::StlBinary);
     }
@@ -234,17 +376,17 @@ fn ply_format(bytes: &[u8]) -> Option<std::result::Result<MeshFormat, String>> {
 }
 
 /// A binary STL: 80-byte header, a little-endian triangle count, 50 bytes per triangle, and
-/// exactly that size.
-fn binary_stl_size_matches(bytes: &[u8]) -> bool {
+/// exactly that size (`len`).
+fn binary_stl_size_matches(bytes: &[u8], len: u64) -> bool {
     let Some(count) = bytes.get(80..84) else {
         return false;
     };
     let count = u32::from_le_bytes([count[0], count[1], count[2], count[3]]) as u64;
-    84 + 50 * count == bytes.len() as u64
+    84 + 50 * count == len
 }
 
 /// The name of a mesh or scene format the loader does not read, recognised by its signature.
-fn foreign_format(bytes: &[u8], text: &[u8]) -> Option<&'static str> {
+fn foreign_format(bytes: &[u8], text: &[u8], len: u64) -> Option<&'static str> {
     let signatures: [(&[u8], &str); 9] = [
         (b"Kaydara FBX Binary", "FBX (binary)"),
         (b"BLENDER", "Blender (.blend)"),
@@ -264,8 +406,8 @@ fn foreign_format(bytes: &[u8], text: &[u8]) -> Option<&'static str> {
     }
     if bytes.len() >= 6 && bytes[0..2] == [0x4D, 0x4D] {
         // 3DS: the main chunk's id 0x4D4D and its length, the file's size.
-        let len = u32::from_le_bytes([bytes[2], bytes[3], bytes[4], bytes[5]]) as usize;
-        if len == bytes.len() {
+        let chunk = u32::from_le_bytes([bytes[2], bytes[3], bytes[4], bytes[5]]) as u64;
+        if chunk == len {
             return Some("3DS");
         }
     }
@@ -337,7 +479,7 @@ mod tests {
     use super::*;
 
     fn detect(name: &str, bytes: &[u8]) -> std::result::Result<MeshFormat, String> {
-        detect_format(Path::new(name), bytes).map_err(|e| e.to_string())
+        detect_format(Path::new(name), bytes, bytes.len() as u64).map_err(|e| e.to_string())
     }
 
     #[test]

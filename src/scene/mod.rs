@@ -13,7 +13,8 @@ mod stl;
 pub mod unwrap;
 
 pub use asset::{
-    AssetInfo, LoadOptions, LoadedMesh, MeshFormat, SUPPORTED_FORMATS, detect_format, load_mesh,
+    AssetInfo, LoadOptions, LoadedMesh, MeshFormat, SUPPORTED_FORMATS, content_hash, detect_format,
+    load_estimate, load_mesh,
 };
 pub use contact::{CONTACT_MIN_ANGLE_DEG, ContactIndex};
 pub use mesh::{MAX_MAGNITUDE, MIN_MAGNITUDE, TriangleMesh, unit_scale};

@@ -1,6 +1,7 @@
 //! A scene: its mesh plus the optional `SCENE.toml` sidecar with what a scene needs beyond
 //! geometry (default camera, dmax and image size).
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -11,6 +12,7 @@ use toml::Spanned;
 use super::gltf::GltfSource;
 use super::{AssetInfo, LoadOptions, TriangleMesh, load_mesh};
 use crate::error::{Error, Result};
+use crate::files::{FilePolicy, open_input};
 use crate::film::MAX_IMAGE_EDGE;
 
 /// Without a sidecar, dmax defaults to this fraction of the bounding-box diagonal.
@@ -89,6 +91,12 @@ pub struct Scene {
     pub gltf: Option<Arc<GltfSource>>,
     /// The sidecar's defaults (all `None` without one).
     pub defaults: SceneDefaults,
+    /// The files the loader read besides the mesh and its sidecar (a glTF's buffers and
+    /// images).
+    pub references: Vec<PathBuf>,
+    /// The hash of every byte the geometry was read from
+    /// ([`content_hash`](super::content_hash)): what a shard records as its mesh's identity.
+    pub content_hash: u64,
 }
 
 /// The sidecar of the mesh at `mesh`: the same name with `.toml`.
@@ -103,16 +111,21 @@ impl Scene {
         Scene::load_with(path, &LoadOptions::default())
     }
 
-    /// [`Scene::load`] with load options (which texture-coordinate set to read).
+    /// [`Scene::load`] with load options (which texture-coordinate set to read, whether
+    /// images are read, the memory limit, where files may be). The sidecar is a file the
+    /// user did not name: it is read only where it resolves inside the mesh's folder (or the
+    /// policy's asset root) and is a regular file.
     pub fn load_with(path: &Path, options: &LoadOptions) -> Result<Scene> {
         let loaded = load_mesh(path, options)?;
-        let defaults = read_sidecar(&sidecar_path(path))?.unwrap_or_default();
+        let defaults = read_sidecar(path, &options.files)?.unwrap_or_default();
         Ok(Scene {
             path: path.to_owned(),
             mesh: Arc::new(loaded.mesh),
             asset: loaded.info,
             gltf: loaded.gltf,
             defaults,
+            references: loaded.references,
+            content_hash: loaded.content_hash,
         })
     }
 
@@ -211,25 +224,56 @@ struct RawImage {
     height: Option<Spanned<u32>>,
 }
 
-/// Reads the sidecar `path` when it exists; it must be a file.
-fn read_sidecar(path: &Path) -> Result<Option<SceneDefaults>> {
-    match std::fs::metadata(path) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(e) => Err(Error::io(path, e)),
-        Ok(m) if m.is_dir() => Err(Error::Parse {
-            path: path.to_owned(),
-            line: 0,
-            message: "a directory where the scene's TOML sidecar is looked for".into(),
-        }),
-        Ok(_) => load_sidecar(path).map(Some),
+/// The largest sidecar read: a few keys need a few hundred bytes.
+const MAX_SIDECAR_BYTES: u64 = 1 << 20;
+
+/// Reads the sidecar of the mesh `mesh` when it exists: it must resolve inside the mesh's
+/// folder ([`FilePolicy::reference`]) and be a regular file of at most 1 MiB.
+fn read_sidecar(mesh: &Path, policy: &FilePolicy) -> Result<Option<SceneDefaults>> {
+    let path = sidecar_path(mesh);
+    let refuse = |message: String| Error::Parse {
+        path: path.clone(),
+        line: 0,
+        message,
+    };
+    match std::fs::symlink_metadata(&path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(Error::io(&path, e)),
+        Ok(m) if m.is_dir() => {
+            return Err(refuse(
+                "a directory where the scene's TOML sidecar is looked for".into(),
+            ));
+        }
+        Ok(_) => {}
     }
+    let name = path.file_name().map(Path::new).unwrap_or(Path::new(""));
+    policy
+        .reference(mesh, name)
+        .map_err(|e| refuse(format!("the scene's sidecar {e}")))?;
+    policy.check_read("sidecar", &path)?;
+    let (file, len) = open_input(&path)?;
+    if len > MAX_SIDECAR_BYTES {
+        return Err(refuse(format!(
+            "{len} bytes is too large for a sidecar (at most {MAX_SIDECAR_BYTES})"
+        )));
+    }
+    let mut text = Vec::new();
+    file.take(MAX_SIDECAR_BYTES + 1)
+        .read_to_end(&mut text)
+        .map_err(|e| Error::io(&path, e))?;
+    let text = String::from_utf8(text).map_err(|e| {
+        refuse(format!(
+            "not UTF-8 text (byte {})",
+            e.utf8_error().valid_up_to()
+        ))
+    })?;
+    load_sidecar(&path, &text).map(Some)
 }
 
-fn load_sidecar(path: &Path) -> Result<SceneDefaults> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+fn load_sidecar(path: &Path, text: &str) -> Result<SceneDefaults> {
     let line_of =
         |span: std::ops::Range<usize>| text[..span.start.min(text.len())].matches('\n').count() + 1;
-    let raw: RawDefaults = toml::from_str(&text).map_err(|e| Error::Parse {
+    let raw: RawDefaults = toml::from_str(text).map_err(|e| Error::Parse {
         path: path.to_owned(),
         line: e.span().map_or(0, line_of),
         message: e.message().to_owned(),

@@ -15,12 +15,12 @@ use std::path::Path;
 use glam::Vec3;
 
 use super::TriangleMesh;
-use super::asset::{AssetInfo, LoadedMesh, MeshFormat};
+use super::asset::{AssetInfo, LoadOptions, LoadedMesh, MeshFormat, structure_estimate};
 use crate::error::{Error, Result};
 
 /// Loads an STL file whose contents are `bytes`: binary where its size is what its count
 /// says or it is not text, else ASCII.
-pub(super) fn load_stl(path: &Path, bytes: &[u8]) -> Result<LoadedMesh> {
+pub(super) fn load_stl(path: &Path, bytes: &[u8], options: &LoadOptions) -> Result<LoadedMesh> {
     let err = |line: usize, message: String| Error::Parse {
         path: path.to_owned(),
         line,
@@ -36,6 +36,14 @@ pub(super) fn load_stl(path: &Path, bytes: &[u8]) -> Result<LoadedMesh> {
         let solids = read_ascii(bytes, &mut welder).map_err(|(line, m)| err(line, m))?;
         (MeshFormat::StlAscii, solids, Vec::new())
     } else {
+        if let Some(c) = bytes.get(80..84) {
+            let count = u64::from(u32::from_le_bytes([c[0], c[1], c[2], c[3]]));
+            // A count beyond the file's size is refused by the reader, whatever the limit.
+            let count = count.min(bytes.len() as u64 / 50);
+            let what = format!("{count} STL triangles");
+            structure_estimate(count * BINARY_LOAD_BYTES_PER_TRIANGLE, what)
+                .check(options.max_memory)?;
+        }
         let warnings = read_binary(bytes, &mut welder).map_err(|m| err(0, m))?;
         (MeshFormat::StlBinary, 1, warnings)
     };
@@ -43,12 +51,15 @@ pub(super) fn load_stl(path: &Path, bytes: &[u8]) -> Result<LoadedMesh> {
     info.objects = objects;
     info.primitives = objects;
     info.warnings = warnings;
-    Ok(LoadedMesh {
-        mesh: TriangleMesh::new(welder.positions, welder.triangles, None),
-        info,
-        gltf: None,
-    })
+    let mesh = TriangleMesh::new(welder.positions, welder.triangles, None);
+    Ok(super::asset::self_contained(mesh, info, bytes))
 }
+
+/// Bytes per triangle of a binary STL at its load's peak, besides the file: up to three new
+/// welded positions each (the position, its key and index in the welding map, with the map's
+/// slack), its indices, and the mesh built from them (padded positions, indices, face
+/// normals).
+const BINARY_LOAD_BYTES_PER_TRIANGLE: u64 = 3 * (12 + 32) + 12 + 3 * 12 + 24;
 
 fn binary_size_matches(bytes: &[u8]) -> bool {
     bytes.get(80..84).is_some_and(|c| {
@@ -314,7 +325,7 @@ mod tests {
     use super::*;
 
     fn load(bytes: &[u8]) -> std::result::Result<LoadedMesh, String> {
-        load_stl(Path::new("m.stl"), bytes).map_err(|e| e.to_string())
+        load_stl(Path::new("m.stl"), bytes, &Default::default()).map_err(|e| e.to_string())
     }
 
     const TWO_SOLIDS: &[u8] = b"solid first one\n facet normal 0 0 0\n  outer loop\n\

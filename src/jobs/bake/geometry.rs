@@ -22,12 +22,11 @@ use super::{BakeTarget, Items, WorkList, bake_work};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::{Error, Result};
 use crate::estimator::AdaptiveConfig;
-use crate::hash::hash_file;
 use crate::jobs::dispatch::{Sampled, with_backend_job};
 use crate::jobs::{Progress, SamplerJob, Sampling, Tracing};
-use crate::output::{self, Provenance};
+use crate::output::{self, PathCheck, Provenance};
 use crate::sampling::HemisphereSampler;
-use crate::scene::TriangleMesh;
+use crate::scene::{LoadedMesh, TriangleMesh};
 
 /// A mesh file a bake reads besides its own: its path and its loaded triangles.
 #[derive(Clone, Debug)]
@@ -36,6 +35,23 @@ pub struct GeometrySource {
     pub path: PathBuf,
     /// Its mesh.
     pub mesh: Arc<TriangleMesh>,
+    /// The files its loader read besides it (a glTF's buffers and images).
+    pub references: Vec<PathBuf>,
+    /// The hash of every byte its geometry was read from
+    /// ([`content_hash`](crate::scene::content_hash)).
+    pub content_hash: u64,
+}
+
+impl GeometrySource {
+    /// The source of a loaded mesh file.
+    pub fn from_loaded(path: &Path, loaded: LoadedMesh) -> GeometrySource {
+        GeometrySource {
+            path: path.to_owned(),
+            mesh: Arc::new(loaded.mesh),
+            references: loaded.references,
+            content_hash: loaded.content_hash,
+        }
+    }
 }
 
 /// Which surfaces occlude a point of the receiver.
@@ -87,26 +103,33 @@ impl BakeGeometry {
             && self.self_occlusion == SelfOcclusion::All
     }
 
-    /// Every extra file, under its plan field.
-    fn files(&self) -> Vec<(&'static str, &Path)> {
+    /// Every extra mesh, under its plan field.
+    fn sources(&self) -> Vec<(&'static str, &GeometrySource)> {
         let mut files = Vec::new();
         if let Some(t) = &self.transfer {
-            files.extend(t.from.iter().map(|s| ("from", s.path.as_path())));
-            files.extend(t.cage.iter().map(|s| ("cage", s.path.as_path())));
+            files.extend(t.from.iter().map(|s| ("from", s)));
+            files.extend(t.cage.iter().map(|s| ("cage", s)));
         }
-        files.extend(
-            self.occluders
-                .iter()
-                .map(|s| ("occluders", s.path.as_path())),
-        );
+        files.extend(self.occluders.iter().map(|s| ("occluders", s)));
         files
     }
 
+    /// Bytes the extra meshes hold with the BVH `kind` builds over them, for the bake's
+    /// memory estimate.
+    pub fn memory_bytes(&self, kind: crate::backend::BackendKind) -> u64 {
+        self.sources()
+            .iter()
+            .map(|(_, s)| crate::jobs::memory::mesh_bytes(&s.mesh, kind))
+            .sum()
+    }
+
     /// Checks the plan against the receiver: a transfer bake's options and its cage's
-    /// topology, the combinations that do not apply, and that no output is one of the extra
-    /// files (or another output).
+    /// topology, the combinations that do not apply, and, with the bake's own files in
+    /// `check`, that no output is one of the extra files or what their loaders read (or
+    /// another output).
     pub fn check(
         &self,
+        check: PathCheck,
         receiver: (&Path, &TriangleMesh),
         target: &BakeTarget,
         shard: Option<ShardSpec>,
@@ -118,10 +141,12 @@ impl BakeGeometry {
                 return Err(Error::invalid_field("self_occlusion", "object", reason));
             }
         }
-        // Bent normals never come with extra geometry (refused by the bake's preparation).
-        let mut check = super::write::path_check(receiver.0, target, shard, None, false);
-        for (field, path) in self.files() {
-            check = check.input(field, path);
+        let mut check = check;
+        for (field, source) in self.sources() {
+            check = check.input(field, &source.path);
+            for r in &source.references {
+                check = check.input("reference", r);
+            }
         }
         if let Some(miss_map) = self.transfer.as_ref().and_then(|t| t.miss_map.as_ref()) {
             check = check.output("miss_map", miss_map);
@@ -135,9 +160,9 @@ impl BakeGeometry {
         if self.is_plain() {
             return Ok(());
         }
-        for (i, (field, path)) in self.files().into_iter().enumerate() {
-            let hash = hash_file(path)?;
-            output::push(prov, &format!("{field}.{i}"), path.display());
+        for (i, (field, source)) in self.sources().into_iter().enumerate() {
+            let hash = source.content_hash;
+            output::push(prov, &format!("{field}.{i}"), source.path.display());
             output::push(prov, &format!("{field}.{i}.hash"), format!("{hash:016x}"));
         }
         if let Some(t) = &self.transfer {

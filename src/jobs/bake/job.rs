@@ -10,17 +10,16 @@ use super::geometry::bake_with;
 use super::lightmap::{lightmap_work, rasterise};
 use super::plan::{BakePlan, BakeResult, BakeTarget, BakeWarning, check_target};
 use super::vertex::{NormalsKind, VertexNormals, vertex_normals_as, vertex_work};
-use super::write::{check_paths, is_glb};
+use super::write::{is_glb, path_check};
 use super::{Items, WorkList, bake_work};
 use crate::backend::RayBackend;
 use crate::error::{Error, Result};
 use crate::estimator::AdaptiveConfig;
 use crate::film::AdaptiveMaps;
-use crate::hash::hash_file;
 use crate::jobs::adaptive::{self, AdaptiveSummary, RoundRange};
 use crate::jobs::dispatch::{Sampled, with_backend_job};
 use crate::jobs::{Progress, SamplerJob, Sampling, memory};
-use crate::output;
+use crate::output::{self, PathCheck};
 use crate::sampling::HemisphereSampler;
 use crate::scene::TriangleMesh;
 use crate::scene::unwrap::{UnwrapStats, Unwrapped};
@@ -41,8 +40,8 @@ pub struct PreparedBake<'a> {
     unwrapped: Option<Unwrapped>,
 }
 
-/// Checks `plan` (its target and its files, [`check_paths`]) and prepares its work: hashes
-/// the mesh, rasterises the lightmap or computes the vertex normals, and keeps the part the
+/// Checks `plan` (its target and its files, [`check_paths`](super::check_paths), against every
+/// file the mesh's loader read too) and prepares its work: rasterises the lightmap or computes the vertex normals, and keeps the part the
 /// shard bakes.
 pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     check_target(&plan.target, plan.shard)?;
@@ -63,11 +62,15 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
     }
     let bent = plan.bent_normals.as_ref().map(|b| b.out.as_path());
     let adaptive = plan.adaptive.is_some();
-    check_paths(&plan.scene.path, &plan.target, plan.shard, bent, adaptive)?;
+    let inputs = PathCheck::new()
+        .policy(&plan.files)
+        .loaded("mesh", plan.scene);
+    let check = path_check(inputs, &plan.target, plan.shard, bent, adaptive);
     let receiver = (plan.scene.path.as_path(), &*plan.scene.mesh);
-    plan.geometry.check(receiver, &plan.target, plan.shard)?;
+    plan.geometry
+        .check(check, receiver, &plan.target, plan.shard)?;
     let mesh_path = &plan.scene.path;
-    let mesh_hash = hash_file(mesh_path)?;
+    let mesh_hash = plan.scene.content_hash;
     let (kind, config) = (plan.tracing.kind, &plan.tracing.config);
     let prepare = Instant::now();
     let mut warnings = Vec::new();
@@ -89,10 +92,14 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
             let mesh = unwrapped.as_ref().map_or(&*plan.scene.mesh, |u| &u.mesh);
             // Checked before rasterising with the coverage the UV area implies, then with
             // the texels actually covered before the work list is built.
-            let estimate =
-                |covered| memory::lightmap_estimate(mesh, kind, *size, *supersample, covered);
+            let extra = plan.geometry.memory_bytes(kind);
+            let estimate = |covered| {
+                let mut e = memory::lightmap_estimate(mesh, kind, *size, *supersample, covered);
+                e.bytes = e.bytes.saturating_add(extra);
+                e
+            };
             if let Some(guess) = memory::lightmap_coverage_guess(mesh, *size) {
-                estimate(guess).check(config)?;
+                estimate(guess).check(config.max_memory)?;
             }
             if mesh.uvs().is_none() {
                 // The loader knows more than that the mesh has none (glTF: which set).
@@ -119,7 +126,7 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
                     ),
                 });
             }
-            estimate(cov.texels.len() as u64).check(config)?;
+            estimate(cov.texels.len() as u64).check(config.max_memory)?;
             warnings.extend(
                 [
                     BakeWarning::OverlappingTexels(cov.overlapping_texels),
@@ -133,7 +140,11 @@ pub fn prepare_bake(plan: BakePlan<'_>) -> Result<PreparedBake<'_>> {
         }
         BakeTarget::Vertex { normals, .. } => {
             let mesh = &plan.scene.mesh;
-            memory::vertex_estimate(mesh, kind).check(config)?;
+            let mut estimate = memory::vertex_estimate(mesh, kind);
+            estimate.bytes = estimate
+                .bytes
+                .saturating_add(plan.geometry.memory_bytes(kind));
+            estimate.check(config.max_memory)?;
             let normals = vertex_normals_as(mesh, *normals);
             if normals.unused > 0 {
                 warnings.push(BakeWarning::UnusedVertices(normals.unused));

@@ -12,8 +12,9 @@ use super::shard::{ADAPTIVE_VALUES_PER_ITEM, Shard, VALUES_PER_ITEM, merge, unpa
 use super::vertex::{NormalsKind, scatter, vertex_maps, vertex_normals_as};
 use super::write::{check_extension, is_glb, write_lightmap, write_vertex};
 use crate::error::{Error, Result};
-use crate::hash::hash_file;
+use crate::files::FilePolicy;
 use crate::jobs::adaptive::{self, RoundRange};
+use crate::limits::MemoryEstimate;
 use crate::output::{PathCheck, Provenance};
 
 /// The shards to merge and the outputs to write.
@@ -33,6 +34,12 @@ pub struct MergePlan {
     /// Lightmaps baked with bent normals: the EXR to write them to (required for such shards,
     /// refused for others).
     pub bent_normals: Option<PathBuf>,
+    /// The most bytes the merge may need, checked before it reads the shards and before it
+    /// allocates the map or the mesh's arrays; `None`: the default limit
+    /// ([`crate::limits`]).
+    pub max_memory: Option<u64>,
+    /// Where the merge may read and write ([`crate::files`]).
+    pub files: FilePolicy,
 }
 
 /// A finished merge.
@@ -53,8 +60,9 @@ fn check_paths(
     plan: &MergePlan,
     (recorded, adaptive): (Option<&Path>, bool),
     obj: Option<&Path>,
+    references: &[PathBuf],
 ) -> Result<()> {
-    let mut check = PathCheck::new();
+    let mut check = PathCheck::new().policy(&plan.files);
     for part in &plan.parts {
         check = check.input("parts", part);
     }
@@ -64,6 +72,9 @@ fn check_paths(
     if let Some(scene) = recorded {
         check = check.scene("scene", scene);
     }
+    for r in references {
+        check = check.input("reference", r);
+    }
     check = check.output("out", &plan.out);
     if let Some(csv) = &plan.csv {
         check = check.output("csv", csv);
@@ -71,15 +82,15 @@ fn check_paths(
     if plan.preview.is_some() && plan.out.extension().is_some_and(|e| e == "exr") {
         let png = plan.out.with_extension("png");
         if adaptive {
-            check = check.output("samples_png", &adaptive::samples_png_path(&png));
+            check = check.implicit("samples_png", &adaptive::samples_png_path(&png));
         }
-        check = check.output("preview", &png);
+        check = check.implicit("preview", &png);
     }
     if let Some(bent) = &plan.bent_normals {
         check = check.output("bent_normals", bent);
     }
     if let Some(obj) = obj {
-        check = check.output("unwrapped", obj);
+        check = check.implicit("unwrapped", obj);
     }
     check.check()
 }
@@ -115,7 +126,23 @@ fn check_scene_paths(parts: &[(PathBuf, Shard)]) -> Result<()> {
 /// record. The shards must name one mesh file: the same path, or paths that resolve to one
 /// file here, unless `plan.mesh` says which file to read (its hash is checked either way).
 pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
-    check_paths(plan, (None, false), None)?;
+    check_paths(plan, (None, false), None, &[])?;
+    // The shards are held whole while they are merged: checked by their sizes first.
+    let shard_bytes = plan
+        .parts
+        .iter()
+        .map(|p| std::fs::metadata(p).map_or(0, |m| m.len()))
+        .fold(0u64, u64::saturating_add);
+    let estimate = crate::limits::MemoryEstimate {
+        job: "merge",
+        bytes: crate::limits::BASE_BYTES.saturating_add(shard_bytes.saturating_mul(3)),
+        detail: format!(
+            "{} shard(s) of {}",
+            plan.parts.len(),
+            crate::units::format_bytes(shard_bytes)
+        ),
+    };
+    estimate.check(plan.max_memory)?;
     let parts = plan
         .parts
         .iter()
@@ -199,10 +226,30 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
     // the size and the padding) for the mesh written with the map.
     let unwrap = merged.param("unwrap") == Some("true");
     let obj = unwrap.then(|| unwrapped_obj_path(&plan.out)).flatten();
-    check_paths(plan, (Some(&scene), rounds.is_some()), obj.as_deref())?;
-    let mesh_path = plan.mesh.clone().unwrap_or(scene);
-    let check_mesh = || -> Result<()> {
-        let actual = format!("{:016x}", hash_file(&mesh_path)?);
+    check_paths(plan, (Some(&scene), rounds.is_some()), obj.as_deref(), &[])?;
+    let mesh_path = plan.mesh.clone().unwrap_or(scene.clone());
+    // The mesh is loaded as the bake loaded it, its images too where a GLB keeps the asset,
+    // and within the limit; what its loader read is checked against the outputs before any
+    // is written.
+    let load = |uv_set: usize| -> Result<crate::scene::LoadedMesh> {
+        let options = crate::scene::LoadOptions {
+            uv_set,
+            images: is_glb(&plan.out),
+            max_memory: plan.max_memory,
+            files: plan.files.clone(),
+        };
+        let loaded = crate::scene::load_mesh(&mesh_path, &options)?;
+        let recorded = Some(scene.as_path());
+        check_paths(
+            plan,
+            (recorded, rounds.is_some()),
+            obj.as_deref(),
+            &loaded.references,
+        )?;
+        Ok(loaded)
+    };
+    let check_mesh = |loaded: &crate::scene::LoadedMesh| -> Result<()> {
+        let actual = format!("{:016x}", loaded.content_hash);
         if actual != hash {
             return Err(Error::Shard {
                 path: mesh_path.clone(),
@@ -220,8 +267,10 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
         }
         "vertex" => {
             check_extension("out", &plan.out, "ply")?;
-            check_mesh()?;
-            let loaded = crate::scene::load_mesh(&mesh_path, &Default::default())?;
+            let loaded = load(0)?;
+            check_mesh(&loaded)?;
+            let nv = loaded.mesh.num_vertices() as u64;
+            vertex_merge_estimate(nv, merged.indices.len() as u64).check(plan.max_memory)?;
             let mesh = loaded.mesh;
             let nv = mesh.num_vertices();
             if merged.indices.last().is_some_and(|&i| i as usize >= nv) {
@@ -267,22 +316,21 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
                 height: size.height.min(MAX_LIGHTMAP_SIZE),
             };
             let padding = number("padding")?;
+            lightmap_merge_estimate(size, merged.indices.len() as u64).check(plan.max_memory)?;
             // A GLB or an unwrapped map carries the mesh: read it, with the UV set the bake
             // used.
-            let loaded = if is_glb(&plan.out) || unwrap {
-                check_mesh()?;
-                let uv_set = match merged.param("uv_set") {
-                    Some(n) => n.parse().map_err(|_| shard_error("bad `uv_set`".into()))?,
-                    None => 0,
-                };
-                let options = crate::scene::LoadOptions { uv_set };
-                Some((crate::scene::load_mesh(&mesh_path, &options)?, uv_set))
+            let uv_set = match merged.param("uv_set") {
+                Some(n) => n.parse().map_err(|_| shard_error("bad `uv_set`".into()))?,
+                None => 0,
+            };
+            let loaded = if is_glb(&plan.out) || unwrap || plan.mesh.is_some() {
+                let loaded = load(uv_set)?;
+                check_mesh(&loaded)?;
+                Some((loaded, uv_set))
             } else {
-                if plan.mesh.is_some() {
-                    check_mesh()?;
-                }
                 None
             };
+            let loaded = loaded.filter(|_| is_glb(&plan.out) || unwrap);
             let unwrapped = match (&loaded, unwrap) {
                 (Some((l, _)), true) => Some(unwrap_mesh(&l.mesh, &mesh_path, size, padding)?),
                 _ => None,
@@ -327,4 +375,31 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
         shards: plan.parts.len(),
         items: merged.items,
     })
+}
+
+/// A per-vertex merge's peak besides the shards: each vertex's value, normal and scratch,
+/// and the merged items.
+fn vertex_merge_estimate(vertices: u64, items: u64) -> MemoryEstimate {
+    MemoryEstimate {
+        job: "merge",
+        bytes: crate::limits::BASE_BYTES
+            .saturating_add(vertices.saturating_mul(96))
+            .saturating_add(items.saturating_mul(16)),
+        detail: format!("{vertices} vertices"),
+    }
+}
+
+/// A lightmap merge's peak besides the shards: the map's film and encoded outputs per texel
+/// (as a lightmap bake's write), and the merged items.
+fn lightmap_merge_estimate(size: MapSize, items: u64) -> MemoryEstimate {
+    MemoryEstimate {
+        job: "merge",
+        bytes: crate::limits::BASE_BYTES
+            .saturating_add(
+                size.texels()
+                    .saturating_mul(crate::jobs::memory::OUTPUT_BYTES_PER_TEXEL),
+            )
+            .saturating_add(items.saturating_mul(16)),
+        detail: format!("{} lightmap", size.dims()),
+    }
 }

@@ -13,6 +13,7 @@ use super::write::check_extension;
 use crate::backend::BackendInfo;
 use crate::error::{Error, Result};
 use crate::estimator::AdaptiveConfig;
+use crate::files::FilePolicy;
 use crate::jobs::adaptive::AdaptiveSummary;
 use crate::jobs::{Sampling, Tracing};
 use crate::output::{self, Provenance};
@@ -74,6 +75,10 @@ pub struct BakePlan<'a> {
     /// Sample each item's points adaptively: the outputs gain each item's samples and
     /// half-width (not with bent normals or a transfer).
     pub adaptive: Option<AdaptiveConfig>,
+    /// Where the bake may read and write ([`crate::files`]): the outputs it derives from the
+    /// named ones (previews, the unwrapped OBJ, the shard file) replace only files obscurance
+    /// wrote unless it forces them.
+    pub files: FilePolicy,
 }
 
 /// Something about the mesh a bake works around rather than fails on.

@@ -181,7 +181,11 @@ impl Shard {
 
     /// Reads and checks a shard file.
     pub fn read(path: &Path) -> Result<Shard> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        // Only a regular file: a FIFO or a device named as a shard is refused, not read.
+        let (file, len) = crate::files::open_input(path)?;
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut std::io::Read::take(file, len), &mut bytes)
+            .map_err(|e| Error::io(path, e))?;
         Shard::from_bytes(&bytes).map_err(|message| Error::Shard {
             path: path.to_owned(),
             message,

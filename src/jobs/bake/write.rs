@@ -13,6 +13,7 @@ use super::lightmap::{MapSize, lightmap_film};
 use super::shard::{ShardSpec, shard_path};
 use super::vertex::vertex_normals;
 use crate::error::{Error, Result};
+use crate::files::FilePolicy;
 use crate::film::AdaptiveMaps;
 use crate::jobs::adaptive::{self, RoundRange};
 use crate::output::{self, GltfBake, MapPreview, OutputSet, PathCheck, PendingFile, Provenance};
@@ -36,36 +37,38 @@ pub(crate) fn is_glb(path: &Path) -> bool {
     path.extension().is_some_and(|e| e == "glb")
 }
 
-/// Checks a bake's files before the mesh is read: every output (the PLY and CSV, the EXR and
-/// PNG preview, with `adaptive` the samples PNG beside it, and the bent normals `bent`, or the
-/// shard file) can be written, and none is the mesh, its sidecar or another output (see
-/// [`PathCheck`]).
+/// Checks a bake's files before the mesh is read: `files` lets it read the mesh, and every
+/// output (the PLY and CSV, the EXR and PNG preview, with `adaptive` the samples PNG beside
+/// it, and the bent normals `bent`, or the shard file) can be written, and none is the mesh,
+/// its sidecar or another output (see [`PathCheck`]); the outputs the user did not name (the
+/// previews, the unwrapped OBJ, the shard file) replace only files obscurance wrote.
 pub fn check_paths(
     mesh: &Path,
     target: &BakeTarget,
-    shard: Option<ShardSpec>,
-    bent: Option<&Path>,
+    (shard, bent): (Option<ShardSpec>, Option<&Path>),
     adaptive: bool,
+    files: &FilePolicy,
 ) -> Result<()> {
-    path_check(mesh, target, shard, bent, adaptive).check()
+    let inputs = PathCheck::new().policy(files).scene("mesh", mesh);
+    path_check(inputs, target, shard, bent, adaptive).check()
 }
 
-/// The checks of [`check_paths`], not yet run, for a caller to add its own files to.
+/// `check` with a bake's outputs added (see [`check_paths`]), not yet run, for a caller to
+/// add its own files to.
 pub(crate) fn path_check(
-    mesh: &Path,
+    check: PathCheck,
     target: &BakeTarget,
     shard: Option<ShardSpec>,
     bent: Option<&Path>,
     adaptive: bool,
 ) -> PathCheck {
-    let check = PathCheck::new().scene("mesh", mesh);
     let check = match (bent, shard) {
         (Some(bent), None) => check.output("bent_normals", bent),
         _ => check,
     };
     match (target, shard) {
         (BakeTarget::Vertex { ply: out, .. } | BakeTarget::Lightmap { out, .. }, Some(s)) => {
-            check.output("out", &shard_path(out, s.k(), s.n()))
+            check.implicit("shard", &shard_path(out, s.k(), s.n()))
         }
         (BakeTarget::Vertex { ply, csv, .. }, None) => {
             let check = check.output("out", ply);
@@ -87,12 +90,12 @@ pub(crate) fn path_check(
             if preview.is_some() && !is_glb(out) {
                 let png = out.with_extension("png");
                 if adaptive {
-                    check = check.output("samples_png", &adaptive::samples_png_path(&png));
+                    check = check.implicit("samples_png", &adaptive::samples_png_path(&png));
                 }
-                check = check.output("preview", &png);
+                check = check.implicit("preview", &png);
             }
             match unwrapped_obj_path(out) {
-                Some(obj) if *unwrap => check.output("unwrapped", &obj),
+                Some(obj) if *unwrap => check.implicit("unwrapped", &obj),
                 _ => check,
             }
         }

@@ -8,6 +8,7 @@ use super::{estimate_points, estimate_points_adaptive};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::{Error, Result};
 use crate::estimator::{AdaptiveConfig, AdaptiveSchedule, SurfacePoint};
+use crate::files::FilePolicy;
 use crate::film::AdaptiveMaps;
 use crate::geom::spawn::OwnSurface;
 use crate::jobs::adaptive::{self, AdaptiveSummary, RoundRange};
@@ -33,6 +34,8 @@ pub struct PointsPlan<'a> {
     pub tracing: Tracing,
     /// Sample each point adaptively.
     pub adaptive: Option<AdaptiveConfig>,
+    /// Where the job may read and write ([`crate::files`]).
+    pub files: FilePolicy,
 }
 
 /// A finished points job.
@@ -104,29 +107,39 @@ impl SamplerJob for PointsBody<'_> {
     }
 }
 
-/// Checks a points job's files before anything is loaded or traced: `out` can be written
-/// and is not the scene, its sidecar or `input` (see [`PathCheck`]).
-pub fn check_paths(scene: &Path, input: &Path, out: &Path) -> Result<()> {
+/// Checks a points job's files before anything is loaded or traced: `files` lets it read the
+/// scene and `input`, and `out` can be written and is not the scene, its sidecar or `input`
+/// (see [`PathCheck`]).
+pub fn check_paths(scene: &Path, input: &Path, out: &Path, files: &FilePolicy) -> Result<()> {
     PathCheck::new()
+        .policy(files)
         .scene("scene", scene)
         .input("input", input)
         .output("out", out)
         .check()
 }
 
-/// Checks the files ([`check_paths`]), reads `plan.input`, estimates every row and writes
-/// `plan.out`.
+/// Checks the files ([`check_paths`], and against every file the scene's loader read),
+/// reads `plan.input`, estimates every row and writes `plan.out`.
 pub fn run_points(plan: &PointsPlan<'_>) -> Result<PointsResult> {
-    check_paths(&plan.scene.path, &plan.input, &plan.out)?;
+    PathCheck::new()
+        .policy(&plan.files)
+        .loaded("scene", plan.scene)
+        .input("input", &plan.input)
+        .output("out", &plan.out)
+        .check()?;
     let input = &plan.input;
     let (kind, config) = (plan.tracing.kind, &plan.tracing.config);
     let mesh = plan.scene.mesh.clone();
-    // The text is checked by its size before it is read, its rows before they are parsed.
-    let text_bytes = std::fs::metadata(input).map_or(0, |m| m.len());
-    memory::points_estimate(&mesh, kind, text_bytes, 0).check(config)?;
-    let text = std::fs::read_to_string(input).map_err(|e| Error::io(input, e))?;
+    // The text is checked by its size before it is read, its rows before they are parsed; it
+    // is read only from a regular file.
+    let (file, text_bytes) = crate::files::open_input(input)?;
+    memory::points_estimate(&mesh, kind, text_bytes, 0).check(config.max_memory)?;
+    let mut text = String::new();
+    std::io::Read::read_to_string(&mut std::io::Read::take(file, text_bytes), &mut text)
+        .map_err(|e| Error::io(input, e))?;
     let lines = output::point_lines(&text).count() as u64;
-    memory::points_estimate(&mesh, kind, text.len() as u64, lines).check(config)?;
+    memory::points_estimate(&mesh, kind, text.len() as u64, lines).check(config.max_memory)?;
     let rows = output::parse_points(input, &text)?;
     drop(text);
     let body = PointsBody {

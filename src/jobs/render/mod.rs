@@ -16,6 +16,7 @@ use super::{SamplerJob, Sampling, Tracing, memory};
 use crate::backend::{BackendInfo, RayBackend};
 use crate::error::Result;
 use crate::estimator::{AdaptiveConfig, AdaptiveSchedule};
+use crate::files::FilePolicy;
 use crate::film::Film;
 use crate::output::{self, OutputSet, PathCheck, Provenance};
 use crate::sampling::HemisphereSampler;
@@ -43,6 +44,9 @@ pub struct RenderPlan<'a> {
     pub preview: bool,
     /// Sample each pixel adaptively: the EXR gains channels `N` and `E`.
     pub adaptive: Option<AdaptiveConfig>,
+    /// Where the render may write ([`crate::files`]): the PNG previews replace only files
+    /// obscurance wrote unless it forces them.
+    pub files: FilePolicy,
 }
 
 /// A finished render.
@@ -102,31 +106,46 @@ impl SamplerJob for RenderBody<'_> {
     }
 }
 
-/// Checks a render's files before anything is loaded or traced: the EXR `out` and, with
-/// `preview`, the PNG beside it (and with `adaptive` the samples PNG) can be written, and none
-/// is the scene, its sidecar or another (see [`PathCheck`]).
-pub fn check_paths(scene: &Path, out: &Path, preview: bool, adaptive: bool) -> Result<()> {
-    let mut check = PathCheck::new().scene("scene", scene).output("out", out);
+/// Checks a render's files before anything is loaded or traced: the scene is one `files`
+/// lets it read, the EXR `out` and, with `preview`, the PNG beside it (and with `adaptive` the
+/// samples PNG) can be written, and none is the scene, its sidecar or another (see
+/// [`PathCheck`]).
+pub fn check_paths(
+    scene: &Path,
+    out: &Path,
+    (preview, adaptive): (bool, bool),
+    files: &FilePolicy,
+) -> Result<()> {
+    let inputs = PathCheck::new().policy(files).scene("scene", scene);
+    outputs(inputs, out, preview, adaptive).check()
+}
+
+/// `check` with a render's outputs added (see [`check_paths`]).
+fn outputs(check: PathCheck, out: &Path, preview: bool, adaptive: bool) -> PathCheck {
+    let mut check = check.output("out", out);
     if preview {
         let png = out.with_extension("png");
         if adaptive {
-            check = check.output("samples_png", &adaptive::samples_png_path(&png));
+            check = check.implicit("samples_png", &adaptive::samples_png_path(&png));
         }
-        check = check.output("preview", &png);
+        check = check.implicit("preview", &png);
     }
-    check.check()
+    check
 }
 
 /// Renders `plan` and writes its outputs (all or none); the outputs are checked first
-/// ([`check_paths`]).
+/// ([`check_paths`], and against every file the scene's loader read).
 pub fn run_render(plan: &RenderPlan<'_>) -> Result<RenderResult> {
     if let Some(out) = &plan.out {
-        check_paths(&plan.scene.path, out, plan.preview, plan.adaptive.is_some())?;
+        let inputs = PathCheck::new()
+            .policy(&plan.files)
+            .loaded("scene", plan.scene);
+        outputs(inputs, out, plan.preview, plan.adaptive.is_some()).check()?;
     }
     let camera = Camera::new(&plan.camera, plan.width, plan.height)?;
     let kind = plan.tracing.kind;
     memory::render_estimate(&plan.scene.mesh, kind, plan.width, plan.height)
-        .check(&plan.tracing.config)?;
+        .check(plan.tracing.config.max_memory)?;
     let mesh = plan.scene.mesh.clone();
     let body = RenderBody {
         mesh: &mesh,

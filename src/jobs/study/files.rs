@@ -4,6 +4,7 @@ use std::path::Path;
 
 use super::{SeriesEntry, StudySampler};
 use crate::error::Result;
+use crate::files::FilePolicy;
 
 /// The files a study writes into its folder.
 pub fn output_names(samplers: &[StudySampler], series: &[SeriesEntry]) -> Vec<String> {
@@ -40,14 +41,16 @@ pub fn samples_map_name(sampler: StudySampler, entry: SeriesEntry) -> String {
 }
 
 /// Checks a study's files before the scene is read: the folder `out` is one (or can be
-/// created), and none of the files written into it is the scene or its sidecar (see
+/// created), `files` lets the study read the scene and write there, and none of the files written into it is the scene or its sidecar (see
 /// [`crate::output::check_folder`]).
 pub fn check_paths(
     scene: &Path,
     out: &Path,
-    samplers: &[StudySampler],
-    series: &[SeriesEntry],
+    (samplers, series): (&[StudySampler], &[SeriesEntry]),
+    files: &FilePolicy,
 ) -> Result<()> {
-    let inputs = crate::output::PathCheck::new().scene("scene", scene);
+    let inputs = crate::output::PathCheck::new()
+        .policy(files)
+        .scene("scene", scene);
     crate::output::check_folder("out", out, &output_names(samplers, series), inputs)
 }

@@ -16,8 +16,8 @@ use super::{RunRow, SeriesEntry, StudySampler, Sweep, SweepConfig, render_refere
 use crate::backend::RayBackend;
 use crate::error::{Error, Result};
 use crate::estimator::EstimatorConfig;
+use crate::files::FilePolicy;
 use crate::film::Film;
-use crate::hash::fnv1a64;
 use crate::jobs::Tracing;
 use crate::jobs::dispatch::{BackendJob, with_backend_job};
 use crate::jobs::render::Camera;
@@ -49,6 +49,8 @@ pub struct StudyPlan {
     pub tracing: Tracing,
     /// The command that reproduces the study, quoted in the report.
     pub command: String,
+    /// Where the study may read and write ([`crate::files`]): its folder and its cache too.
+    pub files: FilePolicy,
 }
 
 /// What a study reports while it runs.
@@ -151,17 +153,17 @@ fn count_error(field: &'static str, count: SampleCount, message: String) -> Erro
 /// The reference cache key: every parameter that changes the reference image.
 pub fn reference_key(
     plan: &StudyPlan,
-    scene_bytes: &[u8],
+    scene_hash: u64,
     camera: &CameraSpec,
     backend: &str,
 ) -> ReferenceKey {
-    seeded_reference_key(plan, scene_bytes, camera, backend, REFERENCE_SEED)
+    seeded_reference_key(plan, scene_hash, camera, backend, REFERENCE_SEED)
 }
 
 /// The cache key of the reference rendered with `seed`.
 fn seeded_reference_key(
     plan: &StudyPlan,
-    scene_bytes: &[u8],
+    scene_hash: u64,
     camera: &CameraSpec,
     backend: &str,
     seed: u64,
@@ -169,7 +171,7 @@ fn seeded_reference_key(
     let key = ReferenceKey::default()
         .with("version", env!("CARGO_PKG_VERSION"))
         .with("numerics", crate::estimator::NUMERICS_REVISION)
-        .with("scene_fnv1a64", format!("{:016x}", fnv1a64(scene_bytes)))
+        .with("scene_fnv1a64", format!("{scene_hash:016x}"))
         .with("eye", format!("{:?}", camera.eye.to_array()))
         .with("look_at", format!("{:?}", camera.look_at.to_array()))
         .with("up", format!("{:?}", camera.up.to_array()))
@@ -194,7 +196,7 @@ struct StudyBody<'a> {
     mesh: &'a TriangleMesh,
     spec: CameraSpec,
     camera: Camera,
-    scene_bytes: &'a [u8],
+    scene_hash: u64,
     events: &'a mut dyn FnMut(StudyEvent<'_>),
 }
 
@@ -216,7 +218,7 @@ impl StudyBody<'_> {
     /// came from.
     fn reference<B: RayBackend>(&mut self, b: &B, seed: u64) -> Result<(Film, String)> {
         let plan = self.plan;
-        let key = seeded_reference_key(plan, self.scene_bytes, &self.spec, b.name(), seed);
+        let key = seeded_reference_key(plan, self.scene_hash, &self.spec, b.name(), seed);
         let cached = key.path_in(&plan.cache);
         let lookup = reference::load(&plan.cache, &key);
         if let Cached::Hit(f) = lookup {
@@ -313,11 +315,12 @@ pub fn run_study(
 ) -> Result<StudyResult> {
     plan.check()?;
     let config = &plan.sweep;
-    check_paths(&scene.path, &plan.out, &config.samplers, &config.series)?;
+    let names = (config.samplers.as_slice(), config.series.as_slice());
+    check_paths(&scene.path, &plan.out, names, &plan.files)?;
+    plan.files.check_write("cache", &plan.cache)?;
     let (width, height) = (config.width, config.height);
     let spec = scene.default_camera();
     let camera = Camera::new(&spec, width, height)?;
-    let scene_bytes = std::fs::read(&scene.path).map_err(|e| Error::io(&scene.path, e))?;
     std::fs::create_dir_all(&plan.out).map_err(|e| Error::io(&plan.out, e))?;
     let scene_name = scene
         .path
@@ -330,7 +333,7 @@ pub fn run_study(
         mesh: &mesh,
         spec,
         camera,
-        scene_bytes: &scene_bytes,
+        scene_hash: scene.content_hash,
         events,
     };
     let (r, info) = with_backend_job(plan.tracing.kind, mesh.clone(), &plan.tracing.config, body)?;

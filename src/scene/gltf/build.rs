@@ -30,17 +30,108 @@ struct Decoded {
     triangles: Vec<[u32; 3]>,
 }
 
-/// Builds the mesh of the `placed` nodes, filling in `info`'s counts and warnings.
-/// `max_elements` caps accessors that no buffer bounds.
-pub(super) fn build(
-    path: &Path,
+/// What the placed nodes draw, from the document alone (no buffer read yet): every triangle
+/// primitive instance as (node, mesh, primitive), whether every one has normals, and the
+/// texture-coordinate set loaded.
+pub(super) struct DrawList {
+    pub drawn: Vec<(usize, usize, usize)>,
+    normals: bool,
+    uv_set: Option<usize>,
+}
+
+/// Bytes per drawn vertex at the build's peak: its world position, normal, UV and object as
+/// gathered, and the mesh's padded copies of them.
+const BYTES_PER_DRAWN_VERTEX: u64 = 2 * (12 + 12 + 8 + 4);
+
+/// Bytes per drawn triangle at the build's peak: the gathered triangle, the mesh's indices and
+/// face normal.
+const BYTES_PER_DRAWN_TRIANGLE: u64 = 12 + 12 + 12;
+
+/// Bytes per decoded vertex of a primitive (its position, normal and UV in mesh space, read
+/// once however many nodes draw it) and per index.
+const BYTES_PER_DECODED_VERTEX: u64 = 12 + 12 + 8;
+
+/// Bytes per placed node: its world transform and the maps of the node to its transform and
+/// object.
+const BYTES_PER_NODE: u64 = 136 + 2 * 48;
+
+impl DrawList {
+    /// The accessors the mesh is built from: each drawn primitive's POSITION, its NORMAL and
+    /// texture coordinates where loaded, and its indices.
+    pub fn accessors(&self, doc: &Document) -> Vec<usize> {
+        let meshes: Vec<gltf::Mesh> = doc.meshes().collect();
+        let mut used = Vec::new();
+        for &(_, m, p) in &self.drawn {
+            let Some(pr) = meshes.get(m).and_then(|mesh| mesh.primitives().nth(p)) else {
+                continue;
+            };
+            let mut semantics = vec![Semantic::Positions];
+            if self.normals {
+                semantics.push(Semantic::Normals);
+            }
+            if let Some(set) = self.uv_set {
+                semantics.push(Semantic::TexCoords(set as u32));
+            }
+            used.extend(
+                semantics
+                    .iter()
+                    .filter_map(|s| pr.get(s))
+                    .map(|a| a.index()),
+            );
+            used.extend(pr.indices().map(|a| a.index()));
+        }
+        used.sort_unstable();
+        used.dedup();
+        used
+    }
+
+    /// Bytes the build needs at its peak, from the accessors' counts (vertices and triangles
+    /// drawn, not stored: a primitive drawn by a million nodes counts a million times), and
+    /// what they come from in words.
+    pub fn estimate(&self, doc: &Document, nodes: usize) -> (u64, String) {
+        let meshes: Vec<gltf::Mesh> = doc.meshes().collect();
+        let (mut vertices, mut triangles, mut decoded) = (0u64, 0u64, 0u64);
+        let mut seen = std::collections::HashSet::new();
+        for &(_, m, p) in &self.drawn {
+            let Some(pr) = meshes.get(m).and_then(|mesh| mesh.primitives().nth(p)) else {
+                continue;
+            };
+            let count = pr.get(&Semantic::Positions).map_or(0, |a| a.count()) as u64;
+            let elements = pr.indices().map_or(count, |a| a.count() as u64);
+            let tris = match pr.mode() {
+                Mode::Triangles => elements / 3,
+                _ => elements.saturating_sub(2),
+            };
+            vertices = vertices.saturating_add(count);
+            triangles = triangles.saturating_add(tris);
+            if seen.insert((m, p)) {
+                let indices = pr.indices().map_or(0, |_| elements);
+                decoded = decoded
+                    .saturating_add(count.saturating_mul(BYTES_PER_DECODED_VERTEX))
+                    .saturating_add(indices.saturating_mul(4))
+                    .saturating_add(tris.saturating_mul(12));
+            }
+        }
+        let bytes = vertices
+            .saturating_mul(BYTES_PER_DRAWN_VERTEX)
+            .saturating_add(triangles.saturating_mul(BYTES_PER_DRAWN_TRIANGLE))
+            .saturating_add(decoded)
+            .saturating_add((nodes as u64).saturating_mul(BYTES_PER_NODE));
+        let detail = format!(
+            "{} primitive instance(s) drawing {vertices} vertices and {triangles} triangles",
+            self.drawn.len()
+        );
+        (bytes, detail)
+    }
+}
+
+/// What the `placed` nodes draw ([`DrawList`]), filling in `info`'s counts and warnings.
+pub(super) fn draw_list(
     doc: &Document,
-    buffers: &[Vec<u8>],
     placed: &[Placed],
     options: &LoadOptions,
-    max_elements: u64,
     info: &mut AssetInfo,
-) -> Result<Built> {
+) -> DrawList {
     let meshes: Vec<gltf::Mesh> = doc.meshes().collect();
     let nodes: Vec<gltf::Node> = doc.nodes().collect();
     // The triangle primitive instances, and what every one of them has.
@@ -106,9 +197,30 @@ pub(super) fn build(
     if uv_set.is_none() && !drawn.is_empty() {
         info.missing_uvs = Some(missing_uvs(options.uv_set, info.uv_sets, &drawn, &has));
     }
+    DrawList {
+        drawn,
+        normals,
+        uv_set,
+    }
+}
+
+/// Builds the mesh of the `placed` nodes as `list` says from the `buffers` read.
+/// `max_elements` caps accessors that no buffer bounds.
+pub(super) fn build(
+    path: &Path,
+    doc: &Document,
+    buffers: &[Vec<u8>],
+    placed: &[Placed],
+    list: &DrawList,
+    max_elements: u64,
+) -> Result<Built> {
+    let meshes: Vec<gltf::Mesh> = doc.meshes().collect();
+    let nodes: Vec<gltf::Node> = doc.nodes().collect();
+    let (drawn, normals, uv_set) = (&list.drawn, list.normals, list.uv_set);
+    let primitive = |m: usize, p: usize| meshes[m].primitives().nth(p);
     let mut decoded: HashMap<(usize, usize), Decoded> = HashMap::new();
     let mut total: u64 = 0;
-    for &(_, m, p) in &drawn {
+    for &(_, m, p) in drawn {
         if let std::collections::hash_map::Entry::Vacant(slot) = decoded.entry((m, p)) {
             let Some(pr) = primitive(m, p) else { continue };
             let d = decode(path, &pr, m, buffers, normals, uv_set, max_elements)?;
@@ -136,7 +248,7 @@ pub(super) fn build(
         .map(|(i, p)| (p.node, i as u32))
         .collect();
     let worlds: HashMap<usize, glam::DMat4> = placed.iter().map(|p| (p.node, p.world)).collect();
-    for &(node, m, p) in &drawn {
+    for &(node, m, p) in drawn {
         let (Some(d), Some(world)) = (decoded.get(&(m, p)), worlds.get(&node)) else {
             continue;
         };

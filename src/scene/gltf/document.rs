@@ -9,6 +9,8 @@ use gltf::json::{self, validation::Validate};
 
 use super::refuse;
 use crate::error::{Error, Result};
+use crate::scene::asset::structure_estimate;
+use crate::units::format_bytes;
 
 /// What the crate's "index out of bounds" lacks: the index and how many there are. The
 /// crate's path (`meshes[0].primitives[1].indices`) is read back from the JSON.
@@ -85,6 +87,8 @@ pub(super) struct Parsed<'a> {
     pub document: gltf::Document,
     pub json: serde_json::Value,
     pub blob: Option<&'a [u8]>,
+    /// What the parse holds, as estimated before it ([`json_parse_bytes`]).
+    pub parse_bytes: u64,
 }
 
 /// `json` with `"nodes": []` in every scene object that has no `nodes`, where there is one.
@@ -104,8 +108,13 @@ fn scenes_without_nodes(json: &serde_json::Value) -> Option<serde_json::Value> {
     Some(patched)
 }
 
-/// Parses `bytes` (a GLB when it starts with the GLB magic, else JSON).
-pub(super) fn parse<'a>(path: &Path, bytes: &'a [u8]) -> Result<Parsed<'a>> {
+/// Parses `bytes` (a GLB when it starts with the GLB magic, else JSON), once the structures
+/// its JSON makes ([`json_parse_bytes`]) fit `max_memory`.
+pub(super) fn parse<'a>(
+    path: &Path,
+    bytes: &'a [u8],
+    max_memory: Option<u64>,
+) -> Result<Parsed<'a>> {
     let (json_bytes, blob) = if bytes.starts_with(GLB_MAGIC) {
         split_glb(path, bytes)?
     } else {
@@ -117,6 +126,9 @@ pub(super) fn parse<'a>(path: &Path, bytes: &'a [u8]) -> Result<Parsed<'a>> {
         line: 0,
         message: format!("invalid glTF JSON: {e}"),
     };
+    let parse_bytes = json_parse_bytes(json_bytes);
+    let detail = format!("{} of glTF JSON", format_bytes(json_bytes.len() as u64));
+    structure_estimate(parse_bytes, detail).check(max_memory)?;
     let json: serde_json::Value = serde_json::from_slice(json_bytes).map_err(json_error)?;
     check_version(path, &json)?;
     let schema_error = |e: serde_json::Error| Error::Parse {
@@ -160,7 +172,45 @@ pub(super) fn parse<'a>(path: &Path, bytes: &'a [u8]) -> Result<Parsed<'a>> {
         document: gltf::Document::from_json_without_validation(root),
         json,
         blob,
+        parse_bytes,
     })
+}
+
+/// Bytes held for every JSON object once parsed, twice (the JSON tree kept for the output,
+/// with its map's node, and the document's typed copy): measured on a document of 2^20 nodes
+/// drawing one mesh (18.8 MB), whose load peaked at 1.3 GB before its meshes were built.
+const BYTES_PER_JSON_OBJECT: u64 = 1024;
+
+/// Bytes held for every other JSON value (a member or an array element), as
+/// [`BYTES_PER_JSON_OBJECT`] was measured.
+const BYTES_PER_JSON_VALUE: u64 = 64;
+
+/// The bytes parsing the JSON `text` holds, from a scan that counts its objects (`{`) and its
+/// members and elements (`:` and `,`) outside strings, without parsing it: the text itself,
+/// [`BYTES_PER_JSON_OBJECT`] per object and [`BYTES_PER_JSON_VALUE`] per other value.
+pub(super) fn json_parse_bytes(text: &[u8]) -> u64 {
+    let (mut objects, mut values) = (0u64, 0u64);
+    let (mut in_string, mut escaped) = (false, false);
+    for &b in text {
+        if in_string {
+            match (escaped, b) {
+                (true, _) => escaped = false,
+                (false, b'\\') => escaped = true,
+                (false, b'"') => in_string = false,
+                _ => {}
+            }
+            continue;
+        }
+        match b {
+            b'"' => in_string = true,
+            b'{' => objects += 1,
+            b':' | b',' | b'[' => values += 1,
+            _ => {}
+        }
+    }
+    (text.len() as u64)
+        .saturating_add(objects.saturating_mul(BYTES_PER_JSON_OBJECT))
+        .saturating_add(values.saturating_mul(BYTES_PER_JSON_VALUE))
 }
 
 /// The JSON chunk and the binary chunk (if any) of the GLB `bytes`. The chunks must lie

@@ -28,15 +28,19 @@ mod accessor;
 mod buffers;
 mod build;
 mod document;
+pub(crate) mod refs;
 #[cfg(test)]
 mod tests;
 mod walk;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::asset::{AssetInfo, LoadOptions, LoadedMesh, MeshFormat};
+use super::asset::{
+    AssetInfo, LoadOptions, LoadedMesh, MeshFormat, content_hash, structure_estimate,
+};
 use crate::error::{Error, Result};
+use crate::units::format_bytes;
 
 /// A loaded glTF's document and data, kept so that outputs can write the asset back with the
 /// baked values added (`bake --per-vertex OUT.glb`, `bake --lightmap … --out OUT.glb`).
@@ -44,10 +48,13 @@ use crate::error::{Error, Result};
 pub struct GltfSource {
     /// The document's JSON as read, every field kept.
     pub json: serde_json::Value,
-    /// Each buffer's bytes, in the document's order (GLB chunk, data URI or external file).
+    /// Each buffer's bytes, in the document's order (GLB chunk, data URI or external file);
+    /// empty for a buffer the load did not need (without
+    /// [`LoadOptions::images`](super::LoadOptions), every buffer the mesh is not built from).
     pub buffers: Vec<Vec<u8>>,
-    /// Each image's bytes and MIME type where the image is a URI (external file or data URI),
-    /// so that an output can embed it; `None` for images in a buffer view.
+    /// Each image's bytes and MIME type where the image is a URI (external file or data URI)
+    /// the load read, so that an output can embed it; `None` for images in a buffer view, and
+    /// for every image without [`LoadOptions::images`](super::LoadOptions).
     pub images: Vec<Option<(Vec<u8>, String)>>,
     /// Where each primitive drawn by a node sits in the loaded mesh, in the mesh's order.
     pub instances: Vec<PrimitiveInstance>,
@@ -70,42 +77,114 @@ pub struct PrimitiveInstance {
     pub vertex_count: u32,
 }
 
-/// Loads a glTF 2.0 file (JSON or GLB) whose contents are `bytes`; external buffers and
-/// images are read relative to `path`.
+/// Loads a glTF 2.0 file (JSON or GLB) whose contents are `bytes`: the document and its
+/// scene graph first, then what the placed nodes draw is estimated from the document alone
+/// (vertices and triangles drawn, the buffers and images to read) and checked against the
+/// memory limit, then only the buffers the mesh needs are read (with `options.images`, also
+/// every buffer and image the asset uses, for an output that keeps it), each URI inside the
+/// asset's folder ([`crate::files`]).
 pub(super) fn load_gltf(path: &Path, bytes: Vec<u8>, options: &LoadOptions) -> Result<LoadedMesh> {
-    let parsed = document::parse(path, &bytes)?;
+    let parsed = document::parse(path, &bytes, options.max_memory)?;
     let format = match parsed.blob.is_some() || bytes.starts_with(b"glTF") {
         true => MeshFormat::Glb,
         false => MeshFormat::Gltf,
     };
     let doc = &parsed.document;
-    let buffers = buffers::read_buffers(path, doc, parsed.blob)?;
     let mut info = AssetInfo::new(format);
-    let images = buffers::read_images(path, doc, &mut info.warnings);
     let placed = walk::placed_nodes(path, doc)?;
+    let list = build::draw_list(doc, &placed, options, &mut info);
+    // The buffers the mesh is built from, and with `images` every buffer and image the asset
+    // uses: an output that keeps the asset writes them.
+    let geometry = geometry_buffers(doc, &list);
+    let used = refs::Used::of(&parsed.json);
+    let read: Vec<bool> = match options.images {
+        true => geometry
+            .iter()
+            .zip(&used.buffers)
+            .map(|(g, u)| *g || *u)
+            .collect(),
+        false => geometry.clone(),
+    };
+    let images: Vec<bool> = match options.images {
+        true => used.images.clone(),
+        false => vec![false; used.images.len()],
+    };
+    let (mut need, mut detail) = list.estimate(doc, placed.len());
+    need = need.saturating_add(parsed.parse_bytes);
+    let buffer_bytes: u64 = doc
+        .buffers()
+        .filter(|b| read.get(b.index()).copied().unwrap_or(false))
+        .map(|b| b.length() as u64)
+        .sum();
+    let image_bytes: u64 = doc
+        .images()
+        .filter(|i| images.get(i.index()).copied().unwrap_or(false))
+        .map(|i| match i.source() {
+            gltf::image::Source::Uri { uri, .. } => buffers::uri_bytes(path, uri, &options.files),
+            gltf::image::Source::View { .. } => 0,
+        })
+        .sum();
+    // An output that keeps the asset holds its buffers and images again, in its binary chunk.
+    let copies = if options.images { 2 } else { 1 };
+    need = need.saturating_add(copies * buffer_bytes.saturating_add(image_bytes));
+    if buffer_bytes > 0 {
+        detail.push_str(&format!(", {} of buffers", format_bytes(buffer_bytes)));
+    }
+    if image_bytes > 0 {
+        detail.push_str(&format!(", {} of images", format_bytes(image_bytes)));
+    }
+    structure_estimate(need, detail).check(options.max_memory)?;
+    let read_buffers = buffers::read_buffers(path, doc, parsed.blob, &read, &options.files)?;
+    let read_images = buffers::read_images(path, doc, &images, &options.files, &mut info.warnings)?;
     // An accessor without a buffer view (zeros but its sparse values) is bounded by nothing
     // in the file: it may have at most one element per byte of the file and its buffers.
-    let max_elements = bytes.len() as u64 + buffers.iter().map(|b| b.len() as u64).sum::<u64>();
-    let built = build::build(
-        path,
-        doc,
-        &buffers,
-        &placed,
-        options,
-        max_elements,
-        &mut info,
-    )?;
+    let data = &read_buffers.data;
+    let max_elements = bytes.len() as u64 + data.iter().map(|b| b.len() as u64).sum::<u64>();
+    let built = build::build(path, doc, data, &placed, &list, max_elements)?;
+    // The geometry's identity: the file, then each external buffer it was built from.
+    let external = read_buffers.files.iter().zip(data).zip(&geometry);
+    let hashed = external
+        .filter(|((file, _), g)| file.is_some() && **g)
+        .map(|((_, d), _)| d.as_slice());
+    let content_hash = content_hash(&bytes, hashed);
+    let mut references: Vec<PathBuf> = read_buffers.files.iter().flatten().cloned().collect();
+    references.extend(read_images.files);
     let json = parsed.json;
     Ok(LoadedMesh {
         mesh: built.mesh,
         info,
         gltf: Some(Arc::new(GltfSource {
             json,
-            buffers,
-            images,
+            buffers: read_buffers.data,
+            images: read_images.data,
             instances: built.instances,
         })),
+        references,
+        content_hash,
     })
+}
+
+/// The buffers (one flag each) that the accessors the mesh is built from lie in, their sparse
+/// indices and values included.
+fn geometry_buffers(doc: &gltf::Document, list: &build::DrawList) -> Vec<bool> {
+    let mut flags = vec![false; doc.buffers().len()];
+    let accessors: Vec<gltf::Accessor> = doc.accessors().collect();
+    let mut mark = |view: Option<gltf::buffer::View>| {
+        if let Some(flag) = view.and_then(|v| flags.get_mut(v.buffer().index())) {
+            *flag = true;
+        }
+    };
+    for a in list.accessors(doc) {
+        let Some(accessor) = accessors.get(a) else {
+            continue;
+        };
+        mark(accessor.view());
+        if let Some(sparse) = accessor.sparse() {
+            mark(Some(sparse.indices().view()));
+            mark(Some(sparse.values().view()));
+        }
+    }
+    flags
 }
 
 /// A refusal of the glTF `path`: one line, `path: message`.

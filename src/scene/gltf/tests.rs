@@ -368,11 +368,25 @@ fn a_uv_set_the_primitives_lack_leaves_the_mesh_without_uvs_and_says_why() {
     let t = b.uvs_u16(&[[0, 65535], [65535, 65535], [65535, 0], [0, 0]]);
     b.meshes[0]["primitives"][0]["attributes"]["TEXCOORD_1"] = json!(t);
     let path = b.write_glb(dir.path(), "uv");
-    let second = load_mesh(&path, &LoadOptions { uv_set: 1 }).expect("loads");
+    let second = load_mesh(
+        &path,
+        &LoadOptions {
+            uv_set: 1,
+            ..Default::default()
+        },
+    )
+    .expect("loads");
     assert_eq!((second.info.uv_sets, second.info.uv_set), (2, Some(1)));
     // Normalised u16 decoded, v flipped: the same coordinates as set 0.
     assert_eq!(second.mesh.uvs(), load(&path).mesh.uvs());
-    let third = load_mesh(&path, &LoadOptions { uv_set: 2 }).expect("loads");
+    let third = load_mesh(
+        &path,
+        &LoadOptions {
+            uv_set: 2,
+            ..Default::default()
+        },
+    )
+    .expect("loads");
     assert!(third.mesh.uvs().is_none() && third.info.uv_set.is_none());
     assert_eq!(
         third.info.missing_uvs.as_deref(),

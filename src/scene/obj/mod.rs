@@ -69,11 +69,7 @@ pub(super) fn load_obj_bytes(
     }
     info.warnings
         .extend(material_warnings(path, &parsed.mtllibs));
-    Ok(LoadedMesh {
-        mesh,
-        info,
-        gltf: None,
-    })
+    Ok(super::asset::self_contained(mesh, info, bytes))
 }
 
 /// The mesh arrays built from the parsed elements.

@@ -22,7 +22,7 @@ use std::path::Path;
 use glam::{Vec2, Vec3};
 
 use super::TriangleMesh;
-use super::asset::{AssetInfo, LoadOptions, LoadedMesh, MeshFormat};
+use super::asset::{AssetInfo, LoadOptions, LoadedMesh, MeshFormat, structure_estimate};
 use super::obj::triangulate::{EAR_TEST_BUDGET, triangulate};
 use crate::error::{Error, Result};
 use body::{Body, ReadError};
@@ -76,6 +76,22 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &LoadOptions) -> Resu
         Some(f) => Some(face_list(&header.elements[f]).map_err(|(line, m)| err(line, m))?),
         None => None,
     };
+    // The counts are the header's, as many as the body can hold (a count it cannot is refused
+    // by the reader, naming it): what the body will fill, checked before it is read.
+    let room = |e: &Element| {
+        let least = match header.encoding {
+            Encoding::Ascii => 2 * e.properties.len(),
+            Encoding::LittleEndian | Encoding::BigEndian => e.min_binary_size(),
+        };
+        e.count.min(bytes.len() as u64 / least.max(1) as u64)
+    };
+    let num_faces = face.map_or(0, |f| room(&header.elements[f]));
+    let listed_vertices = vertex.map_or(0, |v| room(&header.elements[v]));
+    let what = format!("{listed_vertices} PLY vertices and {num_faces} faces");
+    let bytes_needed = listed_vertices
+        .saturating_mul(LOAD_BYTES_PER_VERTEX)
+        .saturating_add(num_faces.saturating_mul(LOAD_BYTES_PER_FACE));
+    structure_estimate(bytes_needed, what).check(options.max_memory)?;
 
     let mut body = Body::new(bytes, header.body, header.body_line, header.encoding);
     let mut vertices = Vertices::default();
@@ -107,6 +123,14 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &LoadOptions) -> Resu
         ));
     }
     let has_uvs = layout.as_ref().is_some_and(|l| l.uv.is_some());
+    // Polygons give more triangles than faces: counted from their corners before the
+    // triangles are allocated.
+    let triangle_count = faces.corners.len().saturating_sub(2 * faces.counts.len()) as u64;
+    let what = format!("{num_vertices} PLY vertices and {triangle_count} triangles");
+    let bytes_needed = num_vertices
+        .saturating_mul(LOAD_BYTES_PER_VERTEX)
+        .saturating_add(triangle_count.saturating_mul(LOAD_BYTES_PER_TRIANGLE));
+    structure_estimate(bytes_needed, what).check(options.max_memory)?;
     let triangles = faces
         .triangulate(&vertices.positions)
         .map_err(|(line, m)| err(line, m))?;
@@ -122,12 +146,19 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &LoadOptions) -> Resu
             options.uv_set
         ));
     }
-    Ok(LoadedMesh {
-        mesh,
-        info,
-        gltf: None,
-    })
+    Ok(super::asset::self_contained(mesh, info, bytes))
 }
+
+/// Bytes per vertex at a PLY load's peak: the position, normal and UV read, and the mesh's
+/// padded position, normal and UV.
+const LOAD_BYTES_PER_VERTEX: u64 = 2 * (12 + 12 + 8);
+
+/// Bytes per face read (a triangle's three corners and its count), before triangulation.
+const LOAD_BYTES_PER_FACE: u64 = 16;
+
+/// Bytes per triangle once triangulated: the corners read, the triangle, and the mesh's
+/// indices and face normal.
+const LOAD_BYTES_PER_TRIANGLE: u64 = 16 + 12 + 12 + 12;
 
 /// Where a `vertex` element keeps what the mesh needs: property indices.
 struct VertexLayout {

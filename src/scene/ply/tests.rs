@@ -234,7 +234,10 @@ fn ascii_errors_name_the_line() {
 
 #[test]
 fn a_uv_set_other_than_zero_loads_no_uvs() {
-    let options = LoadOptions { uv_set: 1 };
+    let options = LoadOptions {
+        uv_set: 1,
+        ..Default::default()
+    };
     let loaded = load_ply(Path::new("m.ply"), SQUARE_ASCII, &options).unwrap();
     assert!(loaded.mesh.uvs().is_none());
     assert_eq!((loaded.info.uv_sets, loaded.info.uv_set), (1, None));
