@@ -107,11 +107,19 @@ fn jobs_over_the_memory_limit_are_refused_with_their_estimate() {
 /// the unit separator U+001F.
 const PEAK_ARGS: &str = "OBSCURANCE_TEST_PEAK_ARGS";
 
-/// Runs the binary with `args` and returns its peak resident memory in bytes. A child's
-/// `ru_maxrss` also counts the memory of the process it was spawned from (Linux carries the
-/// old address space's peak across exec), so the job is spawned by a fresh copy of this test
-/// binary running only [`peak_rss_of_child`], whose own memory is small.
+/// Runs the binary with `args`, which must succeed, and returns its peak resident memory in
+/// bytes ([`peak_rss_any`]).
 fn peak_rss(args: &[&str]) -> u64 {
+    let (code, peak) = peak_rss_any(args);
+    assert_eq!(code, Some(0), "{args:?}");
+    peak
+}
+
+/// Runs the binary with `args` and returns its exit code and its peak resident memory in
+/// bytes. A child's `ru_maxrss` also counts the memory of the process it was spawned from
+/// (Linux carries the old address space's peak across exec), so the job is spawned by a fresh
+/// copy of this test binary running only [`peak_rss_of_child`], whose own memory is small.
+pub(crate) fn peak_rss_any(args: &[&str]) -> (Option<i32>, u64) {
     let exe = std::env::current_exe().expect("test binary");
     let o = Command::new(exe)
         .args([
@@ -124,20 +132,28 @@ fn peak_rss(args: &[&str]) -> u64 {
         .output()
         .expect("runs");
     let out = String::from_utf8_lossy(&o.stdout);
-    let peak = out.lines().find_map(|l| l.strip_prefix("peak_rss="));
-    let peak = peak.unwrap_or_else(|| panic!("{args:?}: {out} {}", stderr(&o)));
-    peak.parse().expect("bytes")
+    let field = |name: &str| {
+        let value = out.lines().find_map(|l| l.strip_prefix(name));
+        value.unwrap_or_else(|| panic!("{args:?}: {out} {}", stderr(&o))).to_owned()
+    };
+    let code = field("exit=").parse().ok();
+    (code, field("peak_rss=").parse().expect("bytes"))
 }
 
-/// With [`PEAK_ARGS`] set (by [`peak_rss`]), runs the binary with those arguments and prints
-/// its peak resident memory (wait4's `ru_maxrss`) as `peak_rss=BYTES`.
+/// With [`PEAK_ARGS`] set (by [`peak_rss_any`]), runs the binary with those arguments (its
+/// stderr discarded) and prints its exit code as `exit=CODE` (`exit=signal` where a signal
+/// ended it) and its peak resident memory (wait4's `ru_maxrss`) as `peak_rss=BYTES`.
 #[test]
 #[ignore = "run by peak_rss in a fresh process"]
 #[expect(clippy::zombie_processes, reason = "the child is reaped by wait4")]
 fn peak_rss_of_child() {
     let args = std::env::var(PEAK_ARGS).expect("run by peak_rss");
     let args: Vec<&str> = args.split('\u{1f}').collect();
-    let child = Command::new(BIN).args(&args).spawn().expect("spawns");
+    let child = Command::new(BIN)
+        .args(&args)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawns");
     let pid = child.id() as libc::pid_t;
     let mut status = 0;
     // SAFETY: `rusage` is plain data, for which all zeros is a valid value.
@@ -146,10 +162,10 @@ fn peak_rss_of_child() {
     // both out-pointers point to live values of the right types.
     let r = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
     assert_eq!(r, pid, "wait4");
-    assert!(
-        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
-        "{args:?}"
-    );
+    match libc::WIFEXITED(status) {
+        true => println!("exit={}", libc::WEXITSTATUS(status)),
+        false => println!("exit=signal"),
+    }
     let peak = u64::try_from(usage.ru_maxrss).expect("non-negative") * 1024;
     println!("peak_rss={peak}");
 }

@@ -94,28 +94,35 @@ impl GeometryArgs {
         Ok(())
     }
 
-    /// The geometry plan: every extra mesh loaded with `options` (each within the memory the
-    /// ones before it leave), the transfer's distances defaulted from `low`'s size.
+    /// The geometry plan: every extra mesh loaded with `options` (each within the memory
+    /// limit; the bake's own estimate then counts them all), the transfer's distances
+    /// defaulted from `low`'s size.
     pub fn geometry(&self, low: &TriangleMesh, options: &LoadOptions) -> Result<BakeGeometry> {
-        let held = std::cell::Cell::new(0u64);
-        let load = |p: &PathBuf| {
-            let limit = obscurance::limits::memory_limit(options.max_memory);
-            let options = LoadOptions {
-                max_memory: limit.map(|l| l.saturating_sub(held.get()).max(1)),
-                ..options.clone()
-            };
-            let source = load_source(p, &options)?;
-            held.set(held.get() + source.mesh.memory_bytes() as u64);
-            Ok(source)
+        let load = |flag: &'static str| {
+            move |p: &PathBuf| -> Result<GeometrySource> {
+                options
+                    .files
+                    .check_read("extra", p)
+                    .map_err(|e| super::flag_error(e, &[("extra", flag)]))?;
+                load_source(p, options)
+            }
         };
-        let occluders = self.occluders.iter().map(load).collect::<Result<_>>()?;
+        let occluders = self
+            .occluders
+            .iter()
+            .map(load("--occluders"))
+            .collect::<Result<_>>()?;
         let transfer = if self.from.is_empty() {
             None
         } else {
             let default = DEFAULT_RAY_FRACTION * low.bounds().diagonal();
             Some(Transfer {
-                from: self.from.iter().map(load).collect::<Result<_>>()?,
-                cage: self.cage.as_ref().map(load).transpose()?,
+                from: self
+                    .from
+                    .iter()
+                    .map(load("--from"))
+                    .collect::<Result<_>>()?,
+                cage: self.cage.as_ref().map(load("--cage")).transpose()?,
                 extrusion: self.extrusion.unwrap_or(default),
                 max_ray_distance: self.max_ray_distance.unwrap_or(default),
                 occlude_with_low: self.occlude_with_low,
