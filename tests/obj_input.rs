@@ -20,33 +20,57 @@ fn load(path: &Path) -> LoadedMesh {
 
 const TRIANGLE: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
 
+/// Latin-1 names load; a broken `.mtl`, a missing one and one outside the asset's folder make
+/// no difference: the same triangles, the same `info` output and nothing on stderr, so an OBJ
+/// cannot be used to ask whether a path exists on this host.
 #[test]
-fn latin1_names_and_a_broken_material_library_load_with_one_warning_line() {
+fn latin1_names_load_and_material_libraries_are_never_looked_up() {
     let dir = tempfile::tempdir().expect("tempdir");
     // Blender 2.61 wrote `newmtl` with an empty name; old exporters wrote Latin-1 names.
     write(dir.path(), "broken.mtl", "newmtl\nKd 1 1\n");
-    let mut bytes = b"# caf\xe9\nmtllib broken.mtl\nmtllib gone.mtl\no Terraind\xe6k\n".to_vec();
-    bytes.extend_from_slice(b"usemtl Terraind\xe6k\n");
-    bytes.extend_from_slice(TRIANGLE.as_bytes());
-    bytes.extend_from_slice(b"f 1 2 3\n");
-    let path = dir.path().join("latin1.obj");
-    std::fs::write(&path, &bytes).expect("write");
-    let loaded = load(&path);
+    let obj = |name: &str, mtllib: &str| {
+        let mut bytes = b"# caf\xe9\nmtllib ".to_vec();
+        bytes.extend_from_slice(mtllib.as_bytes());
+        bytes.extend_from_slice(b"\no Terraind\xe6k\nusemtl Terraind\xe6k\n");
+        bytes.extend_from_slice(TRIANGLE.as_bytes());
+        bytes.extend_from_slice(b"f 1 2 3\n");
+        let path = dir.path().join(name);
+        std::fs::write(&path, &bytes).expect("write");
+        path
+    };
+    let present = obj("present.obj", "broken.mtl");
+    let loaded = load(&present);
     assert_eq!(loaded.mesh.num_triangles(), 1);
-    assert_eq!(loaded.info.warnings.len(), 1, "{:?}", loaded.info.warnings);
-    let o = run(&["info", s(&path)]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let err = stderr(&o);
-    assert_eq!(err.lines().count(), 1, "{err}");
     assert!(
-        err.starts_with(&format!(
-            "warning: {}: line 3: material library gone.mtl cannot be read (",
-            s(&path)
-        )) && err
-            .trim_end()
-            .ends_with("); materials are not needed, ignored"),
-        "{err}"
+        loaded.info.warnings.is_empty(),
+        "{:?}",
+        loaded.info.warnings
     );
+    let info = |path: &Path| {
+        let o = run(&["info", s(path)]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let name = path.file_name().and_then(|n| n.to_str()).expect("name");
+        // Everything but the timing.
+        let stdout = String::from_utf8_lossy(&o.stdout).replace(name, "NAME");
+        let stdout: Vec<&str> = stdout
+            .lines()
+            .filter(|l| !l.starts_with("bvh build"))
+            .collect();
+        (stdout.join("\n"), stderr(&o))
+    };
+    let (stdout, err) = info(&present);
+    assert_eq!(err, "");
+    for (k, mtllib) in ["gone.mtl", "/etc/passwd", "/no/such/dir/x.mtl", "."]
+        .iter()
+        .enumerate()
+    {
+        let other = obj(&format!("other{k}.obj"), mtllib);
+        assert_eq!(
+            info(&other),
+            (stdout.clone(), String::new()),
+            "mtllib {mtllib}"
+        );
+    }
 }
 
 #[test]

@@ -26,8 +26,9 @@ use parse::{MISSING, Parsed};
 /// - Normals are kept where every vertex of every object has one (else the mesh is flat
 ///   shaded), texture coordinates likewise.
 /// - Ignored and counted in [`AssetInfo`]: `l` segments, `p` points, free-form curves and
-///   surfaces (one warning). Materials are not needed: `mtllib` files are only checked to
-///   exist and open (not read), and one that does not is a warning naming it.
+///   surfaces (one warning). Materials are not needed: no `mtllib` file is opened, looked up
+///   or named in a message, so whether one exists makes no difference to the output (a
+///   message that did would tell whoever supplied the OBJ which paths exist on this host).
 /// - Refused with the line: a malformed number or corner, a non-finite vertex or texture
 ///   coordinate, a face of fewer than 3 corners, an index of 0 or out of range.
 pub(super) fn load_obj_bytes(
@@ -67,8 +68,6 @@ pub(super) fn load_obj_bytes(
             "{n} face(s) of fewer than 3 corners skipped (the first on line {line})"
         ));
     }
-    info.warnings
-        .extend(material_warnings(path, &parsed.mtllibs));
     Ok(LoadedMesh {
         mesh,
         info,
@@ -201,60 +200,6 @@ fn repeated_period(corners: &[[u32; 3]]) -> Option<Vec<usize>> {
     let period = (3..=m / 2).find(|&p| m.is_multiple_of(p) && (p..m).all(|i| v(i) == v(i % p)))?;
     kept.truncate(period);
     Some(kept)
-}
-
-/// One warning (without the OBJ's path, which the caller prints) for each material library
-/// that cannot be opened. Their contents are never
-/// read: materials do not change obscurance, so a malformed one cannot matter. A `mtllib`
-/// line names one file (which may contain spaces) or several separated by whitespace; it is
-/// looked up beside the OBJ, by its bytes.
-fn material_warnings(path: &Path, mtllibs: &[(Vec<u8>, usize)]) -> Vec<String> {
-    let dir = path.parent().unwrap_or(Path::new(""));
-    let opens = |name: &[u8]| {
-        let file = dir.join(bytes_path(name));
-        std::fs::File::open(&file)
-            .and_then(|f| f.metadata())
-            .map_or_else(
-                |e| Some(e.to_string()),
-                |m| (!m.is_file()).then(|| "not a file".into()),
-            )
-    };
-    let mut out = Vec::new();
-    let mut seen: Vec<&[u8]> = Vec::new();
-    for (rest, line) in mtllibs {
-        if rest.is_empty() || opens(rest).is_none() {
-            continue;
-        }
-        for name in rest
-            .split(|b| b.is_ascii_whitespace())
-            .filter(|w| !w.is_empty())
-        {
-            if seen.contains(&name) {
-                continue;
-            }
-            seen.push(name);
-            if let Some(why) = opens(name) {
-                out.push(format!(
-                    "line {line}: material library {} cannot be read ({why}); materials are not needed, ignored",
-                    String::from_utf8_lossy(name)
-                ));
-            }
-        }
-    }
-    out
-}
-
-/// The file name written as `bytes` (any bytes on Unix; elsewhere decoded lossily).
-fn bytes_path(bytes: &[u8]) -> std::path::PathBuf {
-    #[cfg(unix)]
-    {
-        use std::os::unix::ffi::OsStrExt;
-        std::ffi::OsStr::from_bytes(bytes).into()
-    }
-    #[cfg(not(unix))]
-    {
-        String::from_utf8_lossy(bytes).into_owned().into()
-    }
 }
 
 #[cfg(test)]

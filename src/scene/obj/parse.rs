@@ -1,6 +1,6 @@
 //! The OBJ text as bytes: logical lines (CRLF, `\` continuations, `#` comments), the elements
-//! obscurance uses (`v`, `vt`, `vn`, `f`, `o`, `g`, `mtllib`) and the ones it counts and
-//! ignores (`l`, `p`, free-form curves and surfaces). Nothing here needs UTF-8: keywords and
+//! obscurance uses (`v`, `vt`, `vn`, `f`, `o`, `g`) and the ones it counts and ignores (`l`,
+//! `p`, free-form curves and surfaces). Nothing here needs UTF-8: keywords and
 //! numbers are ASCII, names are kept as bytes.
 
 use glam::{Vec2, Vec3};
@@ -37,8 +37,6 @@ pub(super) struct Parsed {
     pub free_form_ignored: usize,
     /// Faces of fewer than 3 corners (skipped, as Blender skips them), and the first's line.
     pub short_faces: (usize, usize),
-    /// `mtllib` arguments (the rest of the line, trimmed) and their lines.
-    pub mtllibs: Vec<(Vec<u8>, usize)>,
 }
 
 /// A parse error: the 1-based line and the message.
@@ -195,26 +193,14 @@ pub(super) fn parse(bytes: &[u8]) -> Result<Parsed, LineError> {
                 object += 1;
                 object_has_faces = false;
             }
-            b"mtllib" => {
-                let rest = trim(&text[keyword_end(text)..]);
-                parsed.mtllibs.push((rest.to_vec(), line));
-            }
-            // Materials (`usemtl`), smoothing groups (`s`), free-form parameters and anything
-            // unknown do not change the triangles.
+            // Materials (`mtllib` and `usemtl`: no material library is ever opened), smoothing
+            // groups (`s`), free-form parameters and anything unknown do not change the
+            // triangles.
             _ => {}
         }
         Ok(())
     })?;
     Ok(parsed)
-}
-
-/// The end of the line's first word.
-fn keyword_end(text: &[u8]) -> usize {
-    let start = text.iter().position(|&b| !is_space(b)).unwrap_or(0);
-    text[start..]
-        .iter()
-        .position(|&b| is_space(b))
-        .map_or(text.len(), |n| start + n)
 }
 
 /// ", found 'WORD'" for a word that did not parse, "" where the line ended.
@@ -370,7 +356,6 @@ mod tests {
         .expect("parses");
         assert_eq!(parsed.positions.len(), 3);
         assert_eq!(parsed.faces.len(), 1);
-        assert_eq!(parsed.mtllibs, [(b"Terraind\xe6k.mtl".to_vec(), 2)]);
         assert_eq!(
             (
                 parsed.lines_ignored,

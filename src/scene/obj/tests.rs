@@ -219,40 +219,51 @@ fn objects_number_their_own_vertices() {
     assert_eq!(loaded.mesh.triangle_objects(), Some(&[0, 1, 2][..]));
 }
 
+/// A `mtllib` is never looked up: a missing library, a malformed one, a folder and an
+/// absolute path outside the asset's folder give the same mesh and no warning, so the output
+/// tells nothing about which paths exist on this host.
 #[test]
-fn material_libraries_are_checked_not_read() {
+fn material_libraries_are_never_looked_up() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let path = dir.path().join("t.obj");
-    // A malformed library (an empty material name), one with a Latin-1 name, a missing one
-    // (named twice, warned once) and a directory.
     std::fs::write(dir.path().join("bad.mtl"), "newmtl\nKd x\n").expect("write");
-    std::fs::write(
-        bytes_path(
-            &dir.path()
-                .join("caf")
-                .as_os_str()
-                .as_encoded_bytes()
-                .iter()
-                .copied()
-                .chain(*b"\xe9.mtl")
-                .collect::<Vec<_>>(),
-        ),
-        "",
-    )
-    .expect("write");
     std::fs::create_dir(dir.path().join("dir.mtl")).expect("mkdir");
-    let mut text = b"mtllib bad.mtl\nmtllib caf\xe9.mtl\nmtllib missing.mtl\nmtllib missing.mtl dir.mtl\nusemtl Terraind\xe6k\n".to_vec();
-    text.extend_from_slice(b"usemtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
-    std::fs::write(&path, &text).expect("write");
-    let loaded = crate::scene::load_mesh(&path, &LoadOptions::default()).expect("loads");
-    let w = &loaded.info.warnings;
-    assert_eq!(w.len(), 2, "{w:?}");
-    assert!(w[0].ends_with("line 3: material library missing.mtl cannot be read (No such file or directory (os error 2)); materials are not needed, ignored"), "{w:?}");
+    let load = |name: &str, mtllib: &[u8]| {
+        let path = dir.path().join(name);
+        let mut text = b"mtllib ".to_vec();
+        text.extend_from_slice(mtllib);
+        text.extend_from_slice(b"\nusemtl Terraind\xe6k\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+        std::fs::write(&path, &text).expect("write");
+        crate::scene::load_mesh(&path, &LoadOptions::default()).expect("loads")
+    };
+    let reference = load("ref.obj", b"bad.mtl");
     assert!(
-        w[1].contains("line 4: material library dir.mtl cannot be read (not a file)"),
-        "{w:?}"
+        reference.info.warnings.is_empty(),
+        "{:?}",
+        reference.info.warnings
     );
-    assert!(w.iter().all(|l| !l.contains('\n')));
+    for (k, mtllib) in [
+        &b"missing.mtl"[..],
+        b"dir.mtl",
+        b"caf\xe9.mtl",
+        b"/etc/passwd",
+        b"/no/such/file.mtl",
+        b"missing.mtl dir.mtl",
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let loaded = load(&format!("t{k}.obj"), mtllib);
+        assert!(
+            loaded.info.warnings.is_empty(),
+            "{:?}",
+            loaded.info.warnings
+        );
+        assert_eq!(
+            format!("{:?}", loaded.info),
+            format!("{:?}", reference.info)
+        );
+        assert_eq!(loaded.mesh.indices(), reference.mesh.indices());
+    }
 }
 
 /// A ring of 32 outer and 32 inner corners made one polygon by a bridge edge (outer loop,
