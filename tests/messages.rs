@@ -155,6 +155,55 @@ fn sidecar_errors_name_the_file_line_and_key() {
     );
 }
 
+/// The sidecar is found by name, not given: it may be a link to a file the user cannot read
+/// otherwise. Its errors name the sidecar, the line and the key or problem, and quote none of
+/// its text (the toml crate's messages quote keys and values, its `Display` the line).
+#[test]
+fn sidecar_errors_quote_none_of_its_text() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let obj = copy_scene(d, "box.obj", "s.obj");
+    let secret = d.join("secret");
+    std::os::unix::fs::symlink(&secret, d.join("s.toml")).expect("link");
+    for (text, needle) in [
+        (
+            "root:$6$SECRET:19000:0:99999:7:::\n",
+            "s.toml:1: not valid TOML (column 34)",
+        ),
+        (
+            "\n\nSECRET = 1\n",
+            "s.toml:3: unknown key (the sidecar's keys are dmax, camera, image)",
+        ),
+        ("[SECRET]\nx = 1\n", "s.toml:1: unknown key"),
+        (
+            "[camera]\nSECRET = 1\n",
+            "s.toml:2: unknown key (in [camera] the keys are eye, look_at, up, fov)",
+        ),
+        ("dmax = \"SECRET\"\n", "s.toml:1: dmax: must be a number"),
+        (
+            "[camera]\neye = [1, 2, \"SECRET\"]\n",
+            "s.toml:2: camera.eye: must be an array of 3 numbers",
+        ),
+        (
+            "[image]\nwidth = \"SECRET\"\n",
+            "s.toml:2: image.width: must be a whole number between 1 and 32768",
+        ),
+        (
+            "[image]\nheight = -5\n",
+            "s.toml:2: image.height = -5: must be between 1 and 32768",
+        ),
+        ("camera = \"SECRET\"\n", "s.toml:1: camera: must be a table"),
+        (
+            "dmax = 1\nSECRET = \"SECRET\"\ndmax = 2\n",
+            "s.toml:3: not valid TOML",
+        ),
+    ] {
+        std::fs::write(&secret, text).expect("write");
+        let err = fails(&["info", &obj], needle);
+        assert!(!err.contains("SECRET"), "{text:?}: {err}");
+    }
+}
+
 #[test]
 fn a_camera_with_only_some_keys_takes_the_rest_from_the_default() {
     let dir = tempfile::tempdir().expect("tempdir");

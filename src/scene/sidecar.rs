@@ -225,14 +225,38 @@ fn read_sidecar(path: &Path) -> Result<Option<SceneDefaults>> {
     }
 }
 
+/// Reads and checks the sidecar at `path`. Its errors name the line and, in the sidecar's own
+/// words, the key and the problem, never the file's text: the sidecar is found by name beside
+/// the mesh, not given by the user, and may be a link to any file (the toml crate's messages
+/// quote keys and values, and its `Display` the whole line, so neither is shown).
 fn load_sidecar(path: &Path) -> Result<SceneDefaults> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let line_of =
         |span: std::ops::Range<usize>| text[..span.start.min(text.len())].matches('\n').count() + 1;
+    let column_of = |at: usize| {
+        let at = at.min(text.len());
+        text[..at].rfind('\n').map_or(at, |n| at - n - 1) + 1
+    };
+    let table = toml::de::DeTable::parse(&text).map_err(|e| {
+        let span = e.span().unwrap_or(0..0);
+        Error::Parse {
+            path: path.to_owned(),
+            line: line_of(span.clone()),
+            message: format!("not valid TOML (column {})", column_of(span.start)),
+        }
+    })?;
+    if let Some((span, message)) = shape_error(table.get_ref(), SIDECAR_KEYS, "") {
+        return Err(Error::Parse {
+            path: path.to_owned(),
+            line: line_of(span),
+            message,
+        });
+    }
+    // The shape is checked: what is left to fail here has no words of its own.
     let raw: RawDefaults = toml::from_str(&text).map_err(|e| Error::Parse {
         path: path.to_owned(),
         line: e.span().map_or(0, line_of),
-        message: e.message().to_owned(),
+        message: "a value the sidecar cannot hold".into(),
     })?;
     let invalid = |span: std::ops::Range<usize>, message: String| Error::Parse {
         path: path.to_owned(),
@@ -302,17 +326,7 @@ fn load_sidecar(path: &Path) -> Result<SceneDefaults> {
     }
     let mut image = ImageDefaults::default();
     if let Some(i) = &raw.image {
-        for (key, value) in [("width", &i.width), ("height", &i.height)] {
-            if let Some(e) = value
-                && !(1..=MAX_IMAGE_EDGE).contains(e.get_ref())
-            {
-                let message = format!(
-                    "image.{key} = {}: must be between 1 and {MAX_IMAGE_EDGE}",
-                    e.get_ref()
-                );
-                return Err(invalid(e.span(), message));
-            }
-        }
+        // Their range is part of the shape (`shape_error`).
         image = ImageDefaults {
             width: i.width.as_ref().map(|w| *w.get_ref()),
             height: i.height.as_ref().map(|h| *h.get_ref()),
@@ -323,4 +337,96 @@ fn load_sidecar(path: &Path) -> Result<SceneDefaults> {
         camera,
         image,
     })
+}
+
+/// What a sidecar key holds.
+#[derive(Clone, Copy)]
+enum Kind {
+    /// An integer or a float.
+    Number,
+    /// An array of 3 numbers.
+    Vec3,
+    /// An integer from 1 to [`MAX_IMAGE_EDGE`].
+    Edge,
+    /// A table of these keys.
+    Table(&'static [(&'static str, Kind)]),
+}
+
+const CAMERA_KEYS: &[(&str, Kind)] = &[
+    ("eye", Kind::Vec3),
+    ("look_at", Kind::Vec3),
+    ("up", Kind::Vec3),
+    ("fov", Kind::Number),
+];
+
+const IMAGE_KEYS: &[(&str, Kind)] = &[("width", Kind::Edge), ("height", Kind::Edge)];
+
+/// Every key a sidecar may hold.
+const SIDECAR_KEYS: &[(&str, Kind)] = &[
+    ("dmax", Kind::Number),
+    ("camera", Kind::Table(CAMERA_KEYS)),
+    ("image", Kind::Table(IMAGE_KEYS)),
+];
+
+/// The first key or value of `table` (the keys under `prefix`) in file order that does not fit
+/// `keys`: where it is and what is wrong, in the words of the sidecar's own keys. A key that
+/// is not one of them is not named, nor is any value but an image edge's number.
+fn shape_error(
+    table: &toml::de::DeTable<'_>,
+    keys: &[(&'static str, Kind)],
+    prefix: &str,
+) -> Option<(std::ops::Range<usize>, String)> {
+    let is_number = |v: &toml::de::DeValue<'_>| v.is_integer() || v.is_float();
+    let mut errors = Vec::new();
+    for (key, value) in table {
+        let Some(&(name, kind)) = keys.iter().find(|(k, _)| *k == key.get_ref().as_ref()) else {
+            let names: Vec<&str> = keys.iter().map(|(k, _)| *k).collect();
+            let within = match prefix {
+                "" => "the sidecar's keys are".to_owned(),
+                table => format!("in [{table}] the keys are"),
+            };
+            let message = format!("unknown key ({within} {})", names.join(", "));
+            errors.push((key.span(), message));
+            continue;
+        };
+        let path = match prefix {
+            "" => name.to_owned(),
+            table => format!("{table}.{name}"),
+        };
+        let found = match (kind, value.get_ref()) {
+            (Kind::Number, v) if is_number(v) => None,
+            (Kind::Number, _) => Some((value.span(), format!("{path}: must be a number"))),
+            (Kind::Vec3, toml::de::DeValue::Array(a))
+                if a.len() == 3 && a.iter().all(|c| is_number(c.get_ref())) =>
+            {
+                None
+            }
+            (Kind::Vec3, _) => Some((
+                value.span(),
+                format!("{path}: must be an array of 3 numbers"),
+            )),
+            (Kind::Edge, toml::de::DeValue::Integer(n)) => {
+                let n = i128::from_str_radix(n.as_str(), n.radix());
+                match n {
+                    Ok(n) if (1..=i128::from(MAX_IMAGE_EDGE)).contains(&n) => None,
+                    Ok(n) => Some((
+                        value.span(),
+                        format!("{path} = {n}: must be between 1 and {MAX_IMAGE_EDGE}"),
+                    )),
+                    Err(_) => Some((
+                        value.span(),
+                        format!("{path}: must be between 1 and {MAX_IMAGE_EDGE}"),
+                    )),
+                }
+            }
+            (Kind::Edge, _) => Some((
+                value.span(),
+                format!("{path}: must be a whole number between 1 and {MAX_IMAGE_EDGE}"),
+            )),
+            (Kind::Table(inner), toml::de::DeValue::Table(t)) => shape_error(t, inner, &path),
+            (Kind::Table(_), _) => Some((value.span(), format!("{path}: must be a table"))),
+        };
+        errors.extend(found);
+    }
+    errors.into_iter().min_by_key(|(span, _)| span.start)
 }
