@@ -94,14 +94,14 @@ proptest! {
 
     /// A per-vertex PLY parsed by an independent reader: the header's counts and properties,
     /// every vertex's position, normal and value bit for bit with its grey colour, every face,
-    /// the provenance comments, and nothing after the last face. The CSV beside it holds the
+    /// the provenance comments (one line each), and nothing after the last face. The CSV beside it holds the
     /// same numbers.
     #[test]
     fn per_vertex_ply_and_csv_parse_back(
         corners in prop::collection::vec([coordinate(), coordinate(), coordinate()], 3..24),
         picks in prop::collection::vec(any::<[prop::sample::Index; 3]>(), 1..24),
         values_seed in prop::collection::vec(0f32..=1.0, 24),
-        provenance in prop::collection::vec(("[a-z_]{1,8}", "[ -~]{0,12}"), 0..4),
+        provenance in prop::collection::vec(("[a-z_]{1,8}", prop::collection::vec(any::<u8>(), 0..12)), 0..4),
     ) {
         let nv = corners.len();
         let positions: Vec<Vec3> = corners.iter().map(|c| Vec3::from(*c)).collect();
@@ -110,7 +110,11 @@ proptest! {
         let mesh = TriangleMesh::new(positions.clone(), triangles, None);
         let normals: Vec<Vec3> = (0..nv).map(|i| Vec3::new(i as f32, -1.0, 0.5)).collect();
         let values = &values_seed[..nv];
-        let provenance: Provenance = provenance;
+        // Values of any bytes, escaped as every job's are.
+        let provenance: Provenance = provenance
+            .iter()
+            .map(|(k, v)| (k.clone(), obscurance::output::escape(v)))
+            .collect();
         let dir = tempfile::tempdir().expect("tempdir");
         let ply = dir.path().join("m.ply");
         write_ply(&ply, &mesh, &normals, values, &provenance)

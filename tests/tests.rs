@@ -20,6 +20,7 @@ mod gltf_input;
 mod gltf_keep;
 mod gltf_loaded;
 mod gltf_output;
+mod hostile_names;
 mod limits;
 mod messages;
 mod obj_input;

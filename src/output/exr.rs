@@ -33,12 +33,7 @@ pub fn write_exr(path: &Path, film: &Film, provenance: &Provenance) -> Result<Pe
             (film.a[i], film.y[i])
         });
     let size = (width, film.height as usize);
-    let image = Image::from_layer(Layer::new(
-        size,
-        attributes(path, provenance)?,
-        ENCODING,
-        channels,
-    ));
+    let image = Image::from_layer(Layer::new(size, attributes(provenance), ENCODING, channels));
     pending(path, |bytes| image.write().to_buffered(bytes))
 }
 
@@ -62,12 +57,7 @@ pub fn write_exr_adaptive(
             (film.a[i], half_width[i], samples[i], film.y[i])
         });
     let size = (width, film.height as usize);
-    let image = Image::from_layer(Layer::new(
-        size,
-        attributes(path, provenance)?,
-        ENCODING,
-        channels,
-    ));
+    let image = Image::from_layer(Layer::new(size, attributes(provenance), ENCODING, channels));
     pending(path, |bytes| image.write().to_buffered(bytes))
 }
 
@@ -90,12 +80,7 @@ pub fn write_exr_rgba(
             (a[i], b[i], g[i], r[i])
         });
     let size = (w, height as usize);
-    let image = Image::from_layer(Layer::new(
-        size,
-        attributes(path, provenance)?,
-        ENCODING,
-        channels,
-    ));
+    let image = Image::from_layer(Layer::new(size, attributes(provenance), ENCODING, channels));
     pending(path, |bytes| image.write().to_buffered(bytes))
 }
 
@@ -127,21 +112,23 @@ fn exr_error(path: &Path, message: String) -> Error {
 }
 
 /// The layer's attributes: its name, the software, and `provenance` as one text attribute.
-fn attributes(path: &Path, provenance: &Provenance) -> Result<LayerAttributes> {
+fn attributes(provenance: &Provenance) -> LayerAttributes {
     let mut attributes = LayerAttributes::named("obscurance");
     attributes.software_name = Some(Text::from(concat!(
         "obscurance ",
         env!("CARGO_PKG_VERSION")
     )));
     // One attribute, not one per key: exr keeps custom attributes in a HashMap, whose order
-    // (and so the file's bytes) would change from run to run.
-    let text: Vec<String> = provenance.iter().map(|(k, v)| format!("{k}={v}")).collect();
-    let text = Text::new_or_none(text.join("\n").as_str())
-        .ok_or_else(|| exr_error(path, "provenance is not representable as EXR text".into()))?;
+    // (and so the file's bytes) would change from run to run. The text is the escaped pairs'
+    // UTF-8 bytes (exr's own constructor takes Latin-1 only): any value fits, one line each.
+    let text: Vec<String> = super::provenance::entries(provenance)
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect();
+    let text = Text::from_slice_unchecked(text.join("\n").as_bytes());
     attributes
         .other
         .insert(Text::from("obscurance"), AttributeValue::Text(text));
-    Ok(attributes)
+    attributes
 }
 
 /// Writes an 8-bit grey + alpha PNG preview of `film` (obscurance mapped linearly to 0..255,

@@ -76,9 +76,8 @@ pub fn write_gltf(
             fresh(path, mesh, normals, bake)?
         }
     };
-    let prov: Map<String, Value> = provenance
-        .iter()
-        .map(|(k, v)| (k.clone(), Value::String(v.clone())))
+    let prov: Map<String, Value> = super::provenance::entries(provenance)
+        .map(|(k, v)| (k.into_owned(), Value::String(v.into_owned())))
         .collect();
     if !doc["asset"].is_object() {
         doc["asset"] = json!({ "version": "2.0" });

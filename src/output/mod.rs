@@ -32,7 +32,9 @@ pub use self::ply::{
     write_vertex_csv_with,
 };
 pub use self::png::{PngColor, to_u8, to_u16_be, write_png};
-pub use self::provenance::{Provenance, provenance, push};
+pub use self::provenance::{
+    Provenance, escape, is_escaped, provenance, push, push_path, unescape, unescape_path,
+};
 
 use std::io::Write;
 use std::path::Path;

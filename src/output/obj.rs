@@ -31,8 +31,8 @@ pub fn write_obj(
     }
     PendingFile::write(path, |w| {
         let err = write_error(path);
-        for (k, v) in provenance {
-            writeln!(w, "# obscurance {k}={}", v.replace('\n', " ")).map_err(&err)?;
+        for (k, v) in super::provenance::entries(provenance) {
+            writeln!(w, "# obscurance {k}={v}").map_err(&err)?;
         }
         for i in 0..nv as u32 {
             let p = mesh.vertex(i);

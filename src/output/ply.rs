@@ -69,11 +69,8 @@ pub fn write_ply_with(
     let mut header = String::from("ply\nformat binary_little_endian 1.0\n");
     header.push_str(PLY_COLOUR_COMMENT);
     header.push('\n');
-    for (k, v) in provenance {
-        header.push_str(&format!(
-            "comment obscurance {k}={}\n",
-            v.replace('\n', " ")
-        ));
+    for (k, v) in super::provenance::entries(provenance) {
+        header.push_str(&format!("comment obscurance {k}={v}\n"));
     }
     header.push_str(&format!("element vertex {nv}\n"));
     for p in ["x", "y", "z", "nx", "ny", "nz", "obscurance"] {

@@ -20,7 +20,8 @@ pub enum PngColor {
 }
 
 /// Encodes `data` (rows top to bottom, `color`'s bytes per pixel) as a PNG into `w`, with each
-/// provenance pair as a text chunk `obscurance:KEY`; `path` names the output in errors.
+/// provenance pair as a text chunk `obscurance:KEY` (tEXt, or iTXt where a value is not
+/// ASCII); `path` names the output in errors.
 pub(crate) fn encode_png<W: std::io::Write>(
     w: W,
     path: &Path,
@@ -42,10 +43,17 @@ pub(crate) fn encode_png<W: std::io::Write>(
     };
     encoder.set_color(kind);
     encoder.set_depth(depth);
-    for (key, value) in provenance {
-        encoder
-            .add_text_chunk(format!("obscurance:{key}"), value.clone())
-            .map_err(png_error)?;
+    // tEXt holds Latin-1 only: where a value has other characters than ASCII every pair goes
+    // in an iTXt chunk (UTF-8), all of one kind so that they keep their order.
+    let entries: Vec<_> = super::provenance::entries(provenance).collect();
+    let ascii = entries.iter().all(|(k, v)| k.is_ascii() && v.is_ascii());
+    for (key, value) in entries {
+        let (keyword, text) = (format!("obscurance:{key}"), value.into_owned());
+        if ascii {
+            encoder.add_text_chunk(keyword, text).map_err(png_error)?;
+        } else {
+            encoder.add_itxt_chunk(keyword, text).map_err(png_error)?;
+        }
     }
     let mut writer = encoder.write_header().map_err(png_error)?;
     writer.write_image_data(data).map_err(png_error)?;

@@ -14,7 +14,7 @@ use super::write::{check_extension, is_glb, write_lightmap, write_vertex};
 use crate::error::{Error, Result};
 use crate::hash::hash_file;
 use crate::jobs::adaptive::{self, RoundRange};
-use crate::output::{PathCheck, Provenance};
+use crate::output::{PathCheck, Provenance, unescape_path};
 
 /// The shards to merge and the outputs to write.
 #[derive(Clone, Debug, PartialEq)]
@@ -91,13 +91,12 @@ fn check_scene_paths(parts: &[(PathBuf, Shard)]) -> Result<()> {
         return Ok(());
     };
     let ours = shard.param("scene").unwrap_or_default();
+    // Escaped text has one spelling per name: equal texts are equal paths.
+    let resolved = |text: &str| unescape_path(text).and_then(|p| p.canonicalize().ok());
     for (path, shard) in &parts[1..] {
         let theirs = shard.param("scene").unwrap_or_default();
         let same = theirs == ours
-            || matches!(
-                (Path::new(theirs).canonicalize(), Path::new(ours).canonicalize()),
-                (Ok(a), Ok(b)) if a == b
-            );
+            || matches!((resolved(theirs), resolved(ours)), (Some(a), Some(b)) if a == b);
         if !same {
             return Err(Error::ShardMeshPaths {
                 path: path.clone(),
@@ -194,7 +193,8 @@ pub fn run_merge(plan: &MergePlan) -> Result<MergeResult> {
         .cloned()
         .collect();
     let hash = param("mesh_hash")?;
-    let scene = PathBuf::from(param("scene")?);
+    let scene = unescape_path(param("scene")?)
+        .ok_or_else(|| shard_error("the shards' `scene` is not escaped text".into()))?;
     // An unwrapped lightmap's atlas is made again (the same, as a pure function of the mesh,
     // the size and the padding) for the mesh written with the map.
     let unwrap = merged.param("unwrap") == Some("true");

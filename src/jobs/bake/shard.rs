@@ -21,6 +21,11 @@
 //! then the bent normal's x, y, z) records `values_per_item=V` among its parameters and
 //! stores C × (u32 index, V × f32 value); without the parameter V is 1. An adaptive bake
 //! stores 3: the value, the samples and the half-width.
+//!
+//! Keys are ASCII letters, digits, `_`, `.` and `-`; values are escaped text
+//! ([`crate::output::escape`]), the provenance's own, so the scene's path is one line whatever
+//! its bytes and reads back exactly ([`crate::output::unescape_path`]); a UTF-8 path without
+//! backslashes or control characters is stored as it is.
 
 use std::collections::BTreeMap;
 use std::fmt;
@@ -32,7 +37,7 @@ use std::str::FromStr;
 use crate::error::{Error, Result};
 use crate::film::AdaptiveMaps;
 use crate::hash::Fnv64;
-use crate::output::{PendingFile, write_error};
+use crate::output::{PendingFile, escape, is_escaped, write_error};
 
 /// The first line of every shard file.
 const MAGIC: &str = "OBSCURANCE-SHARD 1\n";
@@ -143,9 +148,11 @@ impl Shard {
             self.indices.len()
         ));
         for (k, v) in &self.params {
-            if k.contains(['=', '\n']) || v.contains('\n') || k.is_empty() {
+            if !is_key(k) || !is_escaped(v) {
                 return Err(Error::InvalidConfig(format!(
-                    "shard parameter `{k}` = `{v}` cannot be stored (no newlines, no `=` in keys)"
+                    "shard parameter `{}` cannot be stored (keys are letters, digits, `_`, `.` \
+                     and `-`; values are escaped text)",
+                    escape(k.as_bytes())
                 )));
             }
             out.push_str(&format!("{k}={v}\n"));
@@ -204,10 +211,10 @@ impl Shard {
         let mut fields = Vec::new();
         // Split at `\n` only, as written: `lines()` would also eat a value's trailing `\r`.
         for line in header.split_terminator('\n') {
-            // The rules `to_bytes` writes by: a key is not empty (nor holds `=` or a newline).
+            // The rules `to_bytes` writes by: a key of [`is_key`]'s characters, an escaped value.
             let (k, v) = line
                 .split_once('=')
-                .filter(|(k, _)| !k.is_empty())
+                .filter(|&(k, v)| is_key(k) && is_escaped(v))
                 .ok_or_else(bad)?;
             fields.push((k.to_owned(), v.to_owned()));
         }
@@ -268,6 +275,15 @@ impl Shard {
             .find(|(k, _)| k == key)
             .map(|(_, v)| v.as_str())
     }
+}
+
+/// Whether `key` can be a parameter's key: not empty, of ASCII letters, digits, `_`, `.` and
+/// `-` (every key a bake records), so that `=` ends it and no key needs escaping.
+fn is_key(key: &str) -> bool {
+    !key.is_empty()
+        && key
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'.' | b'-'))
 }
 
 /// The file shard `k` of `n` of a bake into `out` writes: `OUT.shard-K-of-N`.

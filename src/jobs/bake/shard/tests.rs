@@ -92,14 +92,55 @@ fn headers_the_writer_would_refuse_or_that_overflow_are_refused() {
     }
 }
 
-/// A value ending in `\r` (a path may) reads back as written (found by `fuzz/`, target
-/// `shard`: the reader split lines with `lines()`, which drops the `\r` of a `\r\n`).
+/// A path of any bytes (a newline, a `\r` at the end, which `lines()` would drop, found by
+/// `fuzz/`, target `shard`; not UTF-8) is stored escaped and reads back exactly; an ordinary
+/// UTF-8 one is stored as it is. Raw control characters and keys outside the key alphabet are
+/// refused by the writer and the reader alike.
 #[test]
-fn a_value_ending_in_carriage_return_round_trips() {
-    let mut s = shard(0, vec![0, 1]);
-    s.params.push(("scene".into(), "ship.obj\r".into()));
-    let back = Shard::from_bytes(&s.to_bytes().expect("storable")).expect("reads");
-    assert_eq!(back.params, s.params);
+fn any_path_round_trips_escaped() {
+    use std::os::unix::ffi::OsStrExt;
+    for raw in [
+        &b"ship.obj\r"[..],
+        b"x\nseed=99\n.obj",
+        b"caf\xe9.obj",
+        b"a\\b.obj",
+    ] {
+        let mut s = shard(0, vec![0, 1]);
+        let scene = std::ffi::OsStr::from_bytes(raw);
+        crate::output::push_path(&mut s.params, "scene", Path::new(scene));
+        let bytes = s.to_bytes().expect("storable");
+        // The magic, 4 counts, 3 parameters and the empty line: one line each.
+        let end = bytes.windows(2).position(|w| w == b"\n\n").expect("header") + 2;
+        let lines = bytes[..end].iter().filter(|&&b| b == b'\n').count();
+        assert_eq!(lines, 9, "{raw:?}");
+        let back = Shard::from_bytes(&bytes).expect("reads");
+        assert_eq!(back.params, s.params);
+        let path = crate::output::unescape_path(back.param("scene").expect("scene"));
+        assert_eq!(path.expect("escaped").as_os_str().as_bytes(), raw);
+    }
+    let mut plain = shard(0, vec![0, 1]);
+    plain.params.push(("scene".into(), "scènes/box.obj".into()));
+    let bytes = plain.to_bytes().expect("storable");
+    let line = "\nscene=scènes/box.obj\n".as_bytes();
+    assert!(bytes.windows(line.len()).any(|w| w == line));
+    for (k, v) in [
+        ("scene", "ship.obj\r"),
+        ("scene", "a\\q"),
+        ("a=b", "1"),
+        ("a\nb", "1"),
+    ] {
+        let mut s = shard(0, vec![0, 1]);
+        s.params.push((k.into(), v.into()));
+        assert!(s.to_bytes().is_err(), "{k:?}={v:?}");
+        // A reader sees `a=b=1` as key `a`, value `b=1`: the writer's refusal is what counts.
+        if k != "a=b" {
+            let header = format!("shard=0\nshards=1\nitems=2\ncount=0\n{k}={v}\n");
+            assert!(
+                Shard::from_bytes(&file(&header, &[])).is_err(),
+                "{k:?}={v:?}"
+            );
+        }
+    }
 }
 
 /// A merge sizes nothing by the header's numbers: a lone part of 2^32 - 1 shards of
@@ -138,14 +179,15 @@ proptest! {
         }
     }
 
-    /// Any parameters, indices and values (NaNs included, compared by bits) survive
+    /// Any parameters (values of any bytes, escaped), indices and values (NaNs included,
+    /// compared by bits) survive
     /// writing and reading; a truncated file is refused, and so is one with any bit
     /// flipped: FNV-1a maps a change of one byte to a different hash.
     #[test]
     fn shard_files_round_trip_and_refuse_a_flipped_bit(
         (shards, shard) in (1u32..64).prop_flat_map(|n| (Just(n), 0..n)),
         items: u64,
-        params in prop::collection::vec(("[a-z_]{1,8}", "\\PC{0,10}"), 0..6),
+        params in prop::collection::vec(("[a-z_]{1,8}", prop::collection::vec(any::<u8>(), 0..10)), 0..6),
         pairs in prop::collection::vec((any::<u32>(), any::<u32>()), 0..40),
         flip: (prop::sample::Index, u8),
     ) {
@@ -153,7 +195,7 @@ proptest! {
             shard,
             shards,
             items,
-            params,
+            params: params.iter().map(|(k, v)| (k.clone(), crate::output::escape(v))).collect(),
             indices: pairs.iter().map(|p| p.0).collect(),
             values: pairs.iter().map(|p| f32::from_bits(p.1)).collect(),
         };
