@@ -286,3 +286,57 @@ fn a_250_character_output_name_is_written() {
     );
     assert_eq!(names(dir.path()).len(), 2);
 }
+
+/// Whether this process may give files away (root, or CAP_CHOWN): tried on a file in `dir`.
+fn can_chown(dir: &Path) -> bool {
+    let probe = write(dir, "probe", "");
+    let given = std::os::unix::fs::chown(&probe, Some(1234), None).is_ok();
+    std::fs::remove_file(&probe).expect("rm");
+    given
+}
+
+/// A replaced output keeps the permission bits of the file it replaces (the set-id bits
+/// dropped) and, where this process may give it, its owner and group; a new output gets
+/// 0666 less the umask.
+#[test]
+fn a_replaced_output_keeps_its_mode_and_owner() {
+    use std::os::unix::fs::{MetadataExt, PermissionsExt};
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let (exr, png) = (d.join("r.exr"), d.join("r.png"));
+    let render = || {
+        let args = [
+            "render",
+            &scene("box.obj"),
+            "--out",
+            s(&exr),
+            "--width",
+            "8",
+        ];
+        ok(&[&args[..], &["--height", "8", "--samples", "1", "-q"]].concat());
+    };
+    render();
+    let fresh = std::fs::metadata(&exr).expect("stat").mode() & 0o7777;
+    let plain = write(d, "plain", "");
+    assert_eq!(
+        fresh,
+        std::fs::metadata(&plain).expect("stat").mode() & 0o7777
+    );
+    let chown = can_chown(d);
+    for (path, mode) in [(&exr, 0o600), (&png, 0o4640)] {
+        std::fs::set_permissions(path, std::fs::Permissions::from_mode(mode)).expect("chmod");
+        if chown {
+            std::os::unix::fs::chown(path, Some(1234), Some(1235)).expect("chown");
+        }
+    }
+    render();
+    for (path, mode) in [(&exr, 0o600), (&png, 0o640)] {
+        let meta = std::fs::metadata(path).expect("stat");
+        assert_eq!(meta.mode() & 0o7777, mode, "{}", path.display());
+        if chown {
+            assert_eq!((meta.uid(), meta.gid()), (1234, 1235), "{}", path.display());
+        } else {
+            println!("owner not checked: this process cannot chown");
+        }
+    }
+}

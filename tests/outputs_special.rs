@@ -253,3 +253,79 @@ fn a_signal_during_the_final_write_leaves_no_temporary_and_the_old_outputs() {
     assert_eq!(std::fs::read(&csv).expect("csv"), b"old");
     reader.join().expect("reader");
 }
+
+/// The temporaries in `dir`.
+fn temporaries(dir: &Path) -> Vec<std::path::PathBuf> {
+    std::fs::read_dir(dir)
+        .expect("ls")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with(".obscurance-"))
+        })
+        .collect()
+}
+
+/// Sets the modification time of `path` an hour back, past any sweep's margin.
+fn age(path: &Path) {
+    let hour_ago = std::time::SystemTime::now() - Duration::from_secs(3600);
+    std::fs::File::options()
+        .write(true)
+        .open(path)
+        .and_then(|f| f.set_modified(hour_ago))
+        .expect("age");
+}
+
+/// A writer killed by SIGKILL leaves its temporary; the next command that commits into that
+/// folder removes it. While the writer lives (held here opening its FIFO output, with its
+/// CSV's temporary written), a commit beside it leaves the temporary alone, however old.
+#[test]
+fn a_killed_writers_temporary_is_removed_by_the_next_commit_into_its_folder() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    let fifo = d.join("out.ply");
+    mkfifo(&fifo);
+    let csv = d.join("out.csv");
+    let mut child = Command::new(BIN)
+        .args([
+            "bake",
+            &scene("box.obj"),
+            "--per-vertex",
+            s(&fifo),
+            "--csv",
+            s(&csv),
+        ])
+        .args(["--samples", "2", "-q"])
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spawn");
+    // No reader ever opens the FIFO: once the CSV's temporary is there, the bake waits in its
+    // commit for one, alive and holding the temporary.
+    let start = Instant::now();
+    let temp = loop {
+        if let [t] = &temporaries(d)[..] {
+            break t.clone();
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "no temporary");
+        assert!(child.try_wait().expect("wait").is_none(), "the bake ended");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    age(&temp);
+    let points = write(d, "p.csv", "0.5,0.5,0.5,0,1,0\n");
+    let commit_beside = || {
+        let args = ["points", &scene("box.obj"), "--input", s(&points), "--out"];
+        ok(&[&args[..], &[s(&d.join("o.csv")), "-q"]].concat());
+    };
+    commit_beside();
+    assert!(temp.exists(), "a live writer's temporary was removed");
+    child.kill().expect("SIGKILL");
+    child.wait().expect("wait");
+    assert_eq!(
+        temporaries(d),
+        [temp.clone()],
+        "SIGKILL leaves the temporary"
+    );
+    commit_beside();
+    assert!(temporaries(d).is_empty(), "{:?}", temporaries(d));
+    assert!(!csv.exists());
+}

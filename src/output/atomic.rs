@@ -4,125 +4,34 @@
 //! - A regular file (or a missing one, or the regular file a symlink points to) is written to
 //!   a temporary with an unpredictable name, created with `O_EXCL` in the destination's
 //!   folder (so no planted link is followed and no two writers ever share one, whatever
-//!   their process ids), synced, and renamed over the destination at commit.
+//!   their process ids), synced, and renamed over the destination at commit, with the
+//!   replaced file's permission bits and, where allowed, owner.
 //! - A character device, a FIFO or a path through `/proc` (`/dev/null`, a named pipe,
 //!   `/dev/stdout`) is never replaced: its bytes are staged in an unnamed temporary file and
 //!   appended to it at commit, before any file of the set is renamed.
 //! - Every temporary of the process is registered, so [`remove_temporaries`] (what a signal
 //!   handler calls) removes them all; it waits for a commit in progress, so a set is renamed
-//!   whole or not at all.
+//!   whole or not at all. A commit also removes, from each folder it renames into, the
+//!   temporaries whose writers died (each writer holds a lock on its own).
+
+mod temp;
 
 use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Mutex, MutexGuard, PoisonError};
 
-use tempfile::NamedTempFile;
-
+use self::temp::{COMMIT, REGISTRY, Temp, lock, sweep};
 use super::paths::{Destination, destination};
 use crate::error::{Error, Result};
 
-/// How the names of temporary files begin; the rest is random.
-pub const TEMP_PREFIX: &str = ".obscurance-";
-
-/// The temporaries this process has created and not yet renamed or removed, and whether
-/// [`remove_temporaries`] has run (then no temporary is created and nothing is committed).
-#[derive(Default)]
-struct Registry {
-    closed: bool,
-    temps: Vec<PathBuf>,
-}
-
-static REGISTRY: Mutex<Registry> = Mutex::new(Registry {
-    closed: false,
-    temps: Vec::new(),
-});
-
-/// Held while a set's files are renamed and while [`remove_temporaries`] runs; always taken
-/// before [`REGISTRY`].
-static COMMIT: Mutex<()> = Mutex::new(());
-
-fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(PoisonError::into_inner)
-}
-
-/// Removes every temporary file this process has open for an output, waiting for a commit in
-/// progress to finish; from then on no temporary is created and nothing is committed (writes
-/// and commits fail with [`Error::Interrupted`]). For a signal handler, before it exits.
-pub fn remove_temporaries() {
-    let _commit = lock(&COMMIT);
-    let mut registry = lock(&REGISTRY);
-    registry.closed = true;
-    for path in registry.temps.drain(..) {
-        let _ = std::fs::remove_file(path);
-    }
-}
-
-/// A registered temporary file in an output's folder; dropping it removes it.
-#[derive(Debug)]
-struct Temp {
-    file: Option<NamedTempFile>,
-    path: PathBuf,
-}
-
-impl Temp {
-    /// Creates a temporary in `dir` (mode 0666 less the umask, as `File::create` gives).
-    fn create(dir: &Path) -> std::io::Result<Temp> {
-        use std::os::unix::fs::PermissionsExt;
-        let mut registry = lock(&REGISTRY);
-        if registry.closed {
-            return Err(std::io::Error::other("interrupted"));
-        }
-        let file = tempfile::Builder::new()
-            .prefix(TEMP_PREFIX)
-            .suffix(".tmp")
-            .permissions(std::fs::Permissions::from_mode(0o666))
-            .tempfile_in(dir)?;
-        let path = file.path().to_owned();
-        registry.temps.push(path.clone());
-        Ok(Temp {
-            file: Some(file),
-            path,
-        })
-    }
-
-    /// Renames the temporary to `target`; the caller holds [`COMMIT`].
-    fn persist(mut self, target: &Path) -> std::io::Result<()> {
-        let Some(file) = self.file.take() else {
-            return Err(std::io::Error::other("temporary already gone"));
-        };
-        match file.persist(target) {
-            Ok(_) => {
-                forget(&self.path);
-                Ok(())
-            }
-            Err(e) => {
-                self.file = Some(e.file);
-                Err(e.error)
-            }
-        }
-    }
-}
-
-fn forget(path: &Path) {
-    lock(&REGISTRY).temps.retain(|p| p != path);
-}
-
-impl Drop for Temp {
-    fn drop(&mut self) {
-        if let Some(file) = self.file.take() {
-            drop(file);
-            forget(&self.path);
-        }
-    }
-}
+pub use self::temp::{TEMP_PREFIX, remove_temporaries};
 
 /// Checks that a temporary can be created in `dir` (and removes it at once): the honest test
 /// of a folder's writability, which permission bits are not (for root, or on a read-only
 /// file system).
 pub(crate) fn probe_folder(dir: &Path) -> std::io::Result<()> {
-    Temp::create(dir).map(drop)
+    Temp::create(dir, None).map(drop)
 }
 
 #[derive(Debug)]
@@ -155,7 +64,7 @@ impl PendingFile {
         let (file, staged) = match to {
             Destination::File { target } => {
                 let dir = super::paths::folder_of(&target);
-                let temp = Temp::create(dir).map_err(|e| interrupted_or(e, dest))?;
+                let temp = Temp::create(dir, Some(&target)).map_err(|e| interrupted_or(e, dest))?;
                 let file = temp.file.as_ref().map(|f| f.as_file().try_clone());
                 let file = file.ok_or(Error::Interrupted)?.map_err(io)?;
                 (file, Staged::File { temp, target })
@@ -259,12 +168,17 @@ impl OutputSet {
             .collect();
         folders.sort();
         folders.dedup();
-        // Best effort: a file system without flock on folders only loses the serialisation.
-        let _locks: Vec<File> = folders
-            .iter()
-            .filter_map(|d| File::open(d).ok())
-            .filter(|f| f.lock().is_ok())
-            .collect();
+        // Best effort: a file system without flock on folders only loses the serialisation
+        // (and the sweep, which needs the folder's lock).
+        let mut _locks: Vec<File> = Vec::with_capacity(folders.len());
+        for dir in &folders {
+            if let Ok(f) = File::open(dir)
+                && f.lock().is_ok()
+            {
+                _locks.push(f);
+                sweep(dir);
+            }
+        }
         // A destination that has become a folder (or worse) since its file was written would
         // fail its rename after others were done: refuse the set before any rename.
         for f in &self.files {
