@@ -21,6 +21,7 @@ mod gltf_keep;
 mod gltf_loaded;
 mod gltf_output;
 mod hostile;
+mod hostile_names;
 mod limits;
 mod messages;
 mod obj_input;
