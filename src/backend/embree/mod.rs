@@ -201,6 +201,13 @@ mod tests {
         }
     }
 
+    /// Whether Embree's distance `t` is `want` to within 2 units in the last place: its
+    /// kernels for each ISA round differently (a ray 1 below a triangle gives 1.0 on the
+    /// AVX-512 path and 0.99999994 on the AVX2 one).
+    pub(super) fn ulps_near(t: f32, want: f32) -> bool {
+        (t - want).abs() <= 2.0 * f32::EPSILON * want
+    }
+
     #[test]
     fn backend_is_send_and_sync() {
         fn check<T: Send + Sync>() {}
@@ -213,7 +220,7 @@ mod tests {
         let hit = b
             .nearest_hit(&up(0.2, 0.3, 0.0, f32::INFINITY))
             .expect("hit");
-        assert_eq!(hit.t, 1.0);
+        assert!(ulps_near(hit.t, 1.0), "t = {}", hit.t);
         assert_eq!(hit.prim_id, 0);
         // Embree's u weights corner 1 and v corner 2, as Hit's b1 and b2 do.
         assert!((hit.b1 - 0.2).abs() < 1e-6, "b1 = {}", hit.b1);
@@ -222,7 +229,7 @@ mod tests {
         let far = b
             .nearest_hit(&up(1.5, -1.5, 0.0, f32::INFINITY))
             .expect("upper layer");
-        assert_eq!(far.t, 2.0);
+        assert!(ulps_near(far.t, 2.0), "t = {}", far.t);
         assert_eq!(far.prim_id, 1);
     }
 
@@ -258,10 +265,9 @@ mod tests {
     fn t_min_skips_nearer_hits() {
         let b = backend(two_layers());
         let past_first = up(0.2, 0.3, 1.5, f32::INFINITY);
-        assert_eq!(
-            b.nearest_hit(&past_first).map(|h| (h.t, h.prim_id)),
-            Some((2.0, 2))
-        );
+        let hit = b.nearest_hit(&past_first).expect("hit");
+        assert!(ulps_near(hit.t, 2.0), "t = {}", hit.t);
+        assert_eq!(hit.prim_id, 2);
         let between = up(0.2, 0.3, 1.5, 1.9);
         assert!(!b.occluded(&between));
         assert_eq!(b.nearest_hit(&between), None);

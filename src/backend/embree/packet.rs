@@ -319,7 +319,11 @@ mod tests {
             g.packet.hit.geomID.iter().all(|&id| id == 0),
             "every lane hits"
         );
-        assert!(g.packet.ray.tfar.iter().all(|&t| t == 1.0));
+        let tfar = g.packet.ray.tfar;
+        assert!(
+            tfar.iter().all(|&t| super::super::tests::ulps_near(t, 1.0)),
+            "{tfar:?}"
+        );
         assert!(
             g.guard.iter().all(|&w| w == 0xDEAD_BEEF),
             "Embree wrote past RTCRayHit16"
