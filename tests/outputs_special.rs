@@ -320,6 +320,17 @@ fn a_killed_writers_temporary_is_removed_by_the_next_commit_into_its_folder() {
         assert!(child.try_wait().expect("wait").is_none(), "the bake ended");
         std::thread::sleep(Duration::from_millis(20));
     };
+    // The temporary appears when it is created and is written after: age it once its size
+    // has held for half a second (the writer is then waiting for a reader), and check that
+    // the age held through the commit beside it, so that the sweep saw an old temporary.
+    let mut size = (u64::MAX, Instant::now());
+    while size.1.elapsed() < Duration::from_millis(500) {
+        let now = std::fs::metadata(&temp).expect("stat").len();
+        if now != size.0 {
+            size = (now, Instant::now());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
     age(&temp);
     let points = write(d, "p.csv", "0.5,0.5,0.5,0,1,0\n");
     let commit_beside = || {
@@ -328,11 +339,17 @@ fn a_killed_writers_temporary_is_removed_by_the_next_commit_into_its_folder() {
     };
     commit_beside();
     assert!(temp.exists(), "a live writer's temporary was removed");
+    let modified = std::fs::metadata(&temp).and_then(|m| m.modified());
+    let age_then = modified.expect("mtime").elapsed().unwrap_or_default();
+    assert!(
+        age_then > Duration::from_secs(600),
+        "the writer wrote after the aging"
+    );
     child.kill().expect("SIGKILL");
     child.wait().expect("wait");
     assert_eq!(
         temporaries(d),
-        [temp.clone()],
+        std::slice::from_ref(&temp),
         "SIGKILL leaves the temporary"
     );
     commit_beside();
