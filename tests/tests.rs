@@ -20,6 +20,7 @@ mod gltf_input;
 mod gltf_keep;
 mod gltf_loaded;
 mod gltf_output;
+mod golden;
 mod hostile;
 mod hostile_names;
 mod limits;
