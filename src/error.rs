@@ -169,9 +169,8 @@ pub enum Error {
     /// A job was stopped by its cancellation flag before it finished; nothing was written.
     #[error("interrupted: the job was stopped before it finished; nothing was written")]
     Interrupted,
-    /// A job would need more memory than its limit allows
-    /// ([`BackendConfig::max_memory`](crate::backend::BackendConfig::max_memory)); it stopped
-    /// before allocating its large buffers.
+    /// A job would need more memory than its limit allows (the backend configuration's
+    /// `max_memory`, or the default limit); it stopped before allocating its large buffers.
     #[error(
         "{job} needs about {} ({detail}), more than {}",
         crate::units::format_bytes(*needs),

@@ -1,8 +1,8 @@
 //! Quantities for people: byte counts and the memory limits that messages name. Imports
 //! nothing, so the error type at the bottom of the crate can use it.
 
-/// The default memory limit's share of the memory the process may use (see
-/// [`crate::limits`]).
+/// The default memory limit's share of the memory the process may use (the `limits` module
+/// applies it).
 pub const DEFAULT_MEMORY_FRACTION: f64 = 0.8;
 
 /// Where the default memory limit comes from: the smallest of what the machine, the cgroup

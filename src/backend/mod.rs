@@ -97,8 +97,8 @@ pub struct BackendConfig {
     /// normal) do not count: the ray passes through, as if the face were one-sided.
     pub ignore_backfaces: bool,
     /// Most bytes the job may need at its peak, checked against its estimate before its large
-    /// buffers are allocated (see [`crate::jobs::memory`]); `None`: a fraction of the
-    /// machine's memory.
+    /// buffers are allocated (each job's estimate, and the `limits` module's default);
+    /// `None`: a fraction of the memory the process may use.
     pub max_memory: Option<u64>,
 }
 
