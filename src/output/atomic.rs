@@ -14,7 +14,7 @@
 //!   whole or not at all. A commit also removes, from each folder it renames into, the
 //!   temporaries whose writers died (each writer holds a lock on its own).
 
-mod temp;
+pub(super) mod temp;
 
 use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
@@ -26,13 +26,6 @@ use super::paths::{Destination, destination};
 use crate::error::{Error, Result};
 
 pub use self::temp::{TEMP_PREFIX, remove_temporaries};
-
-/// Checks that a temporary can be created in `dir` (and removes it at once): the honest test
-/// of a folder's writability, which permission bits are not (for root, or on a read-only
-/// file system).
-pub(crate) fn probe_folder(dir: &Path) -> std::io::Result<()> {
-    Temp::create(dir, None).map(drop)
-}
 
 #[derive(Debug)]
 enum Staged {

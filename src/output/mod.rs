@@ -26,6 +26,7 @@ pub use self::exr::{
 };
 pub use self::gltf::{GltfBake, gltf_replaced, write_gltf};
 pub use self::obj::write_obj;
+pub(crate) use self::paths::is_glb;
 pub use self::paths::{PathCheck, check_folder};
 pub use self::ply::{
     PLY_COLOUR_COMMENT, to_srgb_u8, write_ply, write_ply_with, write_vertex_csv,

@@ -1,6 +1,6 @@
 //! Where outputs go, decided before anything is computed: each output's kind by an explicit
-//! rule (see [`super::atomic`]), its folder's writability, and no output that is one of the job's
-//! inputs or another of its outputs ([`PathCheck`]).
+//! rule (which the atomic output sets follow), its folder's writability, and no output that
+//! is one of the job's inputs or another of its outputs ([`PathCheck`]).
 //!
 //! Files are compared as the file system sees them: two existing paths are the same file when
 //! they have the same device and inode (whatever their spelling, through symlinks and hard
@@ -282,7 +282,7 @@ fn check_location(field: &'static str, path: &Path) -> Result<()> {
     match destination(path).map_err(invalid)? {
         Destination::File { target } => {
             let folder = folder_of(&target);
-            super::atomic::probe_folder(folder).map_err(|e| {
+            super::atomic::temp::probe_folder(folder).map_err(|e| {
                 invalid(format!(
                     "cannot write in the folder {}: {e}",
                     folder.display()
@@ -323,7 +323,7 @@ pub fn check_folder(
                     Err(_) => {}
                 }
             }
-            return super::atomic::probe_folder(up)
+            return super::atomic::temp::probe_folder(up)
                 .map_err(|e| invalid(format!("cannot create it in {}: {e}", up.display())));
         }
     }
@@ -331,4 +331,9 @@ pub fn check_folder(
         c.output(field, &dir.join(OsStr::new(name)))
     });
     check.check()
+}
+
+/// Whether `path` names a GLB (binary glTF) output.
+pub(crate) fn is_glb(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e == "glb")
 }

@@ -12,13 +12,15 @@
 //! nodes are stored level by level, largest first, which is where obvhs's reinsertion looks
 //! for its candidates.
 
+mod boxes;
 mod split;
 
-use glam::Vec3A;
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::node::Bvh2Node;
 use obvhs::bvh2::{Bvh2, DEFAULT_MAX_STACK_DEPTH};
 
+use self::boxes::Bounds;
+pub(super) use self::boxes::Prim;
 use self::split::{Split, split};
 
 /// Nodes of at most this many primitives may be leaves (one packet of the 8-wide BVH).
@@ -28,70 +30,6 @@ pub(super) const MAX_LEAF: usize = 8;
 const TRAVERSAL_COST: f64 = 3.0;
 /// Subtrees of more primitives than this are split into two parallel tasks.
 const TASK_MIN: usize = 16 * 1024;
-
-/// A primitive's box, as the builder partitions it (its id travels in a parallel array).
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Prim {
-    lo: Vec3A,
-    hi: Vec3A,
-}
-
-impl Prim {
-    /// The box of a triangle with corners `v`.
-    pub(super) fn triangle(v: [Vec3A; 3]) -> Self {
-        Prim {
-            lo: v[0].min(v[1]).min(v[2]),
-            hi: v[0].max(v[1]).max(v[2]),
-        }
-    }
-
-    /// Twice the centroid (the builder sorts and bins `lo + hi`, which needs no scaling).
-    fn centre2(&self) -> Vec3A {
-        self.lo + self.hi
-    }
-}
-
-/// A box grown primitive by primitive, empty to start.
-#[derive(Clone, Copy, Debug)]
-struct Bounds {
-    lo: Vec3A,
-    hi: Vec3A,
-}
-
-impl Bounds {
-    const EMPTY: Bounds = Bounds {
-        lo: Vec3A::splat(f32::INFINITY),
-        hi: Vec3A::splat(f32::NEG_INFINITY),
-    };
-
-    fn grow(&mut self, p: &Prim) {
-        self.lo = self.lo.min(p.lo);
-        self.hi = self.hi.max(p.hi);
-    }
-
-    fn grow_point(&mut self, v: Vec3A) {
-        self.lo = self.lo.min(v);
-        self.hi = self.hi.max(v);
-    }
-
-    fn union(self, other: Bounds) -> Bounds {
-        Bounds {
-            lo: self.lo.min(other.lo),
-            hi: self.hi.max(other.hi),
-        }
-    }
-
-    /// Half the surface area (0 for an empty box; infinite where a box beyond about 1e19
-    /// overflows, which the split search treats as no better than any other).
-    fn half_area(&self) -> f64 {
-        let d = (self.hi - self.lo).max(Vec3A::ZERO);
-        f64::from(d.x * d.y + d.y * d.z + d.z * d.x)
-    }
-
-    fn aabb(&self) -> Aabb {
-        Aabb::new(self.lo, self.hi)
-    }
-}
 
 /// A node's primitives, where they start in the final order, their box and the box of their
 /// doubled centroids.

@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use super::lightmap::MapSize;
-use super::write::is_glb;
 use crate::error::{Error, Result};
+use crate::output::is_glb;
 use crate::scene::TriangleMesh;
 use crate::scene::unwrap::{Unwrapped, unwrap};
 

@@ -18,16 +18,19 @@ mod merge;
 mod objects;
 mod plan;
 pub mod shard;
+mod traced;
 pub mod transfer;
 pub mod vertex;
 mod write;
 
 pub use atlas::unwrapped_obj_path;
 pub use bent::check_bent;
-pub use geometry::{BakeGeometry, GeometrySource, SelfOcclusion, Transfer};
+pub use geometry::{BakeGeometry, SelfOcclusion};
 pub use job::{PreparedBake, prepare_bake, run_bake};
 pub use merge::{MergePlan, MergeResult, run_merge};
 pub use plan::{BakePlan, BakeResult, BakeTarget, BakeWarning, check_target};
+pub use traced::GeometrySource;
+pub use transfer::Transfer;
 pub use write::check_paths;
 
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -1,11 +1,11 @@
-//! Self-occlusion by object ([`super::geometry::SelfOcclusion::Object`]): each object of the
+//! Self-occlusion by object (`SelfOcclusion::Object` of the bake's geometry): each object of the
 //! receiver traced against its own triangles and the occluders only, over a backend built for
 //! it; the items keep their keys, so an object's values are those of the object baked alone
 //! with the same vertex numbers.
 
 use std::sync::Arc;
 
-use super::geometry::{Run, add_build, trace};
+use super::traced::{Run, add_build, trace};
 use super::{Items, WorkList};
 use crate::backend::BackendInfo;
 use crate::error::{Error, Result};

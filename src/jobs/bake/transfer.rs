@@ -28,15 +28,15 @@
 //! vertex, a texel) is the mean of its points that hit; one none of whose points hit is a
 //! *miss*: NaN in the values, written as value 0 and alpha 0.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::geometry::{Transfer, add_build, concat, trace};
 use super::shard::ShardSpec;
+use super::traced::{GeometrySource, add_build, concat, trace};
 use super::{BakeTarget, WorkList};
 use crate::backend::{BackendInfo, Hit, RayBackend, intersect_triangle};
 use crate::error::{Error, Result};
@@ -46,6 +46,26 @@ use crate::geom::{Ray, RayStream};
 use crate::jobs::dispatch::with_backend_job;
 use crate::jobs::{BackendJob, Progress, Sampling, Tracing};
 use crate::scene::TriangleMesh;
+
+/// A transfer bake: the values of the high-poly meshes' surface, projected onto the
+/// receiver's points.
+#[derive(Clone, Debug)]
+pub struct Transfer {
+    /// The high-poly meshes, traced as one.
+    pub from: Vec<GeometrySource>,
+    /// A cage with the receiver's topology: rays start at its points instead of at the
+    /// extruded receiver.
+    pub cage: Option<GeometrySource>,
+    /// How far along its normal a receiver point is pushed out before the projection ray is
+    /// cast back (without a cage).
+    pub extrusion: f32,
+    /// How far past the receiver's surface the projection ray reaches.
+    pub max_ray_distance: f32,
+    /// The receiver occludes too (after the high meshes, before the occluders).
+    pub occlude_with_low: bool,
+    /// A lightmap's miss map: a PNG of the texels whose projection missed.
+    pub miss_map: Option<PathBuf>,
+}
 
 /// Projection rays per stream handed to the backend.
 pub const PROJECT_CHUNK: usize = 4096;

@@ -7,6 +7,8 @@ use std::sync::atomic::AtomicBool;
 
 use glam::Vec3;
 
+pub(crate) use crate::output::is_glb;
+
 use super::BakeTarget;
 use super::atlas::unwrapped_obj_path;
 use super::lightmap::{MapSize, lightmap_film};
@@ -30,11 +32,6 @@ pub(crate) fn check_extension(field: &'static str, path: &Path, ext: &str) -> Re
         ));
     }
     Ok(())
-}
-
-/// Whether `path` names a GLB (binary glTF) output.
-pub(crate) fn is_glb(path: &Path) -> bool {
-    path.extension().is_some_and(|e| e == "glb")
 }
 
 /// Checks a bake's files before the mesh is read: `files` lets it read the mesh, and every

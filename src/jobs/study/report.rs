@@ -4,6 +4,7 @@
 use std::io::Write;
 use std::path::Path;
 
+use super::timing::{BASELINE_SAMPLER, EQUAL_RMSE_COUNTS, time_at_rmse};
 use super::{RunRow, SeriesEntry};
 use crate::error::{Error, Result};
 use crate::output::write_atomically;
@@ -173,7 +174,7 @@ pub struct SummaryRow {
     /// Adaptive rows: the mean fraction of pixels within their own half-width of it.
     pub within_half_width: Option<f64>,
     /// The time this row's method (sampler × kind) takes to reach fixed Halton's RMSE at each
-    /// of [`super::timing::EQUAL_RMSE_COUNTS`], relative to fixed Halton's time there.
+    /// of [`EQUAL_RMSE_COUNTS`], relative to fixed Halton's time there.
     pub relative_time: Vec<Option<f64>>,
 }
 
@@ -226,7 +227,7 @@ pub fn summarise(rows: &[RunRow]) -> Vec<SummaryRow> {
             }
         })
         .collect();
-    super::timing::fill_relative_times(&mut out);
+    fill_relative_times(&mut out);
     let random: Vec<(String, f64)> = out
         .iter()
         .filter(|s| s.sampler == "random")
@@ -251,7 +252,7 @@ pub fn write_summary(
 ) -> Result<()> {
     write_atomically(path, |w| {
         let io = |e| Error::io(path, e);
-        let times: String = super::timing::EQUAL_RMSE_COUNTS
+        let times: String = EQUAL_RMSE_COUNTS
             .iter()
             .map(|c| format!(",time_at_halton_{c}_rmse"))
             .collect();
@@ -290,6 +291,41 @@ kind,mean_rmse,mean_samples,coverage,within_half_width{times},reference_rmse"
         }
         Ok(())
     })
+}
+
+/// Fills every row's `relative_time`: per count of [`EQUAL_RMSE_COUNTS`], the time its
+/// method needs to reach fixed Halton's mean RMSE at that count, over fixed Halton's mean
+/// time there (`None` without such a Halton row or where the method's curve does not reach
+/// it).
+fn fill_relative_times(summary: &mut [SummaryRow]) {
+    let baselines: Vec<Option<(f64, f64)>> = EQUAL_RMSE_COUNTS
+        .iter()
+        .map(|count| {
+            summary
+                .iter()
+                .find(|s| s.sampler == BASELINE_SAMPLER && s.kind == "fixed" && s.samples == *count)
+                .map(|s| (s.mean_rmse, s.mean_seconds))
+        })
+        .collect();
+    let curves: Vec<Vec<(f64, f64)>> = summary
+        .iter()
+        .map(|s| {
+            summary
+                .iter()
+                .filter(|t| t.sampler == s.sampler && t.kind == s.kind)
+                .map(|t| (t.mean_seconds, t.mean_rmse))
+                .collect()
+        })
+        .collect();
+    for (s, curve) in summary.iter_mut().zip(curves) {
+        s.relative_time = baselines
+            .iter()
+            .map(|b| {
+                let (rmse, secs) = (*b)?;
+                time_at_rmse(&curve, rmse).map(|t| t / secs)
+            })
+            .collect();
+    }
 }
 
 /// Per sampler, the geometric mean of `efficiency_vs_random` over the counts.

@@ -2,8 +2,6 @@
 //! RMSE of fixed-count Halton at a given count, read off its own curve of mean RMSE against
 //! mean time.
 
-use super::report::SummaryRow;
-
 /// The counts of fixed Halton whose RMSE the other methods are timed to.
 pub const EQUAL_RMSE_COUNTS: [&str; 2] = ["4x4", "16x16"];
 
@@ -35,41 +33,6 @@ pub fn time_at_rmse(points: &[(f64, f64)], rmse: f64) -> Option<f64> {
             (t0.ln() + f * (t1.ln() - t0.ln())).exp()
         })
     })
-}
-
-/// Fills every row's `relative_time`: per count of [`EQUAL_RMSE_COUNTS`], the time its
-/// method needs to reach fixed Halton's mean RMSE at that count, over fixed Halton's mean
-/// time there (`None` without such a Halton row or where the method's curve does not reach
-/// it).
-pub fn fill_relative_times(summary: &mut [SummaryRow]) {
-    let baselines: Vec<Option<(f64, f64)>> = EQUAL_RMSE_COUNTS
-        .iter()
-        .map(|count| {
-            summary
-                .iter()
-                .find(|s| s.sampler == BASELINE_SAMPLER && s.kind == "fixed" && s.samples == *count)
-                .map(|s| (s.mean_rmse, s.mean_seconds))
-        })
-        .collect();
-    let curves: Vec<Vec<(f64, f64)>> = summary
-        .iter()
-        .map(|s| {
-            summary
-                .iter()
-                .filter(|t| t.sampler == s.sampler && t.kind == s.kind)
-                .map(|t| (t.mean_seconds, t.mean_rmse))
-                .collect()
-        })
-        .collect();
-    for (s, curve) in summary.iter_mut().zip(curves) {
-        s.relative_time = baselines
-            .iter()
-            .map(|b| {
-                let (rmse, secs) = (*b)?;
-                time_at_rmse(&curve, rmse).map(|t| t / secs)
-            })
-            .collect();
-    }
 }
 
 #[cfg(test)]

@@ -123,6 +123,13 @@ impl Temp {
     }
 }
 
+/// Checks that a temporary can be created in `dir` (and removes it at once): the honest test
+/// of a folder's writability, which permission bits are not (for root, or on a read-only
+/// file system).
+pub(crate) fn probe_folder(dir: &Path) -> std::io::Result<()> {
+    Temp::create(dir, None).map(drop)
+}
+
 fn forget(path: &Path) {
     lock(&REGISTRY).temps.retain(|p| p != path);
 }

@@ -3,7 +3,7 @@
 
 use glam::Vec3A;
 
-use super::{Bounds, Prim};
+use super::boxes::{Bounds, Prim};
 
 /// Bins per axis for nodes of more than [`SWEEP_MAX`] primitives.
 const BINS: usize = 32;
