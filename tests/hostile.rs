@@ -9,13 +9,20 @@ use std::time::{Duration, Instant};
 
 use serde_json::{Value, json};
 
+use obscurance::internals::gltf_build::{BufferAt, square};
+
 use crate::limits::peak_rss_any;
-use crate::util::{BIN, BufferAt, ok, read_glb, run, s, scene, square, stderr};
+use crate::util::{BIN, ok, read_glb, run, s, scene, stderr};
 
 /// Bytes no output may ever contain: they stand for a secret outside the asset.
 const SECRET: &[u8] = b"SECRET-7f3a9c-not-for-any-output";
 
 /// `args` exits 1 with one line containing every one of `needles`.
+/// `args` with `confine` after them.
+fn confined<'a>(args: &[&'a str], confine: &[&'a str]) -> Vec<&'a str> {
+    [args, confine].concat()
+}
+
 fn refused(args: &[&str], needles: &[&str]) -> String {
     let o = run(args);
     let err = stderr(&o);
@@ -132,8 +139,11 @@ fn uris_that_leave_the_asset_folder_are_refused_naming_them() {
     assert_eq!(leaked(dir.path()), None);
     // --asset-root widens the allowed folder to the one above: the same `..` is read.
     let mut doc = square_doc();
-    std::fs::write(dir.path().join("up.bin"), std::fs::read(asset.join("m.bin")).expect("bin"))
-        .expect("write");
+    std::fs::write(
+        dir.path().join("up.bin"),
+        std::fs::read(asset.join("m.bin")).expect("bin"),
+    )
+    .expect("write");
     doc["buffers"][0]["uri"] = json!("../up.bin");
     let gltf = put(&asset, "up.gltf", &doc);
     refused(&["info", s(&gltf)], &["`..` leaves the asset's folder"]);
@@ -149,13 +159,10 @@ fn unused_buffers_and_images_are_neither_read_nor_written() {
     let mut doc = with_image(square_doc(), "used.png");
     // A buffer no view lies in (one on a file that does not exist, one on the secret), an
     // image no texture shows.
-    doc["buffers"]
-        .as_array_mut()
-        .expect("buffers")
-        .extend([
-            json!({"uri": "unused.bin", "byteLength": SECRET.len() * 4}),
-            json!({"uri": "gone.bin", "byteLength": 64}),
-        ]);
+    doc["buffers"].as_array_mut().expect("buffers").extend([
+        json!({"uri": "unused.bin", "byteLength": SECRET.len() * 4}),
+        json!({"uri": "gone.bin", "byteLength": 64}),
+    ]);
     doc["images"]
         .as_array_mut()
         .expect("images")
@@ -273,11 +280,34 @@ fn amplifications_are_refused_within_the_limit_they_were_given() {
     let eight = put(d, "eight.gltf", &eight);
     for (args, limit) in [
         (vec!["info", s(&sparse), "--max-memory", "1G"], GIB),
-        (vec!["bake", s(&sparse), "--per-vertex", s(&out), "--max-memory", "1G"], GIB),
+        (
+            vec![
+                "bake",
+                s(&sparse),
+                "--per-vertex",
+                s(&out),
+                "--max-memory",
+                "1G",
+            ],
+            GIB,
+        ),
         (vec!["info", s(&nodes), "--max-memory", "1G"], GIB),
-        (vec!["bake", s(&eight), "--per-vertex", s(&out), "--max-memory", "256M"], 256 << 20),
+        (
+            vec![
+                "bake",
+                s(&eight),
+                "--per-vertex",
+                s(&out),
+                "--max-memory",
+                "256M",
+            ],
+            256 << 20,
+        ),
     ] {
-        let err = refused(&args, &["loading the mesh needs about", "more than --max-memory"]);
+        let err = refused(
+            &args,
+            &["loading the mesh needs about", "more than --max-memory"],
+        );
         let (code, peak) = peak_rss_any(&args);
         assert_eq!(code, Some(1), "{args:?}");
         assert!(peak < limit, "{args:?}: peak {peak} over {limit}: {err}");
@@ -285,12 +315,29 @@ fn amplifications_are_refused_within_the_limit_they_were_given() {
     }
     // Without an output that keeps the asset, the images are not read at all.
     ok(&["info", s(&eight), "--max-memory", "256M"]);
-    ok(&["bake", s(&eight), "--per-vertex", s(&d.join("o.ply")), "--max-memory", "256M", "-q"]);
+    ok(&[
+        "bake",
+        s(&eight),
+        "--per-vertex",
+        s(&d.join("o.ply")),
+        "--max-memory",
+        "256M",
+        "-q",
+    ]);
     // The same budget holds for the meshes a bake reads besides its own.
     let ply = d.join("o2.ply");
     let box_obj = scene("box.obj");
     refused(
-        &["bake", &box_obj, "--per-vertex", s(&ply), "--occluders", s(&sparse), "--max-memory", "1G"],
+        &[
+            "bake",
+            &box_obj,
+            "--per-vertex",
+            s(&ply),
+            "--occluders",
+            s(&sparse),
+            "--max-memory",
+            "1G",
+        ],
         &["loading the mesh needs about"],
     );
     assert!(!ply.exists());
@@ -328,7 +375,10 @@ fn inputs_that_are_not_regular_files_are_refused_before_they_are_read() {
     refused(&["merge", s(&fifo), "--out", s(&out)], &["is a FIFO"]);
     // A sidecar that is a FIFO beside an ordinary mesh.
     std::fs::copy(&box_obj, d.join("m.obj")).expect("copy");
-    let st = Command::new("mkfifo").arg(d.join("m.toml")).status().expect("mkfifo");
+    let st = Command::new("mkfifo")
+        .arg(d.join("m.toml"))
+        .status()
+        .expect("mkfifo");
     assert!(st.success());
     refused(&["info", s(&d.join("m.obj"))], &["m.toml", "is a FIFO"]);
     assert!(!out.exists() && !csv.exists());
@@ -344,7 +394,11 @@ fn the_address_space_limit_is_part_of_the_default_memory_limit() {
         scene("box.obj"),
         s(&out)
     );
-    let o = Command::new("sh").arg("-c").arg(&command).output().expect("sh");
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg(&command)
+        .output()
+        .expect("sh");
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(
@@ -376,18 +430,24 @@ fn merge_estimates_its_memory_before_it_allocates() {
     let dir = tempfile::tempdir().expect("tempdir");
     let exr = dir.path().join("lm.exr");
     let uv = scene("box_uv.obj");
-    ok(&["bake", &uv, "--lightmap", "64", "--out", s(&exr), "--shard", "0/1", "-q"]);
-    let shard = dir.path().join("lm.exr.shard-0-of-1");
-    tamper(&shard, "size=64", "size=16384");
-    let args = [
-        "merge",
-        s(&shard),
+    ok(&[
+        "bake",
+        &uv,
+        "--lightmap",
+        "64",
         "--out",
         s(&exr),
-        "--max-memory",
-        "100M",
-    ];
-    refused(&args, &["merge needs about", "16384×16384 lightmap", "--max-memory"]);
+        "--shard",
+        "0/1",
+        "-q",
+    ]);
+    let shard = dir.path().join("lm.exr.shard-0-of-1");
+    tamper(&shard, "size=64", "size=16384");
+    let args = ["merge", s(&shard), "--out", s(&exr), "--max-memory", "100M"];
+    refused(
+        &args,
+        &["merge needs about", "16384×16384 lightmap", "--max-memory"],
+    );
     let (_, peak) = peak_rss_any(&args);
     assert!(peak < 100 << 20, "peak {peak}");
     assert!(!exr.exists());
@@ -406,31 +466,86 @@ fn outputs_the_user_did_not_name_replace_only_obscurances_own_files() {
     let other = d.join("other.obj");
     std::fs::copy(&uv, &other).expect("copy");
     let bake = |extra: &[&str]| {
-        let mut args = vec!["bake", s(&other), "--lightmap", "32", "--out", s(&exr), "-q"];
+        let mut args = vec![
+            "bake",
+            s(&other),
+            "--lightmap",
+            "32",
+            "--out",
+            s(&exr),
+            "-q",
+        ];
         args.extend(extra);
         run(&args)
     };
     let o = bake(&[]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let err = stderr(&o);
-    assert!(err.contains("duck.png: the PNG preview would replace this file"), "{err}");
+    assert!(
+        err.contains("duck.png: the PNG preview would replace this file"),
+        "{err}"
+    );
     assert!(err.contains("--force"), "{err}");
-    assert_eq!(std::fs::read(d.join("duck.png")).expect("png"), b"the user's texture");
+    assert_eq!(
+        std::fs::read(d.join("duck.png")).expect("png"),
+        b"the user's texture"
+    );
     assert!(!exr.exists());
     // The unwrapped OBJ beside the EXR would replace the user's duck.obj.
     let o = bake(&["--unwrap", "--no-preview"]);
-    assert!(stderr(&o).contains("duck.obj: the unwrapped OBJ would replace"), "{}", stderr(&o));
-    assert_eq!(std::fs::read(&mesh).expect("obj"), std::fs::read(&uv).expect("obj"));
+    assert!(
+        stderr(&o).contains("duck.obj: the unwrapped OBJ would replace"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read(&mesh).expect("obj"),
+        std::fs::read(&uv).expect("obj")
+    );
     // --force replaces them; a second run replaces what obscurance wrote, without it.
-    ok(&["bake", s(&other), "--lightmap", "32", "--out", s(&exr), "--unwrap", "--force", "-q"]);
-    assert_ne!(std::fs::read(d.join("duck.png")).expect("png"), b"the user's texture");
-    assert_ne!(std::fs::read(&mesh).expect("obj"), std::fs::read(&uv).expect("obj"));
-    ok(&["bake", s(&other), "--lightmap", "32", "--out", s(&exr), "--unwrap", "-q"]);
+    ok(&[
+        "bake",
+        s(&other),
+        "--lightmap",
+        "32",
+        "--out",
+        s(&exr),
+        "--unwrap",
+        "--force",
+        "-q",
+    ]);
+    assert_ne!(
+        std::fs::read(d.join("duck.png")).expect("png"),
+        b"the user's texture"
+    );
+    assert_ne!(
+        std::fs::read(&mesh).expect("obj"),
+        std::fs::read(&uv).expect("obj")
+    );
+    ok(&[
+        "bake",
+        s(&other),
+        "--lightmap",
+        "32",
+        "--out",
+        s(&exr),
+        "--unwrap",
+        "-q",
+    ]);
     // The same for a render's preview.
     std::fs::write(d.join("r.png"), b"mine").expect("write");
     let r = d.join("r.exr");
     let box_obj = scene("box.obj");
-    let args = ["render", box_obj.as_str(), "--out", s(&r), "--width", "8", "--height", "8"];
+    let args = [
+        "render",
+        box_obj.as_str(),
+        "--out",
+        s(&r),
+        "--width",
+        "8",
+        "--height",
+        "8",
+    ];
     refused(&args, &["r.png: the PNG preview would replace"]);
     ok(&[&args[..], &["--no-preview"]].concat());
     assert_eq!(std::fs::read(d.join("r.png")).expect("png"), b"mine");
@@ -449,18 +564,40 @@ fn no_output_is_a_file_the_asset_refers_to() {
     let before = std::fs::read(d.join("geom.glb")).expect("bin");
     refused(
         &["bake", s(&gltf), "--per-vertex", s(&d.join("geom.glb"))],
-        &["--per-vertex and a file the mesh refers to are the same file", "geom.glb"],
+        &[
+            "--per-vertex and a file the mesh refers to are the same file",
+            "geom.glb",
+        ],
     );
     assert_eq!(std::fs::read(d.join("geom.glb")).expect("bin"), before);
     // Its texture `tex.png` is where a lightmap's preview `tex.png` would go.
-    let gltf = put(d, "t.gltf", &with_image(b.json(BufferAt::File("geom.glb")), "tex.png"));
+    let gltf = put(
+        d,
+        "t.gltf",
+        &with_image(b.json(BufferAt::File("geom.glb")), "tex.png"),
+    );
     std::fs::write(d.join("tex.png"), b"\x89PNG the asset's texture").expect("png");
     refused(
-        &["bake", s(&gltf), "--lightmap", "16", "--out", s(&d.join("tex.exr"))],
+        &[
+            "bake",
+            s(&gltf),
+            "--lightmap",
+            "16",
+            "--out",
+            s(&d.join("tex.exr")),
+        ],
         &["tex.png"],
     );
     let glb_out = d.join("tex.glb");
-    let o = run(&["bake", s(&gltf), "--lightmap", "16", "--out", s(&glb_out), "-q"]);
+    let o = run(&[
+        "bake",
+        s(&gltf),
+        "--lightmap",
+        "16",
+        "--out",
+        s(&glb_out),
+        "-q",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         std::fs::read(d.join("tex.png")).expect("png"),
@@ -477,12 +614,14 @@ fn confinement_refuses_every_path_outside_before_work_starts() {
     std::fs::copy(&box_obj, &mesh).expect("copy");
     let confine = ["--confine", s(&asset)];
     let inside = asset.join("o.ply");
-    let with = |args: &[&str]| [args, &confine[..]].concat();
     // Inside: works.
-    ok(&with(&["bake", s(&mesh), "--per-vertex", s(&inside), "-q"]));
+    ok(&confined(
+        &["bake", s(&mesh), "--per-vertex", s(&inside), "-q"],
+        &confine,
+    ));
     // An input outside.
     refused(
-        &with(&["bake", &box_obj, "--per-vertex", s(&inside)]),
+        &confined(&["bake", &box_obj, "--per-vertex", s(&inside)], &confine),
         &["lies outside the confinement"],
     );
     // An output outside, through a symlinked folder, or that is a symlink.
@@ -494,17 +633,37 @@ fn confinement_refuses_every_path_outside_before_work_starts() {
         PathBuf::from("/dev/null"),
     ] {
         refused(
-            &with(&["bake", s(&mesh), "--per-vertex", s(&out)]),
+            &confined(&["bake", s(&mesh), "--per-vertex", s(&out)], &confine),
             &["lies outside the confinement"],
         );
     }
     refused(
-        &with(&["bake", s(&mesh), "--per-vertex", s(&inside), "--csv", s(&asset.join("o.csv"))]),
+        &confined(
+            &[
+                "bake",
+                s(&mesh),
+                "--per-vertex",
+                s(&inside),
+                "--csv",
+                s(&asset.join("o.csv")),
+            ],
+            &confine,
+        ),
         &["is a symlink"],
     );
     // The extra meshes, and the environment variable.
     refused(
-        &with(&["bake", s(&mesh), "--per-vertex", s(&inside), "--occluders", &box_obj]),
+        &confined(
+            &[
+                "bake",
+                s(&mesh),
+                "--per-vertex",
+                s(&inside),
+                "--occluders",
+                &box_obj,
+            ],
+            &confine,
+        ),
         &["--occluders", "lies outside the confinement"],
     );
     let o = Command::new(BIN)
@@ -513,17 +672,24 @@ fn confinement_refuses_every_path_outside_before_work_starts() {
         .output()
         .expect("runs");
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("lies outside the confinement"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("lies outside the confinement"),
+        "{}",
+        stderr(&o)
+    );
     assert_eq!(leaked(d), None);
     // A GLB of a glTF whose buffer is inside the asset folder but the asset root is widened
     // past the confinement: refused up front.
     refused(
-        &with(&["info", s(&mesh), "--asset-root", s(d)]),
+        &confined(&["info", s(&mesh), "--asset-root", s(d)], &confine),
         &["--asset-root", "outside the confinement"],
     );
     // A sidecar that is a symlink out of the asset's folder is refused even unconfined.
     std::os::unix::fs::symlink(d.join("secret/s.bin"), asset.join("box.toml")).expect("link");
-    refused(&["info", s(&mesh)], &["box.toml", "outside the asset's folder"]);
+    refused(
+        &["info", s(&mesh)],
+        &["box.toml", "outside the asset's folder"],
+    );
 }
 
 #[test]
@@ -535,7 +701,15 @@ fn shards_of_different_external_buffers_do_not_merge() {
     let gltf = b.write_external(d, "m");
     let out = d.join("v.ply");
     let shard = |k: u32| {
-        ok(&["bake", s(&gltf), "--per-vertex", s(&out), "--shard", &format!("{k}/2"), "-q"]);
+        ok(&[
+            "bake",
+            s(&gltf),
+            "--per-vertex",
+            s(&out),
+            "--shard",
+            &format!("{k}/2"),
+            "-q",
+        ]);
     };
     shard(0);
     // The geometry changes in its .bin alone, between the two shards.
@@ -557,5 +731,9 @@ fn shards_of_different_external_buffers_do_not_merge() {
     std::fs::write(&bin, &bytes).expect("write");
     std::fs::remove_file(&out).expect("rm");
     let o = run(&["merge", s(&parts[0]), s(&parts[1]), "--out", s(&out)]);
-    assert!(stderr(&o).contains("not the mesh the shards were baked from"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not the mesh the shards were baked from"),
+        "{}",
+        stderr(&o)
+    );
 }

@@ -134,7 +134,9 @@ pub(crate) fn peak_rss_any(args: &[&str]) -> (Option<i32>, u64) {
     let out = String::from_utf8_lossy(&o.stdout);
     let field = |name: &str| {
         let value = out.lines().find_map(|l| l.strip_prefix(name));
-        value.unwrap_or_else(|| panic!("{args:?}: {out} {}", stderr(&o))).to_owned()
+        value
+            .unwrap_or_else(|| panic!("{args:?}: {out} {}", stderr(&o)))
+            .to_owned()
     };
     let code = field("exit=").parse().ok();
     (code, field("peak_rss=").parse().expect("bytes"))
