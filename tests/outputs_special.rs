@@ -332,7 +332,7 @@ fn a_killed_writers_temporary_is_removed_by_the_next_commit_into_its_folder() {
     child.wait().expect("wait");
     assert_eq!(
         temporaries(d),
-        [temp.clone()],
+        std::slice::from_ref(&temp),
         "SIGKILL leaves the temporary"
     );
     commit_beside();
