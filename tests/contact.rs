@@ -206,3 +206,191 @@ fn the_kitchens_contact_vertices_read_what_points_just_above_them_read() {
     }
     assert!((at[0] - at[1]).abs() < 1e-3, "backends disagree: {at:?}");
 }
+
+/// A 2 × 2 card on y = 0 modelled double-sided, as a quad and its reversed copy, without
+/// normals: on the same four vertices or on a copy of them, the copy triangulated along the
+/// same diagonal (its triangles the reversed triangles) or the other (the quad's corners
+/// listed backwards, which the loader fans from another corner).
+fn double_sided_card(shared: bool, same_diagonal: bool) -> String {
+    let mut obj = String::from("v -1 0 -1\nv -1 0 1\nv 1 0 1\nv 1 0 -1\nf 1 2 3 4\n");
+    let k = if shared {
+        1
+    } else {
+        obj.push_str("v -1 0 -1\nv -1 0 1\nv 1 0 1\nv 1 0 -1\n");
+        5
+    };
+    let [a, b, c, d] = [k, k + 1, k + 2, k + 3];
+    obj.push_str(&if same_diagonal {
+        format!("f {a} {c} {b}\nf {a} {d} {c}\n")
+    } else {
+        format!("f {d} {c} {b} {a}\n")
+    });
+    obj
+}
+
+#[test]
+fn a_double_sided_card_reads_one_on_both_sides() {
+    // Welded together, the sides' normals cancel at shared vertices (left unbaked, 0) and the
+    // sides' areas decide at duplicated ones (half of each copy would take the other's
+    // hemisphere): each vertex must get its own side.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (ply, csv, out) = (
+        dir.path().join("c.ply"),
+        dir.path().join("c.csv"),
+        dir.path().join("p.csv"),
+    );
+    let input = write(
+        dir.path(),
+        "in.csv",
+        "0,0,0,0,1,0\n0,0,0,0,-1,0\n0.25,0,0.25,0,1,0\n0.25,0,0.25,0,-1,0\n",
+    );
+    let common = ["--rho", "step", "--dmax", "1", "--samples", "8x8", "-q"];
+    for shared in [true, false] {
+        for same_diagonal in [true, false] {
+            let case = format!("shared {shared}, same diagonal {same_diagonal}");
+            let mesh = write(
+                dir.path(),
+                "card.obj",
+                &double_sided_card(shared, same_diagonal),
+            );
+            for mode in backend_modes() {
+                let bake = ["bake", s(&mesh), "--per-vertex", s(&ply), "--csv", s(&csv)];
+                ok(&[&bake[..], &common, &mode].concat());
+                let rows = bake_rows(&csv);
+                assert_eq!(rows.len(), if shared { 4 } else { 8 }, "{case}");
+                for r in &rows {
+                    // A copy's vertices face the way its triangles do; a vertex both sides
+                    // share takes one side.
+                    let ny = match (shared, r[0] < 4.0) {
+                        (true, _) => r[5].signum(),
+                        (false, front) => {
+                            if front {
+                                1.0
+                            } else {
+                                -1.0
+                            }
+                        }
+                    };
+                    let v = r[0];
+                    assert_eq!([r[4], r[5], r[6]], [0.0, ny, 0.0], "{case}: vertex {v}");
+                    assert_eq!(r[7], 1.0, "{case} {mode:?}: vertex {v}");
+                }
+                let points = ["points", s(&mesh), "--input", s(&input), "--out", s(&out)];
+                ok(&[&points[..], &common, &mode].concat());
+                assert_eq!(last_column(&out), [1.0; 4], "{case} {mode:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_double_sided_cards_lightmap_reads_one_on_both_sides() {
+    // The front in the left half of the atlas, the back in the right half.
+    let obj = "v -1 0 -1\nv -1 0 1\nv 1 0 1\nv 1 0 -1\n\
+               vt 0.05 0.05\nvt 0.05 0.95\nvt 0.45 0.95\nvt 0.45 0.05\n\
+               vt 0.55 0.05\nvt 0.55 0.95\nvt 0.95 0.95\nvt 0.95 0.05\n\
+               f 1/1 2/2 3/3 4/4\nf 4/8 3/7 2/6 1/5\n";
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mesh = write(dir.path(), "card.obj", obj);
+    let exr = dir.path().join("lm.exr");
+    for mode in backend_modes() {
+        let args = [
+            "bake",
+            s(&mesh),
+            "--lightmap",
+            "32",
+            "--out",
+            s(&exr),
+            "--rho",
+            "step",
+            "--dmax",
+            "1",
+            "--samples",
+            "8x8",
+            "-q",
+        ];
+        ok(&[&args[..], &mode[..]].concat());
+        let (w, _, y, a) = read_exr(&exr);
+        let covered: Vec<usize> = (0..y.len()).filter(|&i| a[i] > 0.0).collect();
+        for half in [0, 1] {
+            let n = covered
+                .iter()
+                .filter(|&&i| (i % w) / (w / 2) == half)
+                .count();
+            assert!(n > 200, "{mode:?}: {n} texels in half {half}");
+        }
+        for i in covered {
+            assert_eq!(y[i], 1.0, "{mode:?}: texel {i}");
+        }
+    }
+}
+
+/// A closed unit cube (its bottom face too, outward) standing on a 4 × 4 floor: `floor` gives
+/// the floor's faces as OBJ lines on vertices 9-12 and, where it duplicates them, 13-16.
+fn block_on(floor: &str) -> String {
+    let mut obj = String::new();
+    for k in 0..8 {
+        let (x, y, z) = (k >> 2 & 1, k >> 1 & 1, k & 1);
+        obj.push_str(&format!("v {} {y} {}\n", x as f32 - 0.5, z as f32 - 0.5));
+    }
+    obj.push_str("f 1 2 4 3\nf 5 7 8 6\nf 1 5 6 2\nf 3 4 8 7\nf 1 3 7 5\nf 2 6 8 4\n");
+    obj.push_str("v -2 0 -2\nv -2 0 2\nv 2 0 2\nv 2 0 -2\n");
+    obj + floor
+}
+
+#[test]
+fn a_blocks_bottom_vertices_read_the_same_on_a_floor_wound_down_or_doubled() {
+    // The block's bottom face lies in the floor's plane, facing the way a floor wound
+    // downwards (alone or as a double-sided floor's second face) does: it must not keep that
+    // floor from being turned to its free side, or the bottom vertices' rays leave below the
+    // floor and read the complement of their value (0.79 for 0.21).
+    let up = "f 9 10 11 12\n";
+    let floors = [
+        ("down", "f 12 11 10 9\n".to_owned()),
+        ("doubled", format!("{up}f 12 11 10 9\n")),
+        (
+            "doubled on copies",
+            format!("{up}v -2 0 -2\nv -2 0 2\nv 2 0 2\nv 2 0 -2\nf 16 15 14 13\n"),
+        ),
+    ];
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (ply, csv) = (dir.path().join("b.ply"), dir.path().join("b.csv"));
+    let bottom = |floor: &str, mode: &[&str]| -> Vec<f64> {
+        let mesh = write(dir.path(), "block.obj", &block_on(floor));
+        let args = [
+            "bake",
+            s(&mesh),
+            "--per-vertex",
+            s(&ply),
+            "--csv",
+            s(&csv),
+            "--rho",
+            "step",
+            "--dmax",
+            "1",
+            "--samples",
+            "16x16",
+            "-q",
+        ];
+        ok(&[&args[..], mode].concat());
+        let rows = bake_rows(&csv);
+        let feet: Vec<f64> = rows[..8]
+            .iter()
+            .filter(|r| r[2] == 0.0)
+            .map(|r| r[7])
+            .collect();
+        assert_eq!(feet.len(), 4);
+        feet
+    };
+    for mode in backend_modes() {
+        let want = bottom(up, &mode);
+        // Rays into the floor and into the block stop at once: well under a half.
+        assert!(
+            want.iter().all(|&w| w > 0.05 && w < 0.35),
+            "{mode:?}: {want:?}"
+        );
+        for (name, floor) in &floors {
+            assert_eq!(bottom(floor, &mode), want, "{name} {mode:?}");
+        }
+    }
+}

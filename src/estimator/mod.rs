@@ -26,8 +26,9 @@ use crate::scene::TriangleMesh;
 /// The revision of the estimator's arithmetic: bumped whenever the bits an estimate gives for
 /// the same inputs change (warp, samplers, summation), so that cached results such as the
 /// study's references are recomputed. 2: the polynomial sin/cos warp and the fixed-order sum;
-/// 3: origins moved off contacts ([`crate::scene::ContactIndex`]).
-pub const NUMERICS_REVISION: u32 = 3;
+/// 3: origins moved off contacts ([`crate::scene::ContactIndex`]); 4: floors wound downwards
+/// under a bottom face turned to their free side.
+pub const NUMERICS_REVISION: u32 = 4;
 
 /// Most rays one batch holds (2 MiB of rays): large enough to feed a backend whole tiles,
 /// small enough to stay in cache-friendly per-thread buffers whatever the sample count.

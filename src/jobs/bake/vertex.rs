@@ -9,8 +9,15 @@
 //! show.
 //!
 //! - The **geometric normal** of a vertex is the area-weighted average of the normals of all
-//!   triangles around its position (the sum of their unnormalised cross products). Where those
-//!   cancel (a two-sided sheet welded back to back) the vertex's own triangles are used.
+//!   triangles around its position (the sum of their unnormalised cross products).
+//! - **Both sides of a sheet.** Where a triangle at the position faces opposite to the
+//!   position's first triangle (to within about 0.08°: a double-sided card modelled as a face
+//!   and its reversed copy), the position has two sides: the triangles facing the first one's way
+//!   and those facing away. A vertex takes the side of its own first triangle and averages
+//!   that side's triangles only, so each copy of a card gets its own hemisphere however the two
+//!   copies are triangulated, and a vertex both sides share gets its first triangle's side.
+//! - Where a sum cancels all the same, the vertex's own triangles are used, and where those
+//!   cancel too, its first triangle's normal.
 //! - The **hemisphere axis** ([`NormalsKind`]) is the mesh file's normal where it has them,
 //!   else the geometric normal; with [`NormalsKind::Smooth`] always the geometric normal (for
 //!   meshes exported with flat normals).
@@ -92,6 +99,12 @@ impl VertexNormals {
 /// cancelled.
 const CANCELLED_FRACTION: f32 = 1e-3;
 
+/// Two triangles at one position face opposite ways, as the two sides of one sheet do, where
+/// their unit normals' dot product is at most `-BACK_TO_BACK_COS`: within about 0.08° of
+/// opposite, well above the rounding of a reversed copy's normal and below any fold a mesh
+/// models (a sum of two normals that close cancels by [`CANCELLED_FRACTION`]).
+const BACK_TO_BACK_COS: f32 = 1.0 - 1e-6;
+
 /// The normals of every vertex of `mesh` with the file's normals as the axis where it has them
 /// ([`NormalsKind::Mesh`]).
 pub fn vertex_normals(mesh: &TriangleMesh) -> VertexNormals {
@@ -103,15 +116,14 @@ pub fn vertex_normals_as(mesh: &TriangleMesh, kind: NormalsKind) -> VertexNormal
     let nv = mesh.num_vertices();
     let mut own = vec![Vec3::ZERO; nv];
     let mut own_len = vec![0.0f32; nv];
-    // Edges at unit scale, so the sums neither overflow nor underflow at any mesh scale.
-    let scale = mesh.unit_scale();
-    for tri in mesh.indices() {
-        let [a, b, c] = tri.map(|i| mesh.vertex(i));
-        let cross = ((b - a) * scale).cross((c - a) * scale);
-        let len = cross.length();
+    // The first triangle using each vertex (`u32::MAX` for unused vertices).
+    let mut first = vec![u32::MAX; nv];
+    for (t, tri) in mesh.indices().iter().enumerate() {
+        let (cross, len) = area_normal(mesh, *tri);
         for &i in tri {
             own[i as usize] += cross;
             own_len[i as usize] += len;
+            first[i as usize] = first[i as usize].min(t as u32);
         }
     }
     let key = |i: u32| {
@@ -120,6 +132,7 @@ pub fn vertex_normals_as(mesh: &TriangleMesh, kind: NormalsKind) -> VertexNormal
     };
     let mut order: Vec<u32> = (0..nv as u32).collect();
     order.sort_unstable_by_key(|&i| key(i));
+    let scale = mesh.unit_scale();
     let mut ng = vec![Vec3::ZERO; nv];
     let mut seed = vec![0u64; nv];
     // The welded groups: runs of `order` with one position, each in ascending index.
@@ -143,10 +156,12 @@ pub fn vertex_normals_as(mesh: &TriangleMesh, kind: NormalsKind) -> VertexNormal
         for &i in group {
             let i = i as usize;
             seed[i] = position_hash;
-            ng[i] = if total > 0.0 && sum.length() > CANCELLED_FRACTION * total {
+            ng[i] = if not_cancelled(sum, total) {
                 sum.normalize()
-            } else if own_len[i] > 0.0 && own[i].length() > CANCELLED_FRACTION * own_len[i] {
+            } else if not_cancelled(own[i], own_len[i]) {
                 own[i].normalize()
+            } else if first[i] != u32::MAX {
+                mesh.face_normal(first[i])
             } else {
                 Vec3::ZERO
             };
@@ -154,6 +169,7 @@ pub fn vertex_normals_as(mesh: &TriangleMesh, kind: NormalsKind) -> VertexNormal
         groups.push(start..end);
         start = end;
     }
+    split_sheets(mesh, &order, &groups, &first, &mut ng);
     let mut n = ng.clone();
     let given = mesh.vertex_normals().filter(|_| kind == NormalsKind::Mesh);
     if let Some(given) = given {
@@ -189,6 +205,99 @@ pub fn vertex_normals_as(mesh: &TriangleMesh, kind: NormalsKind) -> VertexNormal
         seed,
         copy_of,
         unused,
+    }
+}
+
+/// Twice the area of triangle `tri` times its unit normal (the cross product of its edges at
+/// the mesh's unit scale, so sums neither overflow nor underflow at any scale), and its length.
+fn area_normal(mesh: &TriangleMesh, tri: [u32; 3]) -> (Vec3, f32) {
+    let scale = mesh.unit_scale();
+    let [a, b, c] = tri.map(|i| mesh.vertex(i));
+    let cross = ((b - a) * scale).cross((c - a) * scale);
+    (cross, cross.length())
+}
+
+/// Whether a normal `sum` of face normals whose lengths add up to `total` does not cancel.
+fn not_cancelled(sum: Vec3, total: f32) -> bool {
+    total > 0.0 && sum.length() > CANCELLED_FRACTION * total
+}
+
+/// Gives the vertices at the positions where a sheet's two sides meet (a triangle facing
+/// opposite to the position's first triangle, [`BACK_TO_BACK_COS`]) the normal of their own
+/// side: the sum over the position's triangles facing the way the vertex's first triangle
+/// faces, relative to the position's first triangle (see the module docs). `groups` are the
+/// welded positions as runs of `order`; `first` is each vertex's first triangle. Other
+/// positions keep `ng` to the bit.
+fn split_sheets(
+    mesh: &TriangleMesh,
+    order: &[u32],
+    groups: &[std::ops::Range<usize>],
+    first: &[u32],
+    ng: &mut [Vec3],
+) {
+    let mut group_of = vec![u32::MAX; ng.len()];
+    let mut reference = Vec::with_capacity(groups.len());
+    for (g, range) in groups.iter().enumerate() {
+        let members = &order[range.clone()];
+        for &i in members {
+            group_of[i as usize] = g as u32;
+        }
+        let t = members.iter().map(|&i| first[i as usize]).min();
+        reference.push(t.filter(|&t| t != u32::MAX).map(|t| mesh.face_normal(t)));
+    }
+    // Each corner of triangle `t`: its vertex, the vertex's position and the cosine of the
+    // triangle's normal with the position's first triangle's.
+    let faces = |t: usize| {
+        let n = mesh.face_normal(t as u32);
+        mesh.indices()[t].map(|i| {
+            let g = group_of[i as usize] as usize;
+            (i as usize, g, reference[g].map_or(0.0, |r| n.dot(r)))
+        })
+    };
+    let mut sheet = vec![false; groups.len()];
+    for t in 0..mesh.num_triangles() {
+        for (_, g, cos) in faces(t) {
+            sheet[g] |= cos <= -BACK_TO_BACK_COS;
+        }
+    }
+    if !sheet.contains(&true) {
+        return;
+    }
+    // Per vertex of a sheet position: the sums of its triangles facing the reference's way
+    // (front) and away (back), and their lengths; a triangle across the reference is on both.
+    let mut sides = vec![[(Vec3::ZERO, 0.0f32); 2]; ng.len()];
+    for t in 0..mesh.num_triangles() {
+        let (cross, len) = area_normal(mesh, mesh.indices()[t]);
+        for (i, g, cos) in faces(t) {
+            if !sheet[g] {
+                continue;
+            }
+            for (side, on) in sides[i].iter_mut().zip([cos >= 0.0, cos <= 0.0]) {
+                if on {
+                    side.0 += cross;
+                    side.1 += len;
+                }
+            }
+        }
+    }
+    for (g, range) in groups.iter().enumerate().filter(|&(g, _)| sheet[g]) {
+        let members = &order[range.clone()];
+        let r = reference[g].expect("a sheet position has a first triangle");
+        let sums = [0, 1].map(|side| {
+            members.iter().fold((Vec3::ZERO, 0.0), |(s, l), &j| {
+                let (sj, lj) = sides[j as usize][side];
+                (s + sj, l + lj)
+            })
+        });
+        for &i in members.iter().filter(|&&i| first[i as usize] != u32::MAX) {
+            let own_first = mesh.face_normal(first[i as usize]);
+            let (sum, total) = sums[usize::from(own_first.dot(r) < 0.0)];
+            ng[i as usize] = if not_cancelled(sum, total) {
+                sum.normalize()
+            } else {
+                own_first
+            };
+        }
     }
 }
 
@@ -269,6 +378,38 @@ mod tests {
         assert!((normals.leave_dir[0] - expected).length() < 1e-6);
         assert_eq!(normals.leave_dir[0], normals.leave_dir[3]);
         assert_eq!(normals.n[1], Vec3::Z);
+        assert_eq!(normals.unused, 0);
+    }
+
+    #[test]
+    fn each_side_of_a_double_sided_sheet_gets_its_own_normal() {
+        let corners = [
+            Vec3::new(-1.0, 0.0, -1.0),
+            Vec3::new(-1.0, 0.0, 1.0),
+            Vec3::new(1.0, 0.0, 1.0),
+            Vec3::new(1.0, 0.0, -1.0),
+        ];
+        // A quad facing +y on its diagonal 0-2, and its reversed copy on the diagonal 1-3 (the
+        // corners listed backwards and fanned), on a copy of the vertices: the back side has
+        // twice the front's area at corners 1 and 3, which the welded sum followed.
+        let mesh = TriangleMesh::new(
+            [corners, corners].concat(),
+            vec![[0, 1, 2], [0, 2, 3], [7, 6, 5], [7, 5, 4]],
+            None,
+        );
+        let normals = vertex_normals(&mesh);
+        assert_eq!(normals.leave_dir[..4], [Vec3::Y; 4]);
+        assert_eq!(normals.leave_dir[4..], [Vec3::NEG_Y; 4]);
+        assert_eq!(normals.n, normals.leave_dir);
+        // On shared vertices the sides cancel at every corner: each vertex takes its first
+        // triangle's side, and none is left out.
+        let mesh = TriangleMesh::new(
+            corners.to_vec(),
+            vec![[0, 1, 2], [0, 2, 3], [0, 2, 1], [0, 3, 2]],
+            None,
+        );
+        let normals = vertex_normals(&mesh);
+        assert_eq!(normals.leave_dir, [Vec3::Y; 4]);
         assert_eq!(normals.unused, 0);
     }
 

@@ -16,10 +16,12 @@
 //! continuing). The origin from [`SpawnRule::origin`] is then moved, within the plane of the
 //! leave direction (so its height over its own surface stays `ε`), until it lies at least `ε`
 //! in front of every contact's plane where it was closer than `ε/2`. "In front" is the side the
-//! contact's winding faces, unless every own triangle lies wholly behind the contact (a floor
-//! wound downwards under a block): then behind. Everything else is traced as before, so the
-//! rays of a contact point start in free space, `ε` away from every surface through `p`, and
-//! fast and robust traversal, Embree and obvhs, agree.
+//! contact's winding faces, unless every own triangle lies wholly behind the contact or in its
+//! plane facing its way, at least one behind (a floor wound downwards under a block, with or
+//! without a bottom face in the floor's plane; a double-sided floor's downward copy): then
+//! behind. Everything else is traced as before, so the rays of a contact point start in free
+//! space, `ε` away from every surface through `p`, and fast and robust traversal, Embree and
+//! obvhs, agree.
 //!
 //! The index is a bounding-box tree over the triangles (`tree.rs`), queried with boxes of size
 //! `2ε`. Contacts are applied in triangle order, so the result never depends on the tree.
@@ -109,12 +111,23 @@ impl ContactIndex {
                 let a = mesh.vertex(mesh.indices()[t as usize][0]).as_dvec3();
                 let mut g = mesh.face_normal(t).as_dvec3();
                 let height = |v: DVec3| (v - a).dot(g);
-                let wholly_behind = |s: u32| {
+                // Where an own triangle lies: wholly behind the contact (`Some(true)`), in its
+                // plane facing its way (`Some(false)`), or elsewhere.
+                let side = |s: u32| {
                     let [a, b, c] = mesh.triangle(s).map(Vec3::as_dvec3);
-                    [a, b, c].iter().all(|&v| height(v) < eps) && height((a + b + c) / 3.0) < -eps
+                    let h = [a, b, c].map(height);
+                    if h.iter().all(|&h| h < eps) && height((a + b + c) / 3.0) < -eps {
+                        Some(true)
+                    } else if h.iter().all(|&h| h.abs() < eps)
+                        && mesh.face_normal(s).as_dvec3().dot(g) > 0.0
+                    {
+                        Some(false)
+                    } else {
+                        None
+                    }
                 };
-                let mut owns = scratch.iter().copied().filter(|&s| is_own(s)).peekable();
-                if owns.peek().is_some() && owns.all(wholly_behind) {
+                let mut owns = scratch.iter().filter(|&&s| is_own(s));
+                if owns.try_fold(false, |behind, &s| side(s).map(|b| behind | b)) == Some(true) {
                     g = -g;
                 }
                 let h = (o - a).dot(g);
@@ -202,6 +215,32 @@ mod tests {
         let a = Vec3::new(0.0, 0.5, 0.0);
         let o = index.origin(&mesh, spawn, a, Vec3::Y, OwnSurface::Nearest, &mut scratch);
         assert_eq!(o, spawn.origin(a, Vec3::Y));
+    }
+
+    #[test]
+    fn a_floor_wound_down_turns_to_the_side_a_block_on_it_leaves_free() {
+        // The wall's bottom corner with a bottom face (facing down, in the floor's plane) at
+        // it, as a block standing on the floor has: the wall lies wholly behind a downward
+        // floor and the bottom face in its plane facing its way, so the floor's free side is
+        // above it whichever way it is wound.
+        let spawn = SpawnRule::with_floor(1.0);
+        let p = Vec3::new(0.5, 0.0, -1.0);
+        let eps = spawn.offset(p);
+        let mut scratch = Vec::new();
+        for reversed in [false, true] {
+            let base = wall_on_floor(reversed);
+            let mut v: Vec<Vec3> = (0..base.num_vertices() as u32)
+                .map(|i| base.vertex(i))
+                .collect();
+            v.push(Vec3::new(-0.5, 0.0, -1.0));
+            let mut t = base.indices().to_vec();
+            t.push([4, 5, 8]);
+            let mesh = TriangleMesh::new(v, t, None);
+            assert_eq!(mesh.face_normal(4), Vec3::NEG_Y);
+            let index = ContactIndex::new(&mesh);
+            let o = index.origin(&mesh, spawn, p, Vec3::X, OwnSurface::Corners, &mut scratch);
+            assert!((o.y - eps).abs() < 1e-3 * eps, "{reversed}: {o}");
+        }
     }
 
     #[test]
