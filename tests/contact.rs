@@ -394,3 +394,59 @@ fn a_blocks_bottom_vertices_read_the_same_on_a_floor_wound_down_or_doubled() {
         }
     }
 }
+
+#[test]
+fn a_wall_foot_on_a_floors_diagonal_reads_one_half_in_every_mode() {
+    // Each point lies on the edge between the floor's two triangles and on a wall's foot, the
+    // wall facing either way: rays into the wall stop at once, the rest see nothing. Near the
+    // coordinate origin the spawn offset follows the point's small coordinates (at the origin,
+    // the scene's floor), below the rounding of the big triangles' tests: a wall standing on
+    // the diagonal read 1 in fast mode and 0 robust or on obvhs there, unless the contact
+    // raises the offset to its triangles' coordinates.
+    let floor = "v -4 0 -4\nv -4 0 4\nv 4 0 4\nv 4 0 -4\nf 1 2 3\nf 1 3 4\n";
+    let diagonal = "v -2 0 -2\nv 2 0 2\nv 2 2 2\nv -2 2 -2\n";
+    let cases = [
+        (
+            "v 0.5 0 -1\nv 0.5 0 1\nv 0.5 1 1\nv 0.5 1 -1\n",
+            "0.5,0,0.5",
+        ),
+        ("v 0 0 -2\nv 0 0 2\nv 0 2 2\nv 0 2 -2\n", "0,0,0"),
+        (diagonal, "0,0,0"),
+        (diagonal, "0.01,0,0.01"),
+    ];
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("o.csv");
+    for (wall, p) in cases {
+        let input = write(dir.path(), "p.csv", &format!("{p},0,1,0\n"));
+        for winding in ["f 5 6 7 8\n", "f 8 7 6 5\n"] {
+            let mesh = write(dir.path(), "wall.obj", &format!("{floor}{wall}{winding}"));
+            for samples in ["16x16", "32x32"] {
+                let mut at = Vec::new();
+                for mode in backend_modes() {
+                    let args = [
+                        "points",
+                        s(&mesh),
+                        "--input",
+                        s(&input),
+                        "--out",
+                        s(&out),
+                        "--rho",
+                        "step",
+                        "--dmax",
+                        "1",
+                        "--samples",
+                        samples,
+                        "-q",
+                    ];
+                    ok(&[&args[..], &mode[..]].concat());
+                    at.push(last_column(&out)[0]);
+                }
+                // A ray into a wall meets its plane about ε from the point, so only rays
+                // within a hair of that plane pass its end or top: far under one sample.
+                let case = format!("{p} {winding:?} {samples}: {at:?}");
+                assert!(at.iter().all(|&w| w == at[0]), "{case}");
+                assert!((at[0] - 0.5).abs() < 1.0 / 256.0, "{case}");
+            }
+        }
+    }
+}

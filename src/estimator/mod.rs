@@ -26,7 +26,8 @@ use crate::scene::TriangleMesh;
 /// The revision of the estimator's arithmetic: bumped whenever the bits an estimate gives for
 /// the same inputs change (warp, samplers, summation), so that cached results such as the
 /// study's references are recomputed. 2: the polynomial sin/cos warp and the fixed-order sum;
-/// 3: origins moved off contacts ([`crate::scene::ContactIndex`]); 4: floors wound downwards
+/// 3: origins moved off contacts ([`crate::scene::ContactIndex`]); 4: contact offsets at
+/// least their triangles' rounding near the coordinate origin, and floors wound downwards
 /// under a bottom face turned to their free side.
 pub const NUMERICS_REVISION: u32 = 4;
 

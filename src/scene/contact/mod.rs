@@ -13,7 +13,11 @@
 //! ([`SpawnRule::offset`]) of `p`. Its own surface ([`OwnSurface`]) is never a contact. A
 //! *contact* is a candidate whose plane makes at least [`CONTACT_MIN_ANGLE_DEG`] degrees with
 //! the plane of the point's leave direction (nearly coplanar neighbours are the same surface
-//! continuing). The origin from [`SpawnRule::origin`] is then moved, within the plane of the
+//! continuing). At a point with contacts, `ε` is at least the offset of a point with 1/16 of
+//! the largest coordinate of its own and contact triangles
+//! ([`CONTACT_OFFSET_VERTEX_FRACTION`]: their tests round relative to their coordinates, which
+//! near the coordinate origin are much larger than the point's), and the candidates are those
+//! within it. The origin from [`SpawnRule::origin`] is then moved, within the plane of the
 //! leave direction (so its height over its own surface stays `ε`), until it lies at least `ε`
 //! in front of every contact's plane where it was closer than `ε/2`. "In front" is the side the
 //! contact's winding faces, unless every own triangle lies wholly behind the contact or in its
@@ -30,12 +34,21 @@ mod tree;
 use glam::{DVec3, Vec3};
 
 use super::TriangleMesh;
-use crate::geom::spawn::{OwnSurface, SpawnRule};
+use crate::geom::spawn::{OwnSurface, SPAWN_OFFSET_REL, SpawnRule};
 use tree::Tree;
 
 /// Least angle, in degrees, between a contact's plane and the plane of a point's leave
 /// direction: surfaces closer to parallel continue the point's own.
 pub const CONTACT_MIN_ANGLE_DEG: f64 = 30.0;
+
+/// At a contact the spawn offset is at least [`SPAWN_OFFSET_REL`] times this fraction of the
+/// largest coordinate magnitude of the point's own and contact triangles: 2^-20 of it, 16 f32
+/// ulps at that magnitude. Both backends' triangle tests round relative to the triangles'
+/// coordinates, not the point's, so near the coordinate origin, where the offset follows the
+/// point's small coordinates (or the scene's floor), an origin ε from a big wall and floor
+/// lies within their rounding. Only points closer to the origin than 1/16 of their triangles'
+/// coordinates are affected.
+pub const CONTACT_OFFSET_VERTEX_FRACTION: f32 = 1.0 / 16.0;
 
 /// How much less aligned than the best candidate a triangle through a [`OwnSurface::Nearest`]
 /// point may be and still count as its own (as a cosine): coplanar neighbours of the best.
@@ -79,29 +92,48 @@ impl ContactIndex {
         own: OwnSurface,
         scratch: &mut Vec<u32>,
     ) -> Vec3 {
-        let base = spawn.origin(p, leave_dir);
-        let eps = spawn.offset(p);
-        scratch.clear();
-        self.near(mesh, p, eps, scratch);
-        if scratch.is_empty() {
-            return base;
-        }
-        scratch.sort_unstable();
-        scratch.dedup();
         let leave = leave_dir.as_dvec3();
         let align = |t: u32| mesh.face_normal(t).as_dvec3().dot(leave).abs();
-        let best = scratch.iter().map(|&t| align(t)).fold(0.0, f64::max);
+        // The triangles within `r` of `p`, once each, into `scratch`; and the best alignment
+        // among them.
+        let query = |r: f32, scratch: &mut Vec<u32>| {
+            scratch.clear();
+            self.near(mesh, p, r, scratch);
+            scratch.sort_unstable();
+            scratch.dedup();
+            scratch.iter().map(|&t| align(t)).fold(0.0, f64::max)
+        };
         let key = p + Vec3::ZERO;
-        let is_own = |t: u32| match own {
+        let is_own = |t: u32, best: f64| match own {
             OwnSurface::Triangle(o) => t == o,
             OwnSurface::Corners => mesh.triangle(t).iter().any(|&v| v + Vec3::ZERO == key),
             OwnSurface::Nearest => align(t) >= best - NEAREST_OWN_SLACK,
         };
         let max_cos = CONTACT_MIN_ANGLE_DEG.to_radians().cos();
-        let is_contact = |t: u32| !is_own(t) && align(t) <= max_cos;
-        if !scratch.iter().any(|&t| is_contact(t)) {
-            return base;
+        let is_contact = |t: u32, best: f64| !is_own(t, best) && align(t) <= max_cos;
+        let mut eps = spawn.offset(p);
+        let mut best = query(eps, scratch);
+        if !scratch.iter().any(|&t| is_contact(t, best)) {
+            return spawn.origin(p, leave_dir);
         }
+        // The triangles' own coordinates bound the offset from below (see
+        // `CONTACT_OFFSET_VERTEX_FRACTION`); where they raise it, the candidates are those
+        // within the raised offset.
+        let coords = scratch
+            .iter()
+            .filter(|&&t| is_own(t, best) || is_contact(t, best))
+            .flat_map(|&t| mesh.triangle(t))
+            .fold(0.0f32, |m, v| m.max(v.abs().max_element()));
+        let raised = SPAWN_OFFSET_REL * (coords * CONTACT_OFFSET_VERTEX_FRACTION);
+        let base = if raised > eps {
+            eps = raised;
+            best = query(eps, scratch);
+            p + leave_dir * eps
+        } else {
+            spawn.origin(p, leave_dir)
+        };
+        let is_own = |t: u32| is_own(t, best);
+        let is_contact = |t: u32| is_contact(t, best);
         let eps = f64::from(eps);
         let mut o = base.as_dvec3();
         // Two passes: a later contact's move may bring the origin back near an earlier one's
