@@ -52,7 +52,8 @@ pub(crate) fn set_flush_denormals() {
 /// let mesh = Arc::new(TriangleMesh::new(corners, vec![[0, 1, 2]], None));
 /// let backend = EmbreeBackend::new(mesh, &BackendConfig::default())?;
 /// let ray = Ray::new(Vec3::new(0.25, 0.25, 0.0), Vec3::Z, f32::INFINITY);
-/// assert_eq!(backend.nearest_hit(&ray).map(|hit| hit.t), Some(1.0));
+/// let t = backend.nearest_hit(&ray).expect("a hit").t;
+/// assert!((t - 1.0).abs() < 1e-6, "{t}"); // 1 to within Embree's rounding for the CPU's ISA
 /// assert!(!backend.occluded(&Ray { t_max: 0.5, ..ray }));
 /// # Ok::<(), obscurance::Error>(())
 /// ```
