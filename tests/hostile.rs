@@ -316,6 +316,14 @@ fn amplifications_are_refused_within_the_limit_they_were_given() {
         assert!(peak < limit, "{args:?}: peak {peak} over {limit}: {err}");
         assert!(!out.exists());
     }
+    // 2^15 nodes drawing one scene-sized square: a mesh small enough to load, whose
+    // coincident big triangles the contact index once split into 2^10 references each
+    // (3.3 GB at this size, 24 GB at 2^20).
+    let squares = put(d, "squares.gltf", &instanced_squares(1 << 15));
+    let args = ["info", s(&squares), "--max-memory", "1G"];
+    let (code, peak) = peak_rss_any(&args);
+    assert_eq!(code, Some(0), "{args:?}");
+    assert!(peak < GIB, "{args:?}: peak {peak} over 1 GiB");
     // Without an output that keeps the asset, the images are not read at all.
     ok(&["info", s(&eight), "--max-memory", "256M"]);
     ok(&[

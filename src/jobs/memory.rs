@@ -43,12 +43,19 @@ fn held_bytes_per_triangle(kind: BackendKind) -> u64 {
     }
 }
 
-/// The contact index's peak bytes per triangle while it is built after the backend
+/// The contact index's peak bytes per reference while it is built after the backend
 /// ([`crate::scene::ContactIndex`]: references, their boxes and codes, the tree): the peak
-/// resident size of a kitchen per-vertex bake on Embree grew by 40 MiB over 512,284 triangles
-/// (`/usr/bin/time -f %M obscurance bake scenes/kitchen.obj --per-vertex k.ply --samples 1
-/// --dmax 0.001`, 113 MiB without the index, 153 MiB with it).
-pub const CONTACT_BYTES_PER_TRIANGLE: u64 = 80;
+/// resident size of a kitchen per-vertex bake on Embree grew by 40 MiB over 512,284 triangles,
+/// about one reference each (`/usr/bin/time -f %M obscurance bake scenes/kitchen.obj
+/// --per-vertex k.ply --samples 1 --dmax 0.001`, 113 MiB without the index, 153 MiB with it).
+pub const CONTACT_BYTES_PER_REFERENCE: u64 = 80;
+
+/// The contact index's peak bytes for a mesh of `triangles` triangles: per reference, at the
+/// most references its tree may hold ([`crate::scene::ContactIndex::max_references`]: a mesh
+/// of big triangles splits them into up to about two references per triangle).
+pub fn contact_bytes(triangles: usize) -> u64 {
+    CONTACT_BYTES_PER_REFERENCE * crate::scene::ContactIndex::max_references(triangles) as u64
+}
 
 /// The mesh's buffers, the BVH `kind` builds over it and the contact index built after it: the
 /// larger of the BVH build's peak and the held BVH plus the index's build.
@@ -57,8 +64,10 @@ pub fn mesh_bytes(mesh: &TriangleMesh, kind: BackendKind) -> u64 {
         BackendKind::Embree => EMBREE_BYTES_PER_TRIANGLE,
         BackendKind::Obvhs => OBVHS_BYTES_PER_TRIANGLE,
     };
-    let per_triangle = peak.max(held_bytes_per_triangle(kind) + CONTACT_BYTES_PER_TRIANGLE);
-    BASE_BYTES + mesh.memory_bytes() as u64 + per_triangle * mesh.num_triangles() as u64
+    let n = mesh.num_triangles();
+    let build = peak * n as u64;
+    let held = held_bytes_per_triangle(kind) * n as u64 + contact_bytes(n);
+    BASE_BYTES + mesh.memory_bytes() as u64 + build.max(held)
 }
 
 /// Building the backend alone (what `obscurance info` does): the mesh and its BVH.

@@ -69,6 +69,12 @@ impl ContactIndex {
         }
     }
 
+    /// The most references the index of a mesh of `triangles` triangles holds (each a
+    /// triangle or a piece of a big one, see the tree's docs): what its memory is bounded by.
+    pub fn max_references(triangles: usize) -> usize {
+        tree::max_references(triangles)
+    }
+
     /// Bytes the index holds.
     pub fn memory_bytes(&self) -> usize {
         self.tree.memory_bytes()

@@ -55,6 +55,16 @@ const SPLIT_FRACTION: f32 = 64.0;
 /// The most halvings of one triangle (at most 2^10 pieces).
 const MAX_SPLIT_DEPTH: u32 = 10;
 
+/// The most references the tree of a mesh of `triangles` triangles holds: one per triangle,
+/// plus as many pieces of split triangles as the mesh has triangles (and at least 2^16). Where
+/// the big triangles would split into more, every big triangle is halved fewer times: a file
+/// that draws one scene-sized square a million times would otherwise take 2^10 references per
+/// triangle, a thousand times the mesh's memory. Splitting only tightens boxes: fewer pieces
+/// change which boxes a query visits, never which triangles it returns.
+pub(super) fn max_references(triangles: usize) -> usize {
+    triangles.saturating_add(triangles.max(1 << 16))
+}
+
 /// Marks a leaf in [`Node::b`].
 const LEAF_FLAG: u32 = 1 << 31;
 
@@ -96,10 +106,20 @@ impl Tree {
             .filter(|&t| whole(t))
             .map(|t| reference(t, Aabb::of_triangle(mesh, t)))
             .collect();
+        // The big triangles share what `max_references` leaves after the whole ones: each is
+        // halved at most `depth` times, 2^depth pieces.
+        let big: Vec<u32> = (0..mesh.num_triangles() as u32)
+            .filter(|&t| !whole(t))
+            .collect();
+        let budget = max_references(mesh.num_triangles()) - refs.len();
+        let mut depth = MAX_SPLIT_DEPTH;
+        while depth > 0 && big.len() << depth > budget {
+            depth -= 1;
+        }
         let mut pieces = Vec::new();
-        for t in (0..mesh.num_triangles() as u32).filter(|&t| !whole(t)) {
+        for &t in &big {
             pieces.clear();
-            split(&mesh.triangle(t), piece, MAX_SPLIT_DEPTH, &mut pieces);
+            split(&mesh.triangle(t), piece, depth, &mut pieces);
             refs.extend(pieces.iter().map(|&b| reference(t, b)));
         }
         refs.par_sort_unstable_by_key(|r| r.0);
@@ -324,6 +344,48 @@ mod tests {
                 .collect();
             assert_eq!(got, want, "query {k}");
             assert!(!want.is_empty());
+        }
+    }
+
+    /// Many scene-sized triangles (a square drawn again and again, and long slivers across
+    /// it) split within `max_references`, and queries still find what a scan finds.
+    #[test]
+    fn big_triangles_split_within_the_reference_budget() {
+        let n = 3 * 40_000;
+        let positions: Vec<Vec3> = (0..n)
+            .map(|k| {
+                let t = (k / 3) as f32 / 40_000.0;
+                match k % 3 {
+                    0 => Vec3::new(0.0, 0.0, t),
+                    1 => Vec3::new(1.0, 0.0, t),
+                    _ => Vec3::new(t, 1.0, 0.5 * t),
+                }
+            })
+            .collect();
+        let tris = (0..40_000).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
+        let mesh = TriangleMesh::new(positions, tris, None);
+        let index = Tree::new(&mesh);
+        // Before the budget: 2^10 references for each of the 40,000 triangles.
+        assert!(index.order.len() <= max_references(mesh.num_triangles()));
+        assert!(
+            index.order.len() > mesh.num_triangles(),
+            "the triangles are still split"
+        );
+        let mut got = Vec::new();
+        for k in 0..20u32 {
+            let p = Vec3::new(0.05 * k as f32, 0.02 * k as f32, 0.3);
+            got.clear();
+            index.near(&mesh, p, 0.01, &mut got);
+            got.sort_unstable();
+            got.dedup();
+            let want: Vec<u32> = (0..mesh.num_triangles() as u32)
+                .filter(|&t| {
+                    let [a, b, c] = mesh.triangle(t).map(Vec3::as_dvec3);
+                    let q = closest_on_triangle(p.as_dvec3(), a, b, c);
+                    (q - p.as_dvec3()).length() <= 0.01
+                })
+                .collect();
+            assert_eq!(got, want, "query {k}");
         }
     }
 }
