@@ -83,7 +83,7 @@ pub fn build_estimate(mesh: &TriangleMesh, kind: BackendKind) -> MemoryEstimate 
 /// the EXR encoded in memory before it is written (up to the 8 bytes of the raw channels, in a
 /// buffer grown by doubling, plus its encoder's block buffers); the PNG preview's 2 bytes and
 /// its encoder's copy come after the EXR's buffer is freed.
-const OUTPUT_BYTES_PER_PIXEL: u64 = 8 + 20;
+pub const OUTPUT_BYTES_PER_PIXEL: u64 = 8 + 20;
 
 /// Bytes per texel of a lightmap's outputs at their peak: an image's
 /// ([`OUTPUT_BYTES_PER_PIXEL`]) and the padding's flag.
