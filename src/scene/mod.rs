@@ -5,6 +5,7 @@
 mod asset;
 mod contact;
 pub mod gltf;
+mod loaded;
 mod mesh;
 mod obj;
 mod ply;
@@ -12,11 +13,9 @@ mod sidecar;
 mod stl;
 pub mod unwrap;
 
-pub use asset::{
-    AssetInfo, LoadOptions, LoadedMesh, MeshFormat, SUPPORTED_FORMATS, content_hash, detect_format,
-    load_estimate, load_mesh,
-};
+pub use asset::{SUPPORTED_FORMATS, detect_format, load_estimate, load_mesh};
 pub use contact::{CONTACT_MIN_ANGLE_DEG, ContactIndex};
+pub use loaded::{AssetInfo, LoadOptions, LoadedMesh, MeshFormat, content_hash};
 pub use mesh::{MAX_MAGNITUDE, MIN_MAGNITUDE, TriangleMesh, unit_scale};
 pub use sidecar::{
     CameraDefaults, CameraSpec, DEFAULT_DMAX_FRACTION, ImageDefaults, Scene, SceneDefaults,

@@ -15,7 +15,7 @@ use std::path::Path;
 use glam::Vec3;
 
 use super::TriangleMesh;
-use super::asset::{AssetInfo, LoadOptions, LoadedMesh, MeshFormat, structure_estimate};
+use super::loaded::{AssetInfo, LoadOptions, LoadedMesh, MeshFormat, structure_estimate};
 use crate::error::{Error, Result};
 
 /// Loads an STL file whose contents are `bytes`: binary where its size is what its count
@@ -52,7 +52,7 @@ pub(super) fn load_stl(path: &Path, bytes: &[u8], options: &LoadOptions) -> Resu
     info.primitives = objects;
     info.warnings = warnings;
     let mesh = TriangleMesh::new(welder.positions, welder.triangles, None);
-    Ok(super::asset::self_contained(mesh, info, bytes))
+    Ok(super::loaded::self_contained(mesh, info, bytes))
 }
 
 /// Bytes per triangle of a binary STL at its load's peak, besides the file: up to three new

@@ -9,7 +9,7 @@ use gltf::json::{self, validation::Validate};
 
 use super::refuse;
 use crate::error::{Error, Result};
-use crate::scene::asset::structure_estimate;
+use crate::scene::loaded::structure_estimate;
 use crate::units::format_bytes;
 
 /// What the crate's "index out of bounds" lacks: the index and how many there are. The

@@ -29,6 +29,7 @@ mod buffers;
 mod build;
 mod document;
 pub(crate) mod refs;
+pub(in crate::scene) mod source;
 #[cfg(test)]
 mod tests;
 mod walk;
@@ -36,46 +37,12 @@ mod walk;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::asset::{
+pub use self::source::{GltfSource, PrimitiveInstance};
+use super::loaded::{
     AssetInfo, LoadOptions, LoadedMesh, MeshFormat, content_hash, structure_estimate,
 };
 use crate::error::{Error, Result};
 use crate::units::format_bytes;
-
-/// A loaded glTF's document and data, kept so that outputs can write the asset back with the
-/// baked values added (`bake --per-vertex OUT.glb`, `bake --lightmap … --out OUT.glb`).
-#[derive(Clone, Debug)]
-pub struct GltfSource {
-    /// The document's JSON as read, every field kept.
-    pub json: serde_json::Value,
-    /// Each buffer's bytes, in the document's order (GLB chunk, data URI or external file);
-    /// empty for a buffer the load did not need (without
-    /// [`LoadOptions::images`](super::LoadOptions), every buffer the mesh is not built from).
-    pub buffers: Vec<Vec<u8>>,
-    /// Each image's bytes and MIME type where the image is a URI (external file or data URI)
-    /// the load read, so that an output can embed it; `None` for images in a buffer view, and
-    /// for every image without [`LoadOptions::images`](super::LoadOptions).
-    pub images: Vec<Option<(Vec<u8>, String)>>,
-    /// Where each primitive drawn by a node sits in the loaded mesh, in the mesh's order.
-    pub instances: Vec<PrimitiveInstance>,
-}
-
-/// One primitive drawn by one node: its vertices are the mesh's `first_vertex ..
-/// first_vertex + vertex_count`, in the primitive's own order (vertex `i` of the primitive's
-/// accessors is mesh vertex `first_vertex + i`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct PrimitiveInstance {
-    /// The node's index.
-    pub node: usize,
-    /// The mesh's index.
-    pub mesh: usize,
-    /// The primitive's index within the mesh.
-    pub primitive: usize,
-    /// The first mesh vertex.
-    pub first_vertex: u32,
-    /// Number of vertices.
-    pub vertex_count: u32,
-}
 
 /// Loads a glTF 2.0 file (JSON or GLB) whose contents are `bytes`: the document and its
 /// scene graph first, then what the placed nodes draw is estimated from the document alone

@@ -12,7 +12,7 @@ use std::path::Path;
 use glam::{Vec2, Vec3};
 
 use super::TriangleMesh;
-use super::asset::{AssetInfo, LoadOptions, LoadedMesh, MeshFormat};
+use super::loaded::{AssetInfo, LoadOptions, LoadedMesh, MeshFormat};
 use crate::error::{Error, Result};
 use parse::{MISSING, Parsed};
 
@@ -68,7 +68,7 @@ pub(super) fn load_obj_bytes(
             "{n} face(s) of fewer than 3 corners skipped (the first on line {line})"
         ));
     }
-    Ok(super::asset::self_contained(mesh, info, bytes))
+    Ok(super::loaded::self_contained(mesh, info, bytes))
 }
 
 /// The mesh arrays built from the parsed elements.

@@ -22,7 +22,7 @@ use std::path::Path;
 use glam::{Vec2, Vec3};
 
 use super::TriangleMesh;
-use super::asset::{AssetInfo, LoadOptions, LoadedMesh, MeshFormat, structure_estimate};
+use super::loaded::{AssetInfo, LoadOptions, LoadedMesh, MeshFormat, structure_estimate};
 use super::obj::triangulate::{EAR_TEST_BUDGET, triangulate};
 use crate::error::{Error, Result};
 use body::{Body, ReadError};
@@ -146,7 +146,7 @@ pub(super) fn load_ply(path: &Path, bytes: &[u8], options: &LoadOptions) -> Resu
             options.uv_set
         ));
     }
-    Ok(super::asset::self_contained(mesh, info, bytes))
+    Ok(super::loaded::self_contained(mesh, info, bytes))
 }
 
 /// Bytes per vertex at a PLY load's peak: the position, normal and UV read, and the mesh's
