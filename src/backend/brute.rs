@@ -7,8 +7,8 @@ use std::time::Instant;
 
 use glam::Vec3;
 
+use super::api::{BackendConfig, BackendInfo, Hit, RayBackend};
 use super::triangle::{intersect_triangle, is_back_side};
-use super::{BackendConfig, BackendInfo, Hit, RayBackend};
 use crate::geom::Ray;
 use crate::scene::TriangleMesh;
 

@@ -43,7 +43,7 @@ pub fn intersect_edges(ray: &Ray, a: Vec3, e1: Vec3, e2: Vec3) -> (bool, f32, f3
 
 /// Whether a ray along `dir` meets a triangle of face normal `n` (as
 /// [`crate::scene::TriangleMesh::face_normal`] gives it) on its back side: `n · dir > 0`. The
-/// one backface test of every backend (for [`super::BackendConfig::ignore_backfaces`]), in
+/// one backface test of every backend (for [`super::api::BackendConfig::ignore_backfaces`]), in
 /// the same operations, so they all decide a hit alike.
 #[inline(always)]
 pub fn is_back_side(n: Vec3, dir: Vec3) -> bool {

@@ -212,7 +212,7 @@ pub fn write_atomically(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::output::write_error;
+    use crate::output::io::write_error;
 
     /// Writes `text` through `w`.
     fn put(w: &mut BufWriter<File>, dest: &Path, text: &str) -> Result<()> {

@@ -5,7 +5,8 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::{flush, write_atomically, write_error};
+use super::atomic::write_atomically;
+use super::io::{flush, write_error};
 use crate::error::{Error, Result};
 use crate::film::AdaptiveMaps;
 

@@ -9,8 +9,10 @@ use ::exr::prelude::{
     Encoding, Image, Layer, LayerAttributes, SpecificChannels, Vec2, WritableImage,
 };
 
+use super::atomic::PendingFile;
+use super::io::write_error;
 use super::png::{PngColor, to_u8, to_u16_be, write_png};
-use super::{PendingFile, Provenance, write_error};
+use super::provenance::Provenance;
 use crate::error::{Error, Result};
 use crate::film::Film;
 

@@ -7,7 +7,8 @@ use std::path::Path;
 
 use serde_json::{Value, json};
 
-use super::{PendingFile, write_error};
+use super::atomic::PendingFile;
+use super::io::write_error;
 use crate::error::{Error, Result};
 
 /// glTF's `ARRAY_BUFFER` buffer-view target (vertex attributes).

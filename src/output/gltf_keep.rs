@@ -16,7 +16,7 @@ use std::path::Path;
 use serde_json::{Value, json};
 
 use super::glb::Bin;
-use super::gltf::{GltfBake, lightmap_texture, mismatch, value_accessors};
+use super::gltf_bake::{GltfBake, lightmap_texture, mismatch, value_accessors};
 use crate::error::Result;
 use crate::scene::gltf::GltfSource;
 use crate::scene::gltf::refs::{self, ranks, renumber};

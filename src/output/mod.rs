@@ -10,7 +10,9 @@ mod csv;
 mod exr;
 mod glb;
 mod gltf;
+mod gltf_bake;
 mod gltf_keep;
+mod io;
 mod obj;
 pub mod paths;
 mod ply;
@@ -25,6 +27,7 @@ pub use self::exr::{
     MapPreview, write_exr, write_exr_adaptive, write_exr_rgba, write_map_preview, write_png_preview,
 };
 pub use self::gltf::{GltfBake, gltf_replaced, write_gltf};
+pub(crate) use self::io::write_error;
 pub use self::obj::write_obj;
 pub(crate) use self::paths::is_glb;
 pub use self::paths::{PathCheck, check_folder};
@@ -37,24 +40,12 @@ pub use self::provenance::{
     Provenance, escape, is_escaped, provenance, push, push_path, unescape, unescape_path,
 };
 
-use std::io::Write;
-use std::path::Path;
-
-use crate::error::{Error, Result};
-
-/// An I/O error while writing `path`, for use inside write closures.
-pub(crate) fn write_error(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
-    move |e| Error::io(path, e)
-}
-
-/// Flushes a writer, naming `path` on error.
-pub(crate) fn flush(w: &mut impl Write, path: &Path) -> Result<()> {
-    w.flush().map_err(write_error(path))
-}
-
 #[cfg(test)]
 mod tests {
+    use std::io::Write;
+
     use super::*;
+    use crate::error::Error;
 
     #[test]
     fn failed_writes_leave_nothing_and_commits_replace() {

@@ -9,7 +9,9 @@ use std::path::Path;
 
 use glam::Vec3;
 
-use super::{PendingFile, Provenance, write_error};
+use super::atomic::PendingFile;
+use super::io::write_error;
+use super::provenance::Provenance;
 use crate::error::{Error, Result};
 use crate::scene::TriangleMesh;
 

@@ -3,7 +3,8 @@
 
 use std::path::Path;
 
-use super::{PendingFile, Provenance};
+use super::atomic::PendingFile;
+use super::provenance::Provenance;
 use crate::error::{Error, Result};
 
 /// The channels and depth of a PNG.

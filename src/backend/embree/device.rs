@@ -9,7 +9,7 @@ use std::sync::atomic::{AtomicIsize, Ordering};
 
 use embree_sys as sys;
 
-use crate::backend::BackendConfig;
+use crate::backend::api::BackendConfig;
 use crate::error::{Error, Result};
 
 /// What the device's callbacks record. It lives on the heap, at an address Embree holds as the

@@ -25,7 +25,7 @@ use self::device::Device;
 use self::packet::PacketWidth;
 pub(crate) use self::scene::BuildOptions;
 use self::scene::{CommittedScene, Scene};
-use crate::backend::{BackendConfig, BackendInfo, Hit, RayBackend};
+use crate::backend::api::{BackendConfig, BackendInfo, Hit, RayBackend};
 use crate::error::Result;
 use crate::geom::{Ray, RaySlice};
 use crate::scene::TriangleMesh;
@@ -314,7 +314,11 @@ mod tests {
         let mut want = vec![0.0; rays.len()];
         b.nearest_distance_stream(rays, &mut want);
         let mut got = vec![0.0; rays.len()];
-        crate::backend::worker_pool(Some(4))
+        // A pool whose workers flush denormals, as `backend::worker_pool` builds it.
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(4)
+            .start_handler(|_| set_flush_denormals())
+            .build()
             .expect("pool")
             .install(|| {
                 got.par_chunks_mut(1000).enumerate().for_each(|(k, got)| {

@@ -8,7 +8,7 @@ use embree_sys as sys;
 
 use super::device::Device;
 use super::scene::CommittedScene;
-use crate::backend::Hit;
+use crate::backend::api::Hit;
 use crate::geom::RaySlice;
 
 /// The packet width Embree traces natively on this machine.
@@ -274,7 +274,7 @@ mod tests {
     use glam::Vec3;
 
     use super::*;
-    use crate::backend::BackendConfig;
+    use crate::backend::api::BackendConfig;
     use crate::backend::embree::EmbreeBackend;
     use crate::geom::{Ray, RayStream};
     use crate::scene::TriangleMesh;

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use embree_sys as sys;
 
 use super::device::Device;
-use crate::backend::Hit;
+use crate::backend::api::Hit;
 use crate::error::{Error, Result};
 use crate::geom::Ray;
 use crate::scene::TriangleMesh;
@@ -21,7 +21,7 @@ pub(crate) struct BuildOptions {
     /// Whether to set `RTC_SCENE_FLAG_ROBUST` (no arithmetic shortcuts in traversal).
     pub(crate) robust: bool,
     /// Whether hits on back sides are rejected by a filter function (see
-    /// [`crate::backend::BackendConfig::ignore_backfaces`]).
+    /// [`crate::backend::api::BackendConfig::ignore_backfaces`]).
     pub(crate) ignore_backfaces: bool,
 }
 
@@ -184,7 +184,7 @@ fn attach_triangles(handle: &Handle, options: BuildOptions) -> Result<()> {
 
 /// The intersection and occlusion filter where back sides are ignored: rejects (valid lane
 /// set to 0) every hit whose ray meets its triangle from behind, by
-/// [`crate::backend::is_back_side`] on the triangle's face normal (the geometry's user data)
+/// [`crate::backend::triangle::is_back_side`] on the triangle's face normal (the geometry's user data)
 /// and the ray's direction, as every backend decides it. Embree calls it for single rays and
 /// packets alike, with `N` lanes.
 ///
@@ -214,7 +214,7 @@ unsafe extern "C" fn reject_back_sides(args: *const sys::RTCFilterFunctionNArgum
                 *ray.add(6 * n + lane),
             );
             let prim = *hit.add(5 * n + lane) as usize;
-            if crate::backend::is_back_side(*normals.add(prim), dir) {
+            if crate::backend::triangle::is_back_side(*normals.add(prim), dir) {
                 *valid = 0;
             }
         }

@@ -7,7 +7,7 @@
 use glam::Vec3;
 use obvhs::bvh2::Bvh2;
 
-use super::traverse::Isa;
+use super::isa::Isa;
 
 /// Children per node.
 pub(super) const W: usize = 8;

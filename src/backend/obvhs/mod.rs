@@ -18,6 +18,7 @@
 //! comparison.
 
 mod collapse;
+mod isa;
 mod kernel;
 mod sah;
 #[cfg(test)]
@@ -34,9 +35,9 @@ use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use rayon::prelude::*;
 
 use self::collapse::Bvh8;
-use self::traverse::traversal_ray;
+use self::traverse::{SLACK_REL, traversal_ray};
 
-use super::{BackendConfig, BackendInfo, Hit, RayBackend};
+use super::api::{BackendConfig, BackendInfo, Hit, RayBackend};
 use crate::Error;
 use crate::geom::{Ray, RaySlice};
 use crate::scene::TriangleMesh;
@@ -44,9 +45,6 @@ use crate::scene::TriangleMesh;
 /// The share of the SAH tree's nodes, largest first, that obvhs's reinsertion tries to move
 /// (see "BVH build" in `benches/RESULTS.md`).
 pub(crate) const REINSERTION_RATIO: f32 = 0.1;
-
-/// Relative slack (2^-20, 8 f32 ulps) by which node boxes are grown and `tmax` widened.
-const SLACK_REL: f32 = 1.0 / 1_048_576.0;
 
 /// An obvhs binary BVH with the triangles it indexes.
 #[derive(Clone)]
@@ -96,7 +94,7 @@ impl ObvhsBackend {
     #[cfg(any(test, feature = "internals"))]
     pub(crate) fn with_portable_kernels(&self) -> Self {
         let mut portable = self.clone();
-        portable.bvh.isa = traverse::Isa::Portable;
+        portable.bvh.isa = isa::Isa::Portable;
         portable
     }
 

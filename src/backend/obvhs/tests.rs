@@ -8,11 +8,12 @@ use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::node::Bvh2Node;
 
 use super::collapse::{Bvh8, P, Packet};
+use super::isa::Isa;
 use super::kernel::intersect;
-use super::traverse::{Isa, traversal_ray};
+use super::traverse::traversal_ray;
 use super::{ObvhsBackend, pad_node};
+use crate::backend::api::{BackendConfig, RayBackend};
 use crate::backend::brute::BruteForceBackend;
-use crate::backend::{BackendConfig, RayBackend};
 use crate::geom::Ray;
 use crate::internals::testing::{
     assert_stacked_nearest_and_ties, assert_streams_match_scalar, random_rays, random_soup,

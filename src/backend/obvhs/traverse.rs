@@ -3,15 +3,17 @@
 //! triangles. Triangles are tested against the caller's ray exactly; the boxes only prune, with
 //! bounds widened by a few ulps so that rounding never culls a triangle the exact test hits.
 
-use super::SLACK_REL;
 use super::collapse::{Bvh8, COUNT_SHIFT, INDEX_MASK, LEAF, P, W};
+use super::isa::Isa;
 #[cfg(target_arch = "x86_64")]
 use super::kernel::Avx2;
 use super::kernel::{Kernel, Portable};
-use crate::cpu::{self, Level};
 use glam::{Vec3, Vec3A};
 
 use crate::geom::{Ray, RaySlice};
+
+/// Relative slack (2^-20, 8 f32 ulps) by which node boxes are grown and `tmax` widened.
+pub(super) const SLACK_REL: f32 = 1.0 / 1_048_576.0;
 
 /// Entries of the traversal stack kept on the call stack where the tree is shallow enough.
 const ON_CALL_STACK: usize = 128;
@@ -35,70 +37,6 @@ pub(super) struct TraversalRay<'r> {
 
 /// A hit: distance, mesh triangle id and barycentrics.
 pub(super) type LaneHit = (f32, u32, f32, f32);
-
-/// The instruction set the traversal runs with, chosen once at build time.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub(super) enum Isa {
-    /// Portable code (SSE2 on x86-64).
-    #[default]
-    Portable,
-    /// The AVX2 kernels compiled for AVX2.
-    #[cfg(target_arch = "x86_64")]
-    Avx2,
-    /// The AVX2 kernels compiled for AVX-512 (F, VL, DQ) as well: the same operations, so the
-    /// same bits, with the 32 vector registers of AVX-512 to hold a ray's constants and a
-    /// node's distances without spilling them.
-    #[cfg(target_arch = "x86_64")]
-    Avx512,
-}
-
-impl Isa {
-    /// The best the running CPU supports.
-    pub(super) fn detect() -> Self {
-        match cpu::level() {
-            #[cfg(target_arch = "x86_64")]
-            Level::Avx2 => Isa::Avx2,
-            #[cfg(target_arch = "x86_64")]
-            Level::Avx512 => Isa::Avx512,
-            Level::Portable => Isa::Portable,
-        }
-    }
-
-    /// Every instruction set the running CPU supports, the portable one first (for tests that
-    /// compare them).
-    #[cfg(test)]
-    pub(super) fn supported() -> Vec<Self> {
-        let mut isas = vec![Isa::Portable];
-        #[cfg(target_arch = "x86_64")]
-        {
-            let level = cpu::level();
-            if level >= Level::Avx2 {
-                isas.push(Isa::Avx2);
-            }
-            if level >= Level::Avx512 {
-                isas.push(Isa::Avx512);
-            }
-        }
-        isas
-    }
-
-    /// The name `info` reports.
-    pub(super) fn name(self) -> &'static str {
-        match self {
-            Isa::Portable => {
-                if cfg!(target_arch = "x86_64") {
-                    "sse2"
-                } else {
-                    "portable"
-                }
-            }
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => "avx2",
-            #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => "avx512",
-        }
-    }
-}
 
 /// `t` plus a few ulps of itself and `slack`: the bound the box test prunes with.
 fn widen(t: f32, slack: f32) -> f32 {
@@ -403,7 +341,7 @@ fn back_sides(n: &[[f32; P]; 3], dir: glam::Vec3) -> u32 {
     let mut mask = 0;
     for (l, ((&x, &y), &z)) in n[0].iter().zip(&n[1]).zip(&n[2]).enumerate() {
         let normal = glam::Vec3::new(x, y, z);
-        mask |= u32::from(crate::backend::is_back_side(normal, dir)) << l;
+        mask |= u32::from(crate::backend::triangle::is_back_side(normal, dir)) << l;
     }
     mask
 }

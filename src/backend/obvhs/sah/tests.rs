@@ -10,9 +10,9 @@ use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 
 use super::{MAX_LEAF, Prim, build};
+use crate::backend::api::{BackendConfig, RayBackend};
 use crate::backend::brute::BruteForceBackend;
 use crate::backend::obvhs::ObvhsBackend;
-use crate::backend::{BackendConfig, RayBackend};
 use crate::internals::testing::{random_rays, random_soup};
 use crate::scene::TriangleMesh;
 
